@@ -11,6 +11,7 @@
 #include <string>
 
 #include "common/error.h"
+#include "synth/beat_warp.h"
 #include "synth/resample.h"
 
 namespace coverbal::synth {
@@ -35,6 +36,7 @@ void SynthesisConfig::check() const {
   p.length_step = transition_length_step;
   p.threshold = 1;  // checked separately above
   p.check();
+  beat.check();
 }
 
 std::vector<LabelRun> label_runs(const std::vector<int>& labels) {
@@ -66,9 +68,26 @@ double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11)
 class Synthesizer {
  public:
   Synthesizer(const std::vector<int>& labels, const SegmentTable& table, const LatentPredictor& forward,
-              const LatentPredictor& backward, const SynthesisConfig& config)
+              const LatentPredictor& backward, const SynthesisConfig& config, const BeatTarget* beat)
       : labels_(labels), table_(table), forward_(forward), backward_(backward), config_(config),
         frames_(static_cast<int>(labels.size())), rng_(config.seed) {
+    if (config.beat_timing) {
+      if (!beat) throw std::invalid_argument("synthesize: beat timing needs the speech drive and training wrist speed");
+      if (beat->drive.size() != frames_)
+        throw std::invalid_argument("synthesize: the speech drive has " + std::to_string(beat->drive.size()) +
+                                    " frames for " + std::to_string(frames_) + " labels");
+      if (beat->training_speed.size() != table.latent.rows())
+        throw std::invalid_argument("synthesize: training wrist speed has " + std::to_string(beat->training_speed.size()) +
+                                    " frames for " + std::to_string(table.latent.rows()) + " training frames");
+      if (!beat->drive.allFinite() || !beat->training_speed.allFinite())
+        throw std::invalid_argument("synthesize: the beat timing curves must be finite");
+      // The lag is applied once over the whole track, so a span's first frames see the speech just before it.
+      lagged_drive_.resize(frames_);
+      for (int t = 0; t < frames_; ++t) lagged_drive_(t) = beat->drive(std::max(t - config.beat.lag_frames, 0));
+      beat_config_ = config.beat;
+      beat_config_.lag_frames = 0;
+      training_speed_ = &beat->training_speed;
+    }
     int max_label = -1;
     for (const MotionSegment& s : table.segments) max_label = std::max(max_label, s.label);
     by_label_.resize(static_cast<std::size_t>(max_label + 1));
@@ -136,6 +155,14 @@ class Synthesizer {
         time_warp_clip(table_.latent.middleRows(seg.start, used), out_length);
 
     SynthesisPiece piece;
+    if (training_speed_) {
+      const Eigen::VectorXd speed = time_warp_clip(training_speed_->segment(seg.start, used), out_length).col(0);
+      const BeatWarp w = beat_warp(speed, lagged_drive_.segment(position, out_length), beat_config_);
+      const Eigen::MatrixXd fitted = result_.latent.middleRows(position, out_length);
+      result_.latent.middleRows(position, out_length) = apply_time_map(fitted, w.source_time);
+      for (int t = 0; t < out_length; ++t)
+        piece.beat_offset = std::max(piece.beat_offset, std::abs(w.source_time[static_cast<size_t>(t)] - t));
+    }
     piece.run = run;
     piece.label = label;
     piece.output_start = position;
@@ -226,17 +253,21 @@ class Synthesizer {
   TransitionSearchParams search_;
   std::deque<int> recent_;                  // last repeat_window chosen segments
   int free_from_ = 0;                       // earliest output frame a transition may overwrite or take as a known point
+  const Eigen::VectorXd* training_speed_ = nullptr;  // beat timing on: [N]
+  Eigen::VectorXd lagged_drive_;            // [T] drive(t - lag)
+  BeatWarpConfig beat_config_;
   SynthesisResult result_;
 };
 
 }  // namespace
 
 SynthesisResult synthesize(const std::vector<int>& labels, const SegmentTable& table, const LatentPredictor& forward,
-                           const LatentPredictor& backward, const SynthesisConfig& config, const Progress& progress) {
+                           const LatentPredictor& backward, const SynthesisConfig& config, const Progress& progress,
+                           const BeatTarget* beat) {
   config.check();
   table.check();
   if (table.segments.empty()) throw std::invalid_argument("synthesize: the segment table is empty");
-  Synthesizer synthesizer(labels, table, forward, backward, config);
+  Synthesizer synthesizer(labels, table, forward, backward, config, beat);
   return synthesizer.run(progress);
 }
 

@@ -4,6 +4,7 @@
 // on a 1-frame run and on an unreachable outlier, preference for close starts, no back-to-back repeats, and a
 // GP-regression model whose transitions follow the learnt dynamics where a linear blend cuts across.
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <set>
 #include <vector>
@@ -449,4 +450,92 @@ TEST(SynthSynthesize, GpTransitionFollowsLearntDynamics) {
 }
 
 }  // namespace
+}  // namespace coverbal::synth
+
+namespace coverbal::synth {
+namespace {
+
+// |x_{t+1} - x_{t-1}| / 2 per row: the speed of a latent path (a stand-in for the decoded wrist speed).
+Eigen::VectorXd path_speed(const Eigen::MatrixXd& x) {
+  const Eigen::Index n = x.rows();
+  Eigen::VectorXd s(n);
+  for (Eigen::Index t = 0; t < n; ++t) {
+    const Eigen::Index a = std::max<Eigen::Index>(t - 1, 0), b = std::min<Eigen::Index>(t + 1, n - 1);
+    s(t) = b > a ? (x.row(b) - x.row(a)).norm() / static_cast<double>(b - a) : 0.0;
+  }
+  return s;
+}
+
+double correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  const Eigen::ArrayXd x = a.array() - a.mean(), y = b.array() - b.mean();
+  return (x * y).sum() / std::sqrt((x * x).sum() * (y * y).sum());
+}
+
+}  // namespace
+
+TEST(SynthBeatTiming, RetimedPiecesFollowTheDriveAndKeepTheirSpans) {
+  const SegmentTable table = random_table(2, 6, 20, 60, 11);
+  std::mt19937_64 rng(3);
+  const std::vector<int> labels = random_labels(900, 2, 120, rng);
+  const DampedPredictor f;
+  BeatTarget beat;
+  beat.training_speed = Eigen::VectorXd::Zero(table.latent.rows());
+  for (const MotionSegment& s : table.segments)  // speed inside each segment only, as training takes would give
+    beat.training_speed.segment(s.start, s.length) = path_speed(table.latent.middleRows(s.start, s.length));
+  beat.drive.resize(900);
+  std::uniform_real_distribution<double> u01(0, 1);
+  double level = -30;
+  for (int t = 0; t < 900; ++t) {  // syllable-like loudness bursts every 3-6 frames
+    if (u01(rng) < 0.25) level = -40 + 30 * u01(rng);
+    beat.drive(t) = level;
+  }
+  SynthesisConfig plain;
+  plain.seed = 4;
+  SynthesisConfig timed = plain;
+  timed.beat_timing = true;
+  const SynthesisResult a = synthesize(labels, table, f, f, plain, {}, &beat);  // beat ignored when off
+  const SynthesisResult b = synthesize(labels, table, f, f, timed, {}, &beat);
+  expect_consistent(a, labels, f, f, "plain");
+  expect_consistent(b, labels, f, f, "timed");
+  EXPECT_EQ(a.chosen_segments, b.chosen_segments) << "re-timing happens after selection";
+  int retimed = 0;
+  for (const SynthesisPiece& p : b.pieces) {
+    EXPECT_LE(p.beat_offset, timed.beat.max_offset_frames + 1e-12);
+    retimed += p.beat_offset > 0;
+  }
+  EXPECT_GT(retimed, static_cast<int>(b.pieces.size()) / 2);
+  // Inside the pieces (away from transitions) the output's speed follows the lagged drive better than before.
+  Eigen::VectorXd lagged(900);
+  for (int t = 0; t < 900; ++t) lagged(t) = beat.drive(std::max(t - timed.beat.lag_frames, 0));
+  const double before = correlation(path_speed(a.latent), lagged), after = correlation(path_speed(b.latent), lagged);
+  EXPECT_GT(after, before + 0.05) << "before " << before << " after " << after;
+  std::printf("speed-drive correlation: %.3f plain, %.3f re-timed\n", before, after);
+}
+
+TEST(SynthBeatTiming, AFlatDriveChangesNothing) {
+  const SegmentTable table = random_table(2, 4, 20, 50, 12);
+  std::mt19937_64 rng(5);
+  const std::vector<int> labels = random_labels(400, 2, 80, rng);
+  const DampedPredictor f;
+  BeatTarget beat{Eigen::VectorXd::Constant(400, -50.0), path_speed(table.latent)};
+  SynthesisConfig timed;
+  timed.beat_timing = true;
+  EXPECT_TRUE(synthesize(labels, table, f, f, timed, {}, &beat).latent == synthesize(labels, table, f, f, {}).latent);
+}
+
+TEST(SynthBeatTiming, MissingOrMisSizedCurvesAreRejected) {
+  const SegmentTable table = random_table(2, 3, 10, 20, 13);
+  const std::vector<int> labels(50, 0);
+  const DampedPredictor f;
+  SynthesisConfig timed;
+  timed.beat_timing = true;
+  EXPECT_THROW(synthesize(labels, table, f, f, timed), std::invalid_argument);
+  BeatTarget short_drive{Eigen::VectorXd::Zero(49), Eigen::VectorXd::Zero(table.latent.rows())};
+  EXPECT_THROW(synthesize(labels, table, f, f, timed, {}, &short_drive), std::invalid_argument);
+  BeatTarget short_speed{Eigen::VectorXd::Zero(50), Eigen::VectorXd::Zero(table.latent.rows() - 1)};
+  EXPECT_THROW(synthesize(labels, table, f, f, timed, {}, &short_speed), std::invalid_argument);
+  BeatTarget nan{Eigen::VectorXd::Constant(50, std::nan("")), Eigen::VectorXd::Zero(table.latent.rows())};
+  EXPECT_THROW(synthesize(labels, table, f, f, timed, {}, &nan), std::invalid_argument);
+}
+
 }  // namespace coverbal::synth
