@@ -255,6 +255,7 @@ FeatureTrack compute_features(SampleSource& source, const FeatureConfig& c, cons
   t.speaking.assign(static_cast<size_t>(T), 0);
   t.voiced.assign(static_cast<size_t>(T), 0);
   t.f0_hz = Eigen::VectorXd::Zero(T);
+  t.loudness_db = Eigen::VectorXd::Constant(T, c.energy_floor_db);
   for (long k = 0; k < T && J > 0; ++k) {
     const double tk = k / c.fps;
     long j0 = static_cast<long>(std::ceil((tk - 0.5 / c.fps) / c.hop_s - 1e-9));
@@ -288,6 +289,7 @@ FeatureTrack compute_features(SampleSource& source, const FeatureConfig& c, cons
     t.voiced[static_cast<size_t>(k)] = voiced;
     t.speaking[static_cast<size_t>(k)] = speaking;
     t.f0_hz(k) = voiced ? f0 / n_voiced : 0.0;
+    t.loudness_db(k) = energy / n;
     if (!speaking) continue;  // all features 0 outside speech, as in the paper
     auto row = t.values.row(k);
     row(FeatureTrack::kF0) = t.f0_hz(k);

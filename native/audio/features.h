@@ -88,6 +88,7 @@ struct FeatureTrack {
   std::vector<uint8_t> speaking; // [T] speech activity (with hangover)
   std::vector<uint8_t> voiced;   // [T] majority of the pooled analysis frames voiced
   Eigen::VectorXd f0_hz;         // [T] tracker f0, 0 unvoiced; not gated by speech activity
+  Eigen::VectorXd loudness_db;   // [T] energy_db averaged over the frame's analysis frames; not gated (for timing)
   FeatureStats stats;            // per-utterance statistics that produced `normalized`
   TensenessCalibration calibration;  // used for columns 6-8
   long analysis_frames = 0;

@@ -19,6 +19,7 @@ int run(const std::vector<std::string>& argv) {
   const std::vector<OptionSpec> specs = {
       {"fps", 0, true, false, "annotation frame rate (default 15, the paper's)", "FPS"},
       {"threshold", 0, true, false, "wrist lift threshold, fraction of arm length (default 0.25)", "X"},
+      {"scheme", 0, true, false, "wrist-height (the paper's gesture/non-gesture, default) or activity", "SCHEME"},
       {"left-wrist", 0, true, false, "left wrist joint name (default: found by name)", "NAME"},
       {"right-wrist", 0, true, false, "right wrist joint name (default: found by name)", "NAME"},
       {"output", 'o', true, false, "write segments as CSV (label,start,length,start_s,duration_s)", "FILE"},
@@ -26,9 +27,9 @@ int run(const std::vector<std::string>& argv) {
   };
   Args args(argv, specs);
   if (args.help()) {
-    std::cout << "usage: coverbal annotate TAKE.bvh [--fps 15] [-o segments.csv]\n\n"
-                 "Labels every frame gesture/non-gesture by wrist height (Chiu & Marsella 2014) and prints the\n"
-                 "segment statistics.\n\n"
+    std::cout << "usage: coverbal annotate TAKE.bvh [--fps 15] [--scheme wrist-height|activity] [-o segments.csv]\n\n"
+                 "Labels every frame gesture/non-gesture by wrist height (Chiu & Marsella 2014), or rest / low /\n"
+                 "high activity by wrist speed, and prints the segment statistics.\n\n"
               << Args::describe(specs);
     return kOk;
   }
@@ -40,25 +41,32 @@ int run(const std::vector<std::string>& argv) {
   config.threshold = args.get_double("threshold", config.threshold);
   config.left_wrist = args.get("left-wrist");
   config.right_wrist = args.get("right-wrist");
+  try {
+    config.scheme = motion::parse_annotation_scheme(args.get("scheme", "wrist-height"));
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  const std::vector<std::string> names = motion::label_names(config);
+  const size_t K = names.size();
 
   const motion::Motion m = motion::resample(motion::read_bvh(path), fps);
   const motion::Annotation a = motion::annotate(m, config, path);
 
-  int counts[2] = {0, 0}, frames[2] = {0, 0}, shortest[2] = {1 << 30, 1 << 30}, longest[2] = {0, 0};
+  std::vector<int> counts(K, 0), frames(K, 0), shortest(K, 1 << 30), longest(K, 0);
   for (const auto& s : a.segments) {
-    counts[s.label]++;
-    frames[s.label] += s.length;
-    shortest[s.label] = std::min(shortest[s.label], s.length);
-    longest[s.label] = std::max(longest[s.label], s.length);
+    counts[static_cast<size_t>(s.label)]++;
+    frames[static_cast<size_t>(s.label)] += s.length;
+    shortest[static_cast<size_t>(s.label)] = std::min(shortest[static_cast<size_t>(s.label)], s.length);
+    longest[static_cast<size_t>(s.label)] = std::max(longest[static_cast<size_t>(s.label)], s.length);
   }
-  std::printf("%s: %d frames at %.4g fps, threshold %.3g\n", path.c_str(), m.frames(), fps, config.threshold);
-  const char* names[2] = {"non-gesture", "gesture"};
-  for (int l = 0; l < 2; ++l) {
+  std::printf("%s: %d frames at %.4g fps, %s, threshold %.3g\n", path.c_str(), m.frames(), fps,
+              motion::annotation_scheme_name(config.scheme), config.threshold);
+  for (size_t l = 0; l < K; ++l) {
     if (counts[l] == 0) {
-      std::printf("  %-12s 0 segments\n", names[l]);
+      std::printf("  %-14s 0 segments\n", names[l].c_str());
       continue;
     }
-    std::printf("  %-12s %3d segments, %5.1f%% of frames, %.3f s to %.3f s (mean %.2f s)\n", names[l], counts[l],
+    std::printf("  %-14s %3d segments, %5.1f%% of frames, %.3f s to %.3f s (mean %.2f s)\n", names[l].c_str(), counts[l],
                 100.0 * frames[l] / std::max(1, m.frames()), shortest[l] / fps, longest[l] / fps,
                 frames[l] / fps / counts[l]);
   }
@@ -71,9 +79,10 @@ int run(const std::vector<std::string>& argv) {
   }
   if (args.has("frames")) {
     std::ostringstream os;
-    os << "frame,time_s,label,lift_left,lift_right\n";
+    os << "frame,time_s,label,lift_left,lift_right,wrist_speed\n";
     for (int f = 0; f < m.frames(); ++f)
-      os << f << ',' << f / fps << ',' << a.labels[static_cast<size_t>(f)] << ',' << a.lift(f, 0) << ',' << a.lift(f, 1) << '\n';
+      os << f << ',' << f / fps << ',' << a.labels[static_cast<size_t>(f)] << ',' << a.lift(f, 0) << ',' << a.lift(f, 1)
+         << ',' << a.wrist_speed(f) << '\n';
     write_file_atomically(args.get("frames"), os.str());
   }
   return kOk;

@@ -24,12 +24,14 @@ int run(const std::vector<std::string>& argv) {
       {"seed", 0, true, false, "variation seed (same seed, same motion; default 0)", "N"},
       {"labels-out", 0, true, false, "write the gesture label track (with CRF confidences) as CSV", "labels.csv"},
       {"labels-in", 0, true, false, "use this (edited) label track instead of the speech model", "edited.csv"},
+      {"beat-timing", 0, false, false, "re-time each motion segment (bounded, monotone) so its wrist speed follows "
+                                       "the speech's loudness (docs/synthesis.md)", ""},
       {"progress", 0, true, false, "auto, text, json or none", "MODE"},
   };
   Args args(argv, specs);
   if (args.help()) {
     std::cout << "usage: coverbal generate MODEL SPEECH.(wav|flac|ogg|mp3) -o OUT.bvh [--fps 30] [--seed N]\n"
-                 "                         [--labels-out labels.csv] [--labels-in edited.csv]\n\n"
+                 "                         [--labels-out labels.csv] [--labels-in edited.csv] [--beat-timing]\n\n"
                  "Labels the speech gesture/non-gesture with the model's CRF, picks and joins motion segments in\n"
                  "the GPDM latent space and writes the motion, as long as the audio, on the training skeleton.\n"
                  "With --labels-in the speech model is skipped (SPEECH then only sets the duration and may be\n"
@@ -52,10 +54,18 @@ int run(const std::vector<std::string>& argv) {
   model::GenerateOptions opt;
   opt.fps = fps;
   opt.synthesis.seed = static_cast<std::uint64_t>(seed);
+  opt.synthesis.beat_timing = args.has("beat-timing");
   model::Generated g;
   if (labels_in) {
     const std::vector<int> labels = read_labels_csv(args.get("labels-in"));
     double duration = 0;
+    audio::FeatureTrack ft;
+    if (opt.synthesis.beat_timing) {
+      if (pos.size() != 2) throw UsageError("--beat-timing with --labels-in needs SPEECH (the timing comes from it)");
+      audio::FeatureConfig fc;
+      fc.fps = m.fps;
+      ft = audio::compute_features_file(pos[1], fc, display.sink().sub(0.0, 0.4));
+    }
     if (pos.size() == 2) {
       // Only the duration is needed: read the header, not the features.
       duration = audio::open_file_source(pos[1], 16000)->info().duration_s();
@@ -65,7 +75,7 @@ int run(const std::vector<std::string>& argv) {
                                                     std::to_string(expected) + " at " + std::to_string(m.fps) + " fps");
     }
     try {
-      g = model::generate_from_labels(m, labels, duration, opt, display.sink());
+      g = model::generate_from_labels(m, labels, duration, opt, display.sink(), opt.synthesis.beat_timing ? &ft : nullptr);
     } catch (const std::invalid_argument& e) {
       throw InputError(args.get("labels-in"), e.what());
     }
@@ -83,10 +93,14 @@ int run(const std::vector<std::string>& argv) {
   motion::write_bvh(args.get("output"), g.motion);
   if (args.has("labels-out"))
     write_file_atomically(args.get("labels-out"), format_labels_csv(g.labels, m.fps, m.label_names, g.marginals));
-  int gesture = 0;
-  for (int l : g.labels) gesture += l != 0;
+  std::vector<long> count(m.label_names.size(), 0);
+  for (int l : g.labels) ++count[static_cast<size_t>(l)];
   std::cout << "wrote " << args.get("output") << ": " << g.motion.frames() << " frames at " << fps << " fps ("
-            << g.duration_s << " s), " << (100.0 * gesture / std::max<size_t>(1, g.labels.size())) << "% gesture frames\n";
+            << g.duration_s << " s);";
+  for (size_t k = 0; k < count.size(); ++k)
+    std::cout << (k ? "," : "") << " " << std::lround(100.0 * count[k] / std::max<size_t>(1, g.labels.size())) << "% "
+              << m.label_names[k];
+  std::cout << "\n";
   return kOk;
 }
 

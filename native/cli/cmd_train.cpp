@@ -1,11 +1,14 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // coverbal train: learn a model (CRF speech->annotation, GPDM annotation->motion) from mocap + speech takes.
 #include <iostream>
+#include <sstream>
+#include <string>
 
 #include "cli/args.h"
 #include "cli/command.h"
 #include "cli/progress_display.h"
 #include "model/coverbal_model.h"
+#include "motion/annotation.h"
 #include "motion/bvh.h"
 
 namespace coverbal::cli {
@@ -22,6 +25,10 @@ int run(const std::vector<std::string>& argv) {
       {"inducing", 0, true, false, "sparse GPDM with M inducing points (default: dense up to 2500 frames, else 300)", "M"},
       {"iterations", 0, true, false, "GPDM L-BFGS iterations (default 300)", "N"},
       {"threshold", 0, true, false, "annotation wrist-lift threshold (default 0.25)", "X"},
+      {"annotation", 0, true, false, "labels: wrist-height (the paper's gesture/non-gesture, default) or activity "
+                                     "(rest / low / high wrist speed)", "SCHEME"},
+      {"activity-thresholds", 0, true, false, "activity scheme: ascending wrist-speed level boundaries in arm "
+                                              "lengths/s (default 0.2,0.75: 3 labels)", "A,B,..."},
       {"crf-context", 0, true, false, "CRF context window +-w frames", "W"},
       {"crf-lag", 0, true, false, "CRF lag in frames (labels look at features this much earlier)", "L"},
       {"crf-l2", 0, true, false, "CRF L2 weight", "X"},
@@ -56,6 +63,22 @@ int run(const std::vector<std::string>& argv) {
   opt.gpdm.latent_dim = static_cast<int>(args.get_int("latent-dim", 9));
   opt.gpdm.max_iterations = static_cast<int>(args.get_int("iterations", opt.gpdm.max_iterations));
   opt.annotation.threshold = args.get_double("threshold", opt.annotation.threshold);
+  try {
+    opt.annotation.scheme = motion::parse_annotation_scheme(args.get("annotation", "wrist-height"));
+    if (args.has("activity-thresholds")) {
+      opt.annotation.activity.speed_thresholds.clear();
+      std::stringstream list(args.get("activity-thresholds"));
+      for (std::string item; std::getline(list, item, ',');) {
+        size_t used = 0;
+        const double v = std::stod(item, &used);
+        if (used != item.size()) throw std::invalid_argument("'" + item + "' is not a number");
+        opt.annotation.activity.speed_thresholds.push_back(v);
+      }
+    }
+    opt.annotation.check();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--annotation/--activity-thresholds: ") + e.what());
+  }
   opt.crf.observation.context = static_cast<int>(args.get_int("crf-context", opt.crf.observation.context));
   opt.crf.observation.lag = static_cast<int>(args.get_int("crf-lag", opt.crf.observation.lag));
   opt.crf.l2 = args.get_double("crf-l2", opt.crf.l2);

@@ -54,7 +54,37 @@ std::string iso_now() {
 }
 
 json annotation_json(const motion::AnnotationConfig& a) {
-  return {{"threshold", a.threshold}, {"left_wrist", a.left_wrist}, {"right_wrist", a.right_wrist}, {"up_axis", a.up_axis}};
+  return {{"scheme", motion::annotation_scheme_name(a.scheme)},
+          {"threshold", a.threshold},
+          {"left_wrist", a.left_wrist},
+          {"right_wrist", a.right_wrist},
+          {"up_axis", a.up_axis},
+          {"activity",
+           {{"speed_thresholds", a.activity.speed_thresholds},
+            {"smoothing_s", a.activity.smoothing_s},
+            {"hysteresis", a.activity.hysteresis},
+            {"min_run_s", a.activity.min_run_s},
+            {"raised_is_active", a.activity.raised_is_active}}}};
+}
+
+// Models written before the activity scheme existed have no "scheme" key: they are wrist-height models.
+motion::AnnotationConfig parse_annotation_json(const json& a) {
+  motion::AnnotationConfig c;
+  if (a.contains("scheme")) c.scheme = motion::parse_annotation_scheme(a.at("scheme").get<std::string>());
+  c.threshold = a.at("threshold").get<double>();
+  c.left_wrist = a.at("left_wrist").get<std::string>();
+  c.right_wrist = a.at("right_wrist").get<std::string>();
+  c.up_axis = a.at("up_axis").get<int>();
+  if (a.contains("activity")) {
+    const json& v = a.at("activity");
+    c.activity.speed_thresholds = v.at("speed_thresholds").get<std::vector<double>>();
+    c.activity.smoothing_s = v.at("smoothing_s").get<double>();
+    c.activity.hysteresis = v.at("hysteresis").get<double>();
+    c.activity.min_run_s = v.at("min_run_s").get<double>();
+    c.activity.raised_is_active = v.at("raised_is_active").get<bool>();
+  }
+  c.check();
+  return c;
 }
 
 std::map<std::string, Eigen::MatrixXd> prefixed(const Container& c, const std::string& prefix) {
@@ -190,12 +220,14 @@ CoverbalModel CoverbalModel::from_container(const Container& c) {
     if (m.base.frames() != 1) throw InputError(src, "skeleton must hold exactly one base frame");
     m.pose_joints = parse_meta_json(c, "pose_joints").get<std::vector<std::string>>();
     m.fps = parse_meta_json(c, "fps").get<double>();
-    const json a = parse_meta_json(c, "annotation");
-    m.annotation.threshold = a.at("threshold").get<double>();
-    m.annotation.left_wrist = a.at("left_wrist").get<std::string>();
-    m.annotation.right_wrist = a.at("right_wrist").get<std::string>();
-    m.annotation.up_axis = a.at("up_axis").get<int>();
+    m.annotation = parse_annotation_json(parse_meta_json(c, "annotation"));
     m.label_names = parse_meta_json(c, "label_names").get<std::vector<std::string>>();
+    if (static_cast<int>(m.label_names.size()) != m.annotation.label_count())
+      throw InputError(src, "the model has " + std::to_string(m.label_names.size()) + " label names but its " +
+                                motion::annotation_scheme_name(m.annotation.scheme) + " annotation has " +
+                                std::to_string(m.annotation.label_count()) + " labels");
+  } catch (const std::invalid_argument& e) {
+    throw InputError(src, std::string("model annotation settings are invalid (") + e.what() + ")");
   } catch (const json::exception& e) {
     throw InputError(src, std::string("model metadata is inconsistent (") + e.what() + ")");
   }
@@ -266,8 +298,9 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
 
   CoverbalModel model;
   model.fps = options.fps;
+  options.annotation.check();
   model.annotation = options.annotation;
-  model.label_names = {"non-gesture", "gesture"};
+  model.label_names = motion::label_names(options.annotation);
   model.crf_input = options.crf_input;
   if (!train_motion) {
     const CoverbalModel& k = *options.keep_motion_from;
@@ -431,8 +464,51 @@ crf::Prediction predict_labels(const CoverbalModel& model, const audio::FeatureT
   return model.crf.predict(crf_input_matrix(features, model.crf_input));
 }
 
+Eigen::VectorXd speech_drive(const audio::FeatureTrack& features, long frames) {
+  if (frames < 0) throw std::invalid_argument("speech_drive: negative frame count");
+  const Eigen::VectorXd& l = features.loudness_db;
+  Eigen::VectorXd drive = Eigen::VectorXd::Zero(frames);
+  if (l.size() == 0 || frames == 0) return drive;
+  std::vector<double> sorted(l.data(), l.data() + l.size());
+  const size_t q95 = std::min(sorted.size() - 1, static_cast<size_t>(0.95 * static_cast<double>(sorted.size())));
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(q95), sorted.end());
+  const double floor_db = sorted[q95] - 40.0;
+  const Eigen::Index n = l.size();
+  const int half = std::max(0, static_cast<int>(std::floor(0.2 * features.fps / 2)));  // 15 fps: 3 frames
+  for (long t = 0; t < frames; ++t) {
+    const Eigen::Index c = std::min<Eigen::Index>(t, n - 1);
+    const Eigen::Index a = std::max<Eigen::Index>(c - half, 0), b = std::min<Eigen::Index>(c + half, n - 1);
+    double sum = 0;
+    for (Eigen::Index k = a; k <= b; ++k) sum += std::max(l(k), floor_db);
+    drive(t) = sum / static_cast<double>(b - a + 1);
+  }
+  return drive;
+}
+
+Eigen::VectorXd training_wrist_speed(const CoverbalModel& model) {
+  const Eigen::MatrixXd& fitted = model.gpdm.fitted;
+  Eigen::VectorXd speed(fitted.rows());
+  const motion::PoseLayout layout = model.layout();
+  const motion::LocalPose base = motion::decode(model.base);
+  motion::AnnotationConfig annotation = model.annotation;
+  annotation.scheme = motion::AnnotationScheme::kWristHeight;  // only the speed track is wanted
+  Eigen::Index row = 0;
+  for (int length : model.gpdm.sequence_lengths) {
+    motion::Motion m;
+    m.skeleton = model.base.skeleton;
+    m.frame_time = 1.0 / model.fps;
+    const motion::Motion::RowMatrix Y = fitted.middleRows(row, length);
+    m.channels = motion::encode(m.skeleton, motion::from_pose_vectors(m.skeleton, Y, layout, base));
+    speed.segment(row, length) = motion::annotate(m, annotation, "the model's training motion").wrist_speed;
+    row += length;
+  }
+  if (row != fitted.rows()) throw std::invalid_argument("training_wrist_speed: sequence lengths do not cover the model's frames");
+  return speed;
+}
+
 Generated generate_from_labels(const CoverbalModel& model, const std::vector<int>& labels, double duration_s,
-                               const GenerateOptions& options, const Progress& progress) {
+                               const GenerateOptions& options, const Progress& progress,
+                               const audio::FeatureTrack* features) {
   if (!(options.fps > 0) || !std::isfinite(options.fps)) throw std::invalid_argument("generate: fps must be positive");
   if (labels.empty()) throw std::invalid_argument("generate: the label track is empty");
   const int K = static_cast<int>(model.label_names.size());
@@ -444,7 +520,17 @@ Generated generate_from_labels(const CoverbalModel& model, const std::vector<int
   g.labels = labels;
   g.duration_s = duration_s > 0 ? duration_s : labels.size() / model.fps;
   const PredictorAdapter f(model.forward), b(model.backward);
-  g.synthesis = synth::synthesize(labels, model.segments, f, b, options.synthesis, progress.sub(0.0, 0.8));
+  synth::BeatTarget beat;
+  if (options.synthesis.beat_timing) {
+    if (!features) throw std::invalid_argument("generate: beat timing needs the speech (audio) the labels belong to");
+    if (std::abs(features->fps - model.fps) > 1e-9)
+      throw std::invalid_argument("generate: speech features are at " + std::to_string(features->fps) +
+                                  " fps, the model runs at " + std::to_string(model.fps));
+    beat.drive = speech_drive(*features, static_cast<long>(labels.size()));
+    beat.training_speed = training_wrist_speed(model);
+  }
+  g.synthesis = synth::synthesize(labels, model.segments, f, b, options.synthesis, progress.sub(0.0, 0.8),
+                                  options.synthesis.beat_timing ? &beat : nullptr);
   g.latent = g.synthesis.latent;
   const long frames_out = std::max(1L, std::lround(g.duration_s * options.fps));
   const Eigen::MatrixXd latent_out = synth::resample_latent(g.latent, model.fps, options.fps, frames_out);
@@ -463,7 +549,7 @@ Generated generate_from_features(const CoverbalModel& model, const audio::Featur
                                  const GenerateOptions& options, const Progress& progress) {
   progress.update(0.0, "labelling speech");
   crf::Prediction p = predict_labels(model, features);
-  Generated g = generate_from_labels(model, p.labels, features.duration_s, options, progress.sub(0.1, 1.0));
+  Generated g = generate_from_labels(model, p.labels, features.duration_s, options, progress.sub(0.1, 1.0), &features);
   g.marginals = p.marginals;
   g.speaking = features.speaking;
   return g;

@@ -113,7 +113,7 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
 
 struct GenerateOptions {
   double fps = 30;                      // output BVH frame rate (any, e.g. 29.97)
-  synth::SynthesisConfig synthesis;     // seed, selection and transition parameters
+  synth::SynthesisConfig synthesis;     // seed, selection, transition and beat-timing parameters
 };
 
 struct Generated {
@@ -130,9 +130,21 @@ struct Generated {
 Generated generate_from_features(const CoverbalModel& model, const audio::FeatureTrack& features,
                                  const GenerateOptions& options, const Progress& progress = {});
 // From a label track at the model rate (skips the CRF: edited annotations). duration_s <= 0 means
-// labels.size() / model.fps.
+// labels.size() / model.fps. features: the speech the labels belong to (at the model rate), needed only for
+// beat timing (options.synthesis.beat_timing; std::invalid_argument without it).
 Generated generate_from_labels(const CoverbalModel& model, const std::vector<int>& labels, double duration_s,
-                               const GenerateOptions& options, const Progress& progress = {});
+                               const GenerateOptions& options, const Progress& progress = {},
+                               const audio::FeatureTrack* features = nullptr);
+
+// ---- beat timing (synth/beat_warp.h) ----
+
+// The speech drive [frames]: loudness in dB (FeatureTrack::loudness_db), floored 40 dB below its 95th percentile
+// (silence and breath noise carry no timing), then a centred 0.2 s moving average. Padded with its last value
+// (or truncated) to `frames`.
+Eigen::VectorXd speech_drive(const audio::FeatureTrack& features, long frames);
+// Wrist speed [N] of the model's own reconstruction of every training frame (GP mean of gpdm.X, per take; the
+// annotation's definition, motion/annotation.h): what the synthesis actually plays back.
+Eigen::VectorXd training_wrist_speed(const CoverbalModel& model);
 // Labels of a feature track by the model's CRF: (labels, marginals).
 crf::Prediction predict_labels(const CoverbalModel& model, const audio::FeatureTrack& features);
 

@@ -78,13 +78,16 @@ py::dict annotation_dict(const motion::Annotation& a, const motion::Skeleton& sk
   py::list segs;
   for (const auto& s : a.segments) segs.append(py::make_tuple(s.label, s.start, s.length));
   d["segments"] = segs;
+  d["wrist_speed"] = a.wrist_speed;
   d["left_wrist"] = a.left.wrist >= 0 ? py::cast(sk.joints[static_cast<size_t>(a.left.wrist)].name) : py::none();
   d["right_wrist"] = a.right.wrist >= 0 ? py::cast(sk.joints[static_cast<size_t>(a.right.wrist)].name) : py::none();
   return d;
 }
 
-motion::AnnotationConfig annotation_config(double threshold, const std::string& left, const std::string& right) {
+motion::AnnotationConfig annotation_config(double threshold, const std::string& left, const std::string& right,
+                                           const std::string& scheme = "wrist-height") {
   motion::AnnotationConfig c;
+  c.scheme = motion::parse_annotation_scheme(scheme);
   c.threshold = threshold;
   c.left_wrist = left;
   c.right_wrist = right;
@@ -179,21 +182,25 @@ void bind_motion(py::module_& m) {
   }, py::arg("base"), py::arg("Y"), py::arg("joints"), py::arg("fps"),
         "Inverse of pose_vectors: Y [F][3*J] -> Motion on base's skeleton at fps; uncovered joints and the root\n"
         "translation come from base's first frame (e.g. Model.skeleton).");
-  m.def("annotate", [](const motion::Motion& mo, double threshold, const std::string& left, const std::string& right) {
-    return annotation_dict(motion::annotate(mo, annotation_config(threshold, left, right)), mo.skeleton);
+  m.def("annotate", [](const motion::Motion& mo, double threshold, const std::string& left, const std::string& right,
+                       const std::string& scheme) {
+    return annotation_dict(motion::annotate(mo, annotation_config(threshold, left, right, scheme)), mo.skeleton);
   }, py::arg("motion"), py::arg("threshold") = motion::AnnotationConfig{}.threshold, py::arg("left_wrist") = "",
-        py::arg("right_wrist") = "", "Gesture annotation of every frame: dict(labels, lift [F][2], segments, wrists).");
-  m.def("annotate_bvh", [](const std::string& path, double fps, double threshold) {
+        py::arg("right_wrist") = "", py::arg("scheme") = "wrist-height",
+        "Annotation of every frame: dict(labels, lift [F][2], wrist_speed [F] (arm lengths/s), segments, wrists).\n"
+        "scheme: 'wrist-height' (the paper's gesture / non-gesture) or 'activity' (rest / low / high activity).");
+  m.def("annotate_bvh", [](const std::string& path, double fps, double threshold, const std::string& scheme) {
     motion::Motion mo;
     motion::Annotation a;
+    const motion::AnnotationConfig config = annotation_config(threshold, "", "", scheme);
     {
       py::gil_scoped_release nogil;
       mo = motion::resample(motion::read_bvh(path), fps);
-      a = motion::annotate(mo, annotation_config(threshold, "", ""), path);
+      a = motion::annotate(mo, config, path);
     }
     return annotation_dict(a, mo.skeleton);
   }, py::arg("path"), py::arg("fps") = 15.0, py::arg("threshold") = motion::AnnotationConfig{}.threshold,
-        "Reads a BVH file, resamples to fps and annotates it (the paper's wrist-height labels).");
+        py::arg("scheme") = "wrist-height", "Reads a BVH file, resamples to fps and annotates it (see annotate).");
 }
 
 // ---- audio (features) -----------------------------------------------------------------------------------
@@ -486,6 +493,10 @@ py::dict gp_report_dict(const gp::GpdmTrainingReport& r) {
   d["cancelled"] = r.cancelled;
   d["stop_reason"] = r.stop_reason;
   d["buffer_bytes"] = r.buffer_bytes;
+  d["warm_start_frames"] = r.warm_start_frames;
+  d["warm_start_iterations"] = r.warm_start_iterations;
+  d["warm_start_evaluations"] = r.warm_start_evaluations;
+  d["warm_start_seconds"] = r.warm_start_seconds;
   py::list log;
   for (const auto& l : r.log) log.append(gp_iteration_dict(l));
   d["log"] = log;
@@ -573,10 +584,17 @@ void bind_gp(py::module_& m) {
       "train_gpdm",
       [](const Eigen::MatrixXd& Y, const std::vector<int>& lengths, int latent_dim, double dynamics_weight,
          bool balanced, int inducing_points, int max_iterations, double gradient_tolerance, bool learn_scales,
-         bool mapping_bias, int blas_threads, double min_dimension_sd, const py::object& on_iteration,
-         const py::object& progress) {
+         bool mapping_bias, int blas_threads, double min_dimension_sd, double relative_decrease,
+         int relative_decrease_window, int lbfgs_history, bool profile_scales, int warm_start_stride,
+         bool fix_latent_scale, const py::object& on_iteration, const py::object& progress) {
         gp::GpdmConfig c;
         c.min_dimension_sd = min_dimension_sd;
+        c.relative_decrease = relative_decrease;
+        c.relative_decrease_window = relative_decrease_window;
+        c.lbfgs_history = lbfgs_history;
+        c.profile_scales = profile_scales;
+        c.warm_start_stride = warm_start_stride;
+        c.fix_latent_scale = fix_latent_scale;
         c.latent_dim = latent_dim;
         c.dynamics_weight = dynamics_weight;
         c.balanced = balanced;
@@ -611,7 +629,13 @@ void bind_gp(py::module_& m) {
       py::arg("Y"), py::arg("sequence_lengths"), py::arg("latent_dim") = 9, py::arg("dynamics_weight") = 1.0,
       py::arg("balanced") = false, py::arg("inducing_points") = 0, py::arg("max_iterations") = 300,
       py::arg("gradient_tolerance") = 1e-4, py::arg("learn_scales") = true, py::arg("mapping_bias") = true,
-      py::arg("blas_threads") = 2, py::arg("min_dimension_sd") = 0.0, py::arg("on_iteration") = py::none(),
+      py::arg("blas_threads") = 2, py::arg("min_dimension_sd") = gp::GpdmConfig{}.min_dimension_sd,
+      py::arg("relative_decrease") = gp::GpdmConfig{}.relative_decrease,
+      py::arg("relative_decrease_window") = gp::GpdmConfig{}.relative_decrease_window,
+      py::arg("lbfgs_history") = gp::GpdmConfig{}.lbfgs_history,
+      py::arg("profile_scales") = gp::GpdmConfig{}.profile_scales,
+      py::arg("warm_start_stride") = gp::GpdmConfig{}.warm_start_stride,
+      py::arg("fix_latent_scale") = gp::GpdmConfig{}.fix_latent_scale, py::arg("on_iteration") = py::none(),
       py::arg("progress") = py::none(),
       "Trains a GPDM on poses Y [N][D] made of consecutive sequences (lengths sum to N). dynamics_weight 0 =\n"
       "GPLVM; balanced = weight D/Q; inducing_points > 0 = sparse DTC model. on_iteration(dict) -> False stops\n"
@@ -738,7 +762,16 @@ void bind_synth(py::module_& m) {
       .def_readwrite("transition_threshold", &SynthesisConfig::transition_threshold,
                      "accept MSD <= this; <= 0 derives it from the training latent steps")
       .def_readwrite("transition_threshold_quantile", &SynthesisConfig::transition_threshold_quantile,
-                     "derived threshold = this quantile of training squared latent steps");
+                     "derived threshold = this quantile of training squared latent steps")
+      .def_readwrite("beat_timing", &SynthesisConfig::beat_timing, "re-time pieces to the speech (synth/beat_warp.h)")
+      .def_property("beat_max_rate_change", [](const SynthesisConfig& c) { return c.beat.max_rate_change; },
+                    [](SynthesisConfig& c, double v) { c.beat.max_rate_change = v; }, "beat timing: rate bound r")
+      .def_property("beat_max_offset_frames", [](const SynthesisConfig& c) { return c.beat.max_offset_frames; },
+                    [](SynthesisConfig& c, double v) { c.beat.max_offset_frames = v; }, "beat timing: offset bound")
+      .def_property("beat_lag_frames", [](const SynthesisConfig& c) { return c.beat.lag_frames; },
+                    [](SynthesisConfig& c, int v) { c.beat.lag_frames = v; }, "beat timing: motion follows speech by")
+      .def_property("beat_rate_penalty", [](const SynthesisConfig& c) { return c.beat.rate_penalty; },
+                    [](SynthesisConfig& c, double v) { c.beat.rate_penalty = v; }, "beat timing: cost of a rate change");
 
   m.def(
       "synthesize",
@@ -847,10 +880,11 @@ py::dict generated_dict(const model::Generated& g) {
   return d;
 }
 
-model::GenerateOptions generate_options(double fps, std::uint64_t seed) {
+model::GenerateOptions generate_options(double fps, std::uint64_t seed, bool beat_timing) {
   model::GenerateOptions o;
   o.fps = fps;
   o.synthesis.seed = seed;
+  o.synthesis.beat_timing = beat_timing;
   return o;
 }
 
@@ -859,6 +893,9 @@ void bind_model(py::module_& m) {
       "A trained Coverbal model (speech->annotation CRF + annotation->motion GPDM). Load with load_model().")
       .def_readonly("fps", &model::CoverbalModel::fps, "model frame rate (labels, latent path)")
       .def_readonly("label_names", &model::CoverbalModel::label_names)
+      .def_property_readonly("annotation_scheme", [](const model::CoverbalModel& mo) {
+        return std::string(motion::annotation_scheme_name(mo.annotation.scheme));
+      }, "how the training frames were labelled: 'wrist-height' or 'activity'")
       .def_readonly("pose_joints", &model::CoverbalModel::pose_joints)
       .def_readonly("has_speech_model", &model::CoverbalModel::has_speech_model)
       .def_readonly("provenance_json", &model::CoverbalModel::provenance_json)
@@ -873,7 +910,7 @@ void bind_model(py::module_& m) {
     return std::make_shared<model::CoverbalModel>(model::CoverbalModel::load(path));
   }, py::arg("path"), "Loads a model file; raises InputError naming the file on damage or a wrong version.");
   m.def("generate", [](const model::CoverbalModel& mo, const std::string& path, double fps, std::uint64_t seed,
-                       const py::object& progress) {
+                       const py::object& progress, bool beat_timing) {
     const Progress p = make_progress(progress);
     model::Generated g;
     {
@@ -882,14 +919,16 @@ void bind_model(py::module_& m) {
       fc.fps = mo.fps;
       const audio::FeatureTrack ft = audio::compute_features_file(path, fc, p.sub(0.0, 0.4));
       if (ft.values.rows() == 0) throw InputError(path, "audio holds no samples");
-      g = model::generate_from_features(mo, ft, generate_options(fps, seed), p.sub(0.4, 1.0));
+      g = model::generate_from_features(mo, ft, generate_options(fps, seed, beat_timing), p.sub(0.4, 1.0));
     }
     return generated_dict(g);
   }, py::arg("model"), py::arg("path"), py::arg("fps") = 30.0, py::arg("seed") = 0, py::arg("progress") = py::none(),
-        "Speech file -> gestures. Returns dict(motion: Motion at fps on the training skeleton, labels [T] and\n"
+        py::arg("beat_timing") = false,
+        "Speech file -> gestures (beat_timing: re-time segments to the speech's loudness). Returns dict(motion: Motion at fps on the training skeleton, labels [T] and\n"
         "marginals [T][K] at the model rate, latent [T][Q], speaking [T], duration_s).");
   m.def("generate_samples", [](const model::CoverbalModel& mo, py::array_t<float, py::array::c_style | py::array::forcecast> samples,
-                               double sample_rate, double fps, std::uint64_t seed, const py::object& progress) {
+                               double sample_rate, double fps, std::uint64_t seed, const py::object& progress,
+                               bool beat_timing) {
     if (samples.ndim() != 1 && samples.ndim() != 2) throw std::invalid_argument("samples must be [n] or [n][channels]");
     const size_t n = static_cast<size_t>(samples.shape(0));
     const int channels = samples.ndim() == 2 ? static_cast<int>(samples.shape(1)) : 1;
@@ -901,28 +940,50 @@ void bind_model(py::module_& m) {
       fc.fps = mo.fps;
       const audio::FeatureTrack ft = audio::compute_features_samples(samples.data(), n, channels, sample_rate, fc, p.sub(0.0, 0.4));
       if (ft.values.rows() == 0) throw std::invalid_argument("no audio samples");
-      g = model::generate_from_features(mo, ft, generate_options(fps, seed), p.sub(0.4, 1.0));
+      g = model::generate_from_features(mo, ft, generate_options(fps, seed, beat_timing), p.sub(0.4, 1.0));
     }
     return generated_dict(g);
   }, py::arg("model"), py::arg("samples"), py::arg("sample_rate"), py::arg("fps") = 30.0, py::arg("seed") = 0,
-        py::arg("progress") = py::none(), "As generate, for samples in memory (e.g. decoded by Blender's aud).");
+        py::arg("progress") = py::none(), py::arg("beat_timing") = false, "As generate, for samples in memory (e.g. decoded by Blender's aud).");
   m.def("generate_from_labels", [](const model::CoverbalModel& mo, const std::vector<int>& labels, double duration_s,
-                                   double fps, std::uint64_t seed, const py::object& progress) {
+                                   double fps, std::uint64_t seed, const py::object& progress, bool beat_timing,
+                                   const py::object& audio_samples, double sample_rate) {
     const Progress p = make_progress(progress);
     model::Generated g;
+    std::vector<float> samples;
+    int channels = 1;
+    if (!audio_samples.is_none()) {
+      const auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(audio_samples);
+      if (!a || (a.ndim() != 1 && a.ndim() != 2)) throw std::invalid_argument("audio_samples must be [n] or [n][channels]");
+      channels = a.ndim() == 2 ? static_cast<int>(a.shape(1)) : 1;
+      samples.assign(a.data(), a.data() + a.size());
+    }
     {
       py::gil_scoped_release nogil;
-      g = model::generate_from_labels(mo, labels, duration_s, generate_options(fps, seed), p);
+      audio::FeatureTrack ft;
+      const bool have_audio = !samples.empty();
+      if (have_audio) {
+        audio::FeatureConfig fc;
+        fc.fps = mo.fps;
+        ft = audio::compute_features_samples(samples.data(), samples.size() / static_cast<size_t>(channels), channels,
+                                             sample_rate, fc, p.sub(0.0, 0.4));
+      }
+      g = model::generate_from_labels(mo, labels, duration_s, generate_options(fps, seed, beat_timing),
+                                      have_audio ? p.sub(0.4, 1.0) : p, have_audio ? &ft : nullptr);
     }
     return generated_dict(g);
   }, py::arg("model"), py::arg("labels"), py::arg("duration_s") = 0.0, py::arg("fps") = 30.0, py::arg("seed") = 0,
-        py::arg("progress") = py::none(),
-        "Label track at the model rate (e.g. edited by an artist) -> gestures, skipping the speech model.");
+        py::arg("progress") = py::none(), py::arg("beat_timing") = false, py::arg("audio_samples") = py::none(),
+        py::arg("sample_rate") = 0.0,
+        "Label track at the model rate (e.g. edited by an artist) -> gestures, skipping the speech model.\n"
+        "beat_timing needs the speech: audio_samples [n] or [n][channels] at sample_rate.");
   m.def("train_model", [](const std::vector<std::pair<std::string, std::string>>& takes, int latent_dim, double fps,
-                          int inducing_points, int iterations, const py::object& log, const py::object& progress) {
+                          int inducing_points, int iterations, const py::object& log, const py::object& progress,
+                          const std::string& annotation) {
     std::vector<model::TakeSpec> specs;
     for (const auto& [bvh, audio_path] : takes) specs.push_back({bvh, audio_path});
     model::TrainOptions o;
+    o.annotation.scheme = motion::parse_annotation_scheme(annotation);
     o.fps = fps;
     o.gpdm.latent_dim = latent_dim;
     o.gpdm.inducing_points = inducing_points;
@@ -947,7 +1008,9 @@ void bind_model(py::module_& m) {
     return out;
   }, py::arg("takes"), py::arg("latent_dim") = 9, py::arg("fps") = 15.0, py::arg("inducing_points") = 0,
         py::arg("iterations") = 300, py::arg("log") = py::none(), py::arg("progress") = py::none(),
-        "Trains a model from [(bvh, audio or '')] takes ('' = motion only). Runs without the GIL; progress may\n"
+        py::arg("annotation") = "wrist-height",
+        "Trains a model from [(bvh, audio or '')] takes ('' = motion only); annotation: 'wrist-height' (the\n"
+        "paper's labels) or 'activity' (rest / low / high wrist speed). Runs without the GIL; progress may\n"
         "return False to cancel (raises Cancelled, nothing returned).");
 }
 

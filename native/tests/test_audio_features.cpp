@@ -137,6 +137,27 @@ TEST(AudioFeatures, EnergyOfASineIsItsLogRms) {
   }
 }
 
+TEST(AudioFeatures, LoudnessIsTheUngatedEnergy) {
+  // A tone, then digital silence: loudness equals the energy while speaking and keeps going (at the floor) after,
+  // where the paper's features are all zero.
+  std::vector<float> x = harmonic_tone(200, 1.0, 16000, [](double) { return 1.0; });
+  x.resize(32000, 0.0f);
+  FeatureConfig c;
+  const FeatureTrack t = compute_features_samples(x.data(), x.size(), 1, 16000, c);
+  ASSERT_EQ(t.loudness_db.size(), t.values.rows());
+  int silent = 0;
+  for (long k = 0; k < t.values.rows(); ++k) {
+    if (t.speaking[static_cast<size_t>(k)]) {
+      EXPECT_DOUBLE_EQ(t.loudness_db(k), t.values(k, FeatureTrack::kEnergy)) << k;
+    } else if (k / c.fps > 1.2) {
+      ++silent;
+      EXPECT_DOUBLE_EQ(t.values(k, FeatureTrack::kEnergy), 0.0) << k;
+      EXPECT_NEAR(t.loudness_db(k), c.energy_floor_db, 1e-9) << k;
+    }
+  }
+  EXPECT_GT(silent, 5);
+}
+
 TEST(AudioFeatures, EnergySlopeOfAnExponentialRamp) {
   const double db_per_s = 10;  // amplitude exp(a t) with 20 a / ln 10 = 10 dB/s
   const double a = db_per_s * std::log(10.0) / 20;

@@ -269,6 +269,83 @@ TEST_F(SyntheticModel, UnreadableAudioNamesTheFile) {
   }
 }
 
+TEST_F(SyntheticModel, BeatTimingKeepsLengthAndLabelsAndNeedsTheSpeech) {
+  audio::FeatureConfig fc;
+  fc.fps = model_->fps;
+  const audio::FeatureTrack ft = audio::compute_features_file(dir_->file("unseen.wav"), fc);
+  model::GenerateOptions plain;
+  model::GenerateOptions timed = plain;
+  timed.synthesis.beat_timing = true;
+  const model::Generated a = model::generate_from_features(*model_, ft, plain);
+  const model::Generated b = model::generate_from_features(*model_, ft, timed);
+  EXPECT_EQ(a.labels, b.labels);
+  EXPECT_EQ(a.motion.frames(), b.motion.frames());
+  EXPECT_EQ(a.synthesis.chosen_segments, b.synthesis.chosen_segments);
+  double largest_offset = 0;
+  for (const auto& p : b.synthesis.pieces) largest_offset = std::max(largest_offset, p.beat_offset);
+  EXPECT_GT(largest_offset, 0.0) << "the syllable-rate loudness re-times something";
+  EXPECT_LE(largest_offset, timed.synthesis.beat.max_offset_frames);
+  EXPECT_NE(a.motion.channels, b.motion.channels);
+  // From labels: the same, given the speech; without it, a clear error.
+  const model::Generated c = model::generate_from_labels(*model_, a.labels, ft.duration_s, timed, {}, &ft);
+  EXPECT_EQ(c.motion.channels, b.motion.channels);
+  EXPECT_THROW(model::generate_from_labels(*model_, a.labels, 0, timed), std::invalid_argument);
+  // The curves it aligns.
+  const Eigen::VectorXd speed = model::training_wrist_speed(*model_);
+  ASSERT_EQ(speed.size(), model_->gpdm.X.rows());
+  EXPECT_TRUE(speed.allFinite());
+  EXPECT_GT(speed.maxCoeff(), 0.1);
+  const Eigen::VectorXd drive = model::speech_drive(ft, static_cast<long>(a.labels.size()) + 5);
+  ASSERT_EQ(drive.size(), static_cast<Eigen::Index>(a.labels.size()) + 5);
+  EXPECT_GE(drive.minCoeff(), drive.maxCoeff() - 40.0 - 1e-9) << "silence is floored 40 dB below the loud frames";
+  double loud = 0, quiet = 0;
+  int nl = 0, nq = 0;
+  for (Eigen::Index t = 0; t < static_cast<Eigen::Index>(a.labels.size()); ++t) {
+    const double time = static_cast<double>(t) / model_->fps;
+    if (speaking_at(time) && speaking_at(time - 0.3) && speaking_at(time + 0.3)) loud += drive(t), ++nl;
+    if (!speaking_at(time) && !speaking_at(time - 0.3) && !speaking_at(time + 0.3)) quiet += drive(t), ++nq;
+  }
+  EXPECT_GT(loud / nl, quiet / nq + 20.0);
+}
+
+TEST_F(SyntheticModel, ActivitySchemeTrainsThreeLabelsAndRoundTrips) {
+  model::TrainOptions o = tiny_options();
+  o.annotation.scheme = motion::AnnotationScheme::kActivity;
+  const model::CoverbalModel m =
+      model::train_model({{dir_->file("take0.bvh"), dir_->file("take0.wav")}, {dir_->file("take1.bvh"), dir_->file("take1.wav")}}, o);
+  EXPECT_EQ(m.label_names, (std::vector<std::string>{"rest", "low activity", "high activity"}));
+  EXPECT_EQ(m.crf.label_names, m.label_names);
+  std::vector<int> count(3, 0);
+  for (const auto& seg : m.segments.segments) count[static_cast<size_t>(seg.label)] += seg.length;
+  for (int k = 0; k < 3; ++k) EXPECT_GT(count[static_cast<size_t>(k)], 0) << "label " << k << " has training frames";
+  const std::string path = dir_->file("activity.cvb");
+  m.save(path);
+  const model::CoverbalModel back = model::CoverbalModel::load(path);
+  EXPECT_EQ(back.annotation.scheme, motion::AnnotationScheme::kActivity);
+  EXPECT_EQ(back.annotation.activity.speed_thresholds, m.annotation.activity.speed_thresholds);
+  EXPECT_EQ(back.label_names, m.label_names);
+  audio::FeatureConfig fc;
+  fc.fps = m.fps;
+  const model::Generated g = model::generate_from_features(back, audio::compute_features_file(dir_->file("unseen.wav"), fc), {});
+  for (int l : g.labels) EXPECT_TRUE(l >= 0 && l < 3);
+  EXPECT_EQ(g.marginals.cols(), 3);
+  // A model written before the scheme existed (no "scheme" key) reads as the paper's wrist-height model.
+  model::Container c = model_->to_container();
+  c.metadata["annotation"] = R"({"threshold":0.25,"left_wrist":"","right_wrist":"","up_axis":1})";
+  EXPECT_EQ(model::CoverbalModel::from_container(model::Container::from_bytes(c.to_bytes(), "old.cvb")).annotation.scheme,
+            motion::AnnotationScheme::kWristHeight);
+  // Label names that do not fit the scheme are a clear error.
+  model::Container bad = m.to_container();
+  bad.metadata["label_names"] = R"(["rest","active"])";
+  try {
+    model::CoverbalModel::from_container(model::Container::from_bytes(bad.to_bytes(), "bad.cvb"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.cvb"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("3 labels"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ModelRealData, TwentySecondExcerptTrainsAndGenerates) {
   COVERBAL_REQUIRE_SHARED(bvh, "zeggs/001_Neutral_0.bvh");
   COVERBAL_REQUIRE_SHARED(wav, "zeggs/001_Neutral_0.wav");
