@@ -3,9 +3,10 @@
 
 * Training skeleton (an armature built from the BVH rest pose, different bone rolls): joint positions
   relative to the hips must equal the native forward kinematics within a millimetre.
-* GENEA avatar and a Rigify metarig (other names, proportions, T/A rest poses, twist bones, Euler
-  shoulders): the character's wrist rises when the speaker's wrist rises (Pearson r of wrist-height tracks
-  > 0.9 for both hands), and the hands stay on their own side.
+* GENEA avatar, a Rigify metarig and the rig Rigify generates from it (other names, proportions, T/A rest
+  poses, twist bones, Euler shoulders; FK controls under constrained MCH bones and an IK/FK switch): the
+  character's wrist rises when the speaker's wrist rises (Pearson r of wrist-height tracks > 0.9 for both
+  hands; > 0.99 for the generated rig's deforming hands), and the hands stay on their own side.
 Blender evaluates the poses (scene.frame_set), so the whole chain bake -> F-curves -> pose is checked.
 """
 import os
@@ -75,7 +76,7 @@ class Characters(unittest.TestCase):
         bpy.ops.wm.read_factory_settings(use_empty=True)
         self.src, self.names = source_positions(self.path)
 
-    def check_wrists(self, obj, right, left):
+    def check_wrists(self, obj, right, left, min_r=0.9):
         frames = self.src.shape[0]
         tracks = bone_tracks(obj, [right, left], frames)
         for k, joint in enumerate(("RightHand", "LeftHand")):
@@ -84,7 +85,7 @@ class Characters(unittest.TestCase):
             self.assertGreater(np.std(src_z), 0.01, "the take must move the %s" % joint)
             r = np.corrcoef(src_z, tgt_z)[0, 1]
             print("%s %s: wrist-height Pearson r = %.4f" % (obj.name, joint, r))
-            self.assertGreater(r, 0.9, "%s wrist height does not follow the speaker's (r=%.3f)" % (joint, r))
+            self.assertGreater(r, min_r, "%s wrist height does not follow the speaker's (r=%.3f)" % (joint, r))
         # Right hand on the character's right (-X when facing -Y), left on its left, every frame.
         self.assertTrue(np.all(tracks[:, 0, 0] < tracks[:, 1, 0]))
         return tracks
@@ -146,6 +147,47 @@ class Characters(unittest.TestCase):
             self.check_wrists(obj, "hand.R", "hand.L")
             paths = {fc.data_path for fc in obj.animation_data.action.fcurves}
             self.assertIn('pose.bones["shoulder.R"].rotation_euler', paths)  # keyed in the bone's own mode
+        finally:
+            addon_utils.disable("rigify", default_set=True)
+
+    def test_rigify_generated_rig(self):
+        """The rig Rigify generates from the human metarig: FK controls under constrained MCH bones, arms
+        switched to FK by keys in our action; the deforming hands (DEF-hand) must follow the speaker."""
+        addon_utils.enable("rigify", default_set=True)
+        try:
+            bpy.ops.object.armature_human_metarig_add()
+            metarig = bpy.context.object
+            bpy.ops.object.mode_set(mode='EDIT')  # no face: generating and evaluating it only costs time
+            face = metarig.data.edit_bones["face"]
+            for eb in [face] + list(face.children_recursive):
+                metarig.data.edit_bones.remove(eb)
+            bpy.ops.object.mode_set(mode='OBJECT')
+            self.assertEqual(bpy.ops.pose.rigify_generate(), {'FINISHED'})
+            obj = bpy.context.object
+            self.assertIsNot(obj, metarig)
+            bpy.data.objects.remove(metarig)
+            switches = [obj.pose.bones["upper_arm_parent." + s] for s in "LR"]
+            self.assertEqual([pb["IK_FK"] for pb in switches], [0.0, 0.0])  # Rigify's default: IK
+            # The artist's own action (it keys the left switch) must survive, stashed and unchanged.
+            switches[0]["IK_FK"] = 0.25
+            switches[0].keyframe_insert('["IK_FK"]', frame=1)
+            user_action = obj.animation_data.action
+            bake(obj, self.path)
+            self.assertEqual(obj.coverbal.detected_preset, "RIGIFY")
+            mapping = {item.source: item.target for item in obj.coverbal.bone_map}
+            self.assertEqual(mapping["LeftHand"], "hand_fk.L")
+            self.assertEqual(mapping["Spine2"], "")  # left to the two FK spine controls on purpose
+            self.check_wrists(obj, "DEF-hand.R", "DEF-hand.L", min_r=0.99)
+            # FK while our action plays, keyed in it; the artist's action is stashed with its own key.
+            curves = {fc.data_path: fc for fc in obj.animation_data.action.fcurves}
+            for side in "LR":
+                fc = curves['pose.bones["upper_arm_parent.%s"]["IK_FK"]' % side]
+                self.assertEqual(fc.evaluate(1.0), 1.0)
+            self.assertIsNot(obj.animation_data.action, user_action)
+            self.assertTrue(any(s.action == user_action for t in obj.animation_data.nla_tracks for s in t.strips))
+            self.assertEqual([fc.evaluate(1.0) for fc in user_action.fcurves], [0.25])
+            self.assertIn('pose.bones["upper_arm_fk.L"].rotation_quaternion', curves)
+            self.assertFalse([p for p in curves if "MCH-" in p or "ORG-" in p or "DEF-" in p])
         finally:
             addon_utils.disable("rigify", default_set=True)
 

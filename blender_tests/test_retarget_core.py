@@ -101,6 +101,43 @@ class BoneMaps(unittest.TestCase):
         self.assertEqual(mapping["RightHand"], "hand_r")
         self.assertEqual(mapping["LeftShoulder"], "clavicle_l")
 
+    def test_rigify_generated_rig_detected(self):
+        controls = list(bonemap.PRESETS["RIGIFY"].values())
+        others = ["root", "hips", "chest", "spine_fk", "spine_fk.001", "tweak_spine.003", "neck", "head",
+                  "upper_arm_parent.L", "upper_arm_ik.L", "hand_ik.L", "MCH-upper_arm_parent.L"]
+        others += ["%s-%s" % (prefix, b) for prefix in ("ORG", "DEF") for b in bonemap.PRESETS["RIGIFY_METARIG"].values()]
+        mapping, preset = bonemap.auto_map(others + controls)
+        self.assertEqual(preset, "RIGIFY")
+        self.assertEqual(mapping, bonemap.PRESETS["RIGIFY"])  # Spine2 not filled in by the heuristics
+        # The metarig itself (it has shoulder.L/.R too) keeps its own preset.
+        _, preset = bonemap.auto_map(list(bonemap.PRESETS["RIGIFY_METARIG"].values()) + ["spine.004", "thigh.L"])
+        self.assertEqual(preset, "RIGIFY_METARIG")
+
+    def test_rigify_fk_switches(self):
+        holders = ["upper_arm_parent.L", "upper_arm_parent.R", "thigh_parent.L"]
+        got = bonemap.rigify_fk_switches(["torso", "upper_arm_fk.R", "forearm_fk.R", "hand_fk.L"], holders)
+        self.assertEqual(got, ["upper_arm_parent.R"])  # only limbs whose upper FK control is baked
+        self.assertEqual(bonemap.rigify_fk_switches(["upper_arm_fk.L", "thigh_fk.L"], holders),
+                         ["thigh_parent.L", "upper_arm_parent.L"])
+        self.assertEqual(bonemap.rigify_fk_switches(["upper_arm.L"], holders), [])
+
+    def test_evaluation_stages(self):
+        # 0 root > 1 spine(keyed) > 2 MCH(copies 0) > 3 arm(keyed) > 4 forearm(keyed) > 5 MCH(copies 1) > 6 hand(keyed)
+        # 1 > 7 plain > 8 shoulder(keyed)
+        parents = [-1, 0, 1, 2, 3, 4, 5, 1, 7]
+        plain = [True, True, False, True, True, False, True, True, True]
+        deps = [[], [], [0], [], [], [1], [], [], []]
+        stages = retarget.evaluation_stages(parents, plain, deps, [1, 3, 4, 6, 8])
+        self.assertEqual(stages, {1: 0, 3: 1, 4: 0, 6: 2, 8: 0})
+        # A constraint reading a keyed bone of a later stage delays the reader (and all below it).
+        plain[7], deps[7], deps[2] = False, [0], [8]
+        stages = retarget.evaluation_stages(parents, plain, deps, [1, 3, 4, 6, 8])
+        self.assertEqual(stages, {1: 0, 3: 2, 4: 0, 6: 3, 8: 1})
+        deps[2] = [6]  # a cycle through constraints: some order, no endless recursion
+        self.assertEqual(set(retarget.evaluation_stages(parents, plain, deps, [1, 3, 6])), {1, 3, 6})
+        plain = [True] * 9
+        self.assertEqual(set(retarget.evaluation_stages(parents, plain, [[]] * 9, [1, 3, 6]).values()), {0})
+
     def test_unknown_names_map_nothing(self):
         mapping, preset = bonemap.auto_map(["Bone", "Bone.001", "Bone.002"])
         self.assertEqual(mapping, {})
@@ -208,6 +245,43 @@ class RetargetAgainstBlender(unittest.TestCase):
                 worst_cos = min(worst_cos, np.dot(d, s) / (np.linalg.norm(d) * np.linalg.norm(s)))
         self.assertLess(worst_angle, 1e-5)
         self.assertGreater(worst_cos, 1 - 1e-9)
+
+    def test_constrained_parents_evaluated(self):
+        """Mapped bones under unmapped constrained bones (as Rigify's FK controls under MCH bones): the bake
+        evaluates the rig for their parents, so Blender's pose still reproduces the source's world deltas."""
+        from coverbal.blender import bake
+        motion, _ = synthetic_source(30)
+        o = motion.skeleton.rest_positions
+        bones = [("pelvis", None, o[0] + [0, 0, -0.1], o[0], 0.3),
+                 ("chest", "pelvis", o[2], o[2] + [0, 0, 0.1], -0.4),  # rest directions as the source's: A = 1
+                 ("mch_arm", "chest", o[3], o[3] + [0, 0.1, 0], 1.0),
+                 ("arm", "mch_arm", o[3], o[4], 0.4),
+                 ("mch_hand", "arm", o[4], o[4] + [0, 0, 0.05], -0.2),
+                 ("hand", "mch_hand", o[4], o[4] + [-0.1, 0.0, 0.0], 0.9)]
+        obj = build_armature(bones)
+        c = obj.pose.bones["mch_arm"].constraints.new('COPY_ROTATION')  # half world-fixed, like FK_limb_follow
+        c.target, c.subtarget, c.influence = obj, "pelvis", 0.5
+        c = obj.pose.bones["mch_hand"].constraints.new('COPY_ROTATION')
+        c.target, c.subtarget, c.influence = obj, "chest", 0.3
+        bone_map = {"Hips": "pelvis", "Chest": "chest", "RightArm": "arm", "RightHand": "hand"}
+        parents, plain, deps = bake.rig_dependencies(obj)
+        names = [b.name for b in obj.data.bones]
+        stages = retarget.evaluation_stages(parents, plain, deps, [names.index(b) for b in bone_map.values()])
+        self.assertEqual({names[b]: s for b, s in stages.items()}, {"pelvis": 0, "chest": 0, "arm": 1, "hand": 2})
+        result = retarget.retarget(motion, bake.target_skeleton(obj), bone_map,
+                                   retarget.RetargetOptions(face_forward=False))
+        bake.write_action(obj, result, 1, "constrained", "test:constrained")
+        scene = bpy.context.scene
+        src = motion.skeleton
+        worst = 0.0
+        for f in range(motion.frames):
+            scene.frame_set(1 + f)
+            for name, bname in bone_map.items():
+                pb = obj.pose.bones[bname]
+                delta = np.array(pb.matrix.to_quaternion() @ obj.data.bones[bname].matrix_local.to_quaternion().inverted())
+                err = quat.angle_between(delta, motion.world_rotations[f, src.index(name)])
+                worst = max(worst, err)
+        self.assertLess(worst, 1e-4)
 
     def test_unmapped_bones_get_no_keys(self):
         from coverbal.blender import bake, compat

@@ -60,17 +60,27 @@ def strip_sound_offset(strip):
 
 # ---- actions --------------------------------------------------------------------------------------------
 
-def assign_action(id_data, action):
-    """Makes `action` the active action of id_data (and picks/creates its slot on 4.4+)."""
+def assign_action(id_data, action, slot=None):
+    """Makes `action` the active action of id_data (4.4+: with `slot`, else the slot Blender picked on
+    assignment, else the first slot, created if the action has none)."""
     ad = id_data.animation_data_create()
     ad.action = action
-    if HAS_SLOTTED_ACTIONS and action is not None and getattr(ad, "action_slot", None) is None:
-        slots = getattr(action, "slots", None)
-        if slots is not None:
-            if len(slots) == 0:
-                slots.new(id_type=id_data.id_type, name=id_data.name)
-            ad.action_slot = slots[0]
+    if HAS_SLOTTED_ACTIONS and action is not None:
+        if slot is not None:
+            ad.action_slot = slot
+        elif getattr(ad, "action_slot", None) is None:
+            slots = getattr(action, "slots", None)
+            if slots is not None:
+                if len(slots) == 0:
+                    slots.new(id_type=id_data.id_type, name=id_data.name)
+                ad.action_slot = slots[0]
     return ad
+
+
+def action_slot(id_data):
+    """The slot id_data's animation data uses (4.4+), else None."""
+    ad = id_data.animation_data
+    return getattr(ad, "action_slot", None) if ad is not None else None
 
 
 def _channelbags(action):

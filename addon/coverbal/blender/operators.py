@@ -35,11 +35,13 @@ def _retarget_options(settings, op):
     return retarget.RetargetOptions(face_forward=op.face_forward, root_motion=op.root_motion)
 
 
-def _report_warnings(op, warnings):
+def _report_warnings(op, warnings, notes=()):
     for w in warnings[:5]:
         op.report({'WARNING'}, "Coverbal: " + w)
     if len(warnings) > 5:
         op.report({'WARNING'}, "Coverbal: %d more bone-map warnings" % (len(warnings) - 5))
+    for n in notes:
+        op.report({'INFO'}, "Coverbal: " + n)
 
 
 # ---- bone map -----------------------------------------------------------------------------------------
@@ -190,7 +192,7 @@ class COVERBAL_OT_bake_bvh(_ReportingJob, bpy.types.Operator):
         def finish(ctx, result):
             name = os.path.splitext(os.path.basename(path))[0]
             action = bake.write_action(obj, result, first, name, "bvh:" + os.path.abspath(path), self.mode)
-            _report_warnings(self, result.warnings)
+            _report_warnings(self, result.warnings, result.notes)
             self.report({'INFO'}, "Coverbal: baked %d frames of %s onto %s (%d bones) as action '%s'"
                         % (result.rotations.shape[0], os.path.basename(path), obj.name, len(result.bone_names),
                            action.name))
@@ -343,7 +345,7 @@ def _bake_link(op, context, link, modal=False):
         strip = compat.find_strip(ctx.scene, request.strip_name)
         if motion.gesture_labels is not None and strip is not None:
             annotations.write_gesture_track(ctx.scene, strip, motion.gesture_labels, request.timing.frame_final_start)
-        _report_warnings(op, result.warnings)
+        _report_warnings(op, result.warnings, result.notes)
         op.report({'INFO'}, "Coverbal: baked '%s' onto %s as action '%s'" % (request.strip_name, obj.name,
                                                                              action.name))
         return {'FINISHED'}
@@ -445,7 +447,7 @@ class COVERBAL_OT_resynthesize(_LinkJob, bpy.types.Operator):
         def finish(ctx, motion):
             action, result = bake.bake_motion(obj, motion, request.timing.frame_final_start, request.strip_name,
                                               "strip:" + request.strip_name, mode, options)
-            _report_warnings(self, result.warnings)
+            _report_warnings(self, result.warnings, result.notes)
             self.report({'INFO'}, "Coverbal: resynthesized '%s' on %s from its gesture track (%d of %d frames "
                         "gesture)" % (request.strip_name, obj.name, int(np.sum(labels)), len(labels)))
             return {'FINISHED'}

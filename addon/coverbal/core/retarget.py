@@ -101,6 +101,12 @@ class RetargetResult:
     root_bone: Optional[str] = None    # bone receiving location keys when root_motion is on
     root_locations: Optional[np.ndarray] = None  # [F][3] basis location of root_bone
     warnings: List[str] = field(default_factory=list)
+    # [F][M][4] armature-space pose rotation P(b) each bone must reach (what `rotations` gives when every
+    # parent is carried by the plain parent chain); basis_under_parent turns it into a basis for a parent
+    # whose pose Blender evaluated (constrained parents).
+    pose_rotations: Optional[np.ndarray] = None
+    root_translation: Optional[np.ndarray] = None  # [F][3] armature-space head offset of root_bone from rest
+    notes: List[str] = field(default_factory=list)  # what the bake did besides keying bones (for reports)
 
 
 def bvh_to_blender_positions(p, unit_scale=0.01):
@@ -320,7 +326,8 @@ def retarget(motion: SourceMotion, target: TargetSkeleton, bone_map: Dict[str, s
     order = [b for b in _topological_order(target.parents) if b in basis]
     rotations = np.stack([basis[b] for b in order], axis=1)
     rotations = quat.make_continuous(quat.normalize(rotations))
-    result = RetargetResult([target.names[b] for b in order], rotations, warnings=warnings)
+    result = RetargetResult([target.names[b] for b in order], rotations, warnings=warnings,
+                            pose_rotations=np.stack([desired[b] for b in order], axis=1))
 
     if options.root_motion:
         root_b = dict(pairs)[root_j]
@@ -337,7 +344,94 @@ def retarget(motion: SourceMotion, target: TargetSkeleton, bone_map: Dict[str, s
                  else np.tile(rest[root_b], (frames, 1)))
         result.root_bone = target.names[root_b]
         result.root_locations = quat.rotate(quat.conjugate(frame), delta_arm)
+        result.root_translation = delta_arm
     return result
+
+
+def basis_under_parent(rest_bone, rest_parent, parent_pose, pose):
+    """Basis rotation [F][4] that gives a bone the armature-space pose rotation `pose` [F][4] under a parent
+    whose pose rotation is `parent_pose` [F][4] (as Blender evaluated it, constraints included):
+        basis = (R_rest(parent)^-1 R_rest(b))^-1 P(parent)^-1 P(b)
+    rest_parent None: a root bone, basis = R_rest(b)^-1 P(b)."""
+    if rest_parent is None:
+        carried = np.broadcast_to(rest_bone, np.shape(pose))
+    else:
+        carried = quat.multiply(parent_pose, quat.multiply(quat.conjugate(rest_parent), rest_bone))
+    return quat.normalize(quat.multiply(quat.conjugate(carried), pose))
+
+
+def location_under_parent(rest_bone, rest_parent, parent_pose, translation):
+    """Basis location [F][3] moving a bone's head by `translation` [F][3] (armature space) under a parent
+    with the evaluated pose rotation parent_pose [F][4] (parent scale assumed 1)."""
+    if rest_parent is None:
+        frame = np.broadcast_to(rest_bone, (len(translation), 4))
+    else:
+        frame = quat.multiply(parent_pose, quat.multiply(quat.conjugate(rest_parent), rest_bone))
+    return quat.rotate(quat.conjugate(frame), translation)
+
+
+def evaluation_stages(parents, plain, dependencies, keyed):
+    """In which pass of the rig's own evaluation each keyed bone's basis can be computed.
+
+    The retarget assumes each bone's pose is its parent's pose carried to its rest, times its basis. That
+    holds for a keyed bone when every bone between it and its nearest keyed ancestor (or the root) is
+    `plain` (no constraints, inherits rotation, not driven). A rig like Rigify's puts constrained MCH bones
+    there: their pose follows other bones (a copy of the chest, of the root's rotation, ...), so the basis
+    must be computed from the parent's pose as Blender evaluates it, once every keyed bone that pose
+    depends on has its final keys.
+
+    parents [B] (-1 = root); plain [B] bools; dependencies [B] lists of bones whose pose a bone's
+    constraints read (targets in the same armature); keyed: indices of the keyed bones.
+    Returns {bone: stage}: 0 = the plain parent-chain basis is exact; k >= 1 = needs the parent's evaluated
+    pose from an evaluation in which every bone of stage < k is final (stage 1: the rig as it evaluates
+    with stage-0 keys). A bone whose chain is plain up to a keyed ancestor needs no evaluation (0): its
+    basis is exact once that ancestor reaches its pose, which only delays the stages of bones reading it.
+    """
+    keyed = set(keyed)
+    stage, needs = {}, {}
+
+    def upstream_keyed(start):
+        """Keyed bones reached from `start` through parents and constraint targets (stopping at keyed)."""
+        found, seen, stack = set(), set(), [start]
+        while stack:
+            i = stack.pop()
+            if i < 0 or i in seen:
+                continue
+            seen.add(i)
+            if i in keyed:
+                found.add(i)
+                continue
+            stack.append(parents[i])
+            stack.extend(dependencies[i])
+        return found
+
+    def visit(b, active):
+        if b in stage:
+            return stage[b]
+        if b in active:  # a dependency cycle through constraints: evaluate after everything it reads
+            return 0
+        active.add(b)
+        p, anchor, is_plain = parents[b], -1, True
+        while p >= 0:
+            if p in keyed:
+                anchor = p
+                break
+            if not plain[p]:
+                is_plain = False
+                break
+            p = parents[p]
+        if is_plain:
+            stage[b] = visit(anchor, active) if anchor >= 0 else 0
+            needs[b] = False
+        else:
+            stage[b] = 1 + max([visit(m, active) for m in upstream_keyed(parents[b])] or [0])
+            needs[b] = True
+        active.discard(b)
+        return stage[b]
+
+    for b in sorted(keyed):
+        visit(b, set())
+    return {b: (stage[b] if needs[b] else 0) for b in keyed}
 
 
 def _ancestors(parents, j):
