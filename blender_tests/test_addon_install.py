@@ -1,12 +1,16 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Installing the add-on zip (scripts/build_addon.sh) the way an artist does, enabling and disabling it,
-the native-module mismatch message and the extension manifest.
+the bundled shared libraries, the native-module mismatch message and the extension manifest.
 
 The zip is built from the module in COVERBAL_MODULE_DIR (<build>/native) and installed into a temporary
 script directory (Preferences > File Paths > Scripts), so the user's Blender configuration is untouched.
+The installed module must resolve every library it needs apart from glibc from the zip's native/lib/:
+checked with ldd and with /proc/self/maps of a fresh Python importing it (Debian's Blender itself already
+has most of these libraries loaded, and the dynamic loader reuses a loaded soname).
 """
 import glob
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -21,6 +25,15 @@ import addon_utils  # noqa: E402
 import bpy  # noqa: E402
 
 BUILD_SCRIPT = os.path.join(support.ROOT, "scripts", "build_addon.sh")
+# The libraries named in the issue, at least these must travel in the zip.
+REQUIRED_LIBS = {"libsndfile.so.1", "libfftw3.so.3", "libsamplerate.so.0", "libopenblas.so.0"}
+GLIBC = re.compile(r"^(linux-vdso|ld-linux|libc|libm|libmvec|libpthread|libdl|librt|libresolv|libutil)[.-]")
+
+
+def mapped_libraries():
+    """Paths of the shared objects mapped into this process."""
+    with open("/proc/self/maps") as fh:
+        return {line.split()[-1] for line in fh if ".so" in line}
 
 
 class _Anything:
@@ -77,6 +90,21 @@ class InstallFromZip(unittest.TestCase):
         self.assertEqual(len(native), 1)
         self.assertIn("cpython-%d%d" % sys.version_info[:2], native[0])
         self.assertFalse([n for n in names if "__pycache__" in n or n.endswith(".pyc")])
+        libs = {n.rsplit("/", 1)[1] for n in names if re.match(r"coverbal/native/lib/[^/]+\.so", n)}
+        self.assertLessEqual(REQUIRED_LIBS, libs)
+        self.assertFalse([n for n in libs if GLIBC.match(n)], "glibc must not be bundled")
+        # Every bundled library is listed in the NOTICE with its package, whose copyright file is in the zip.
+        with zipfile.ZipFile(self.zip) as z:
+            notice = z.read("coverbal/native/lib/NOTICE.txt").decode()
+        listed = {}
+        for line in notice.splitlines():
+            fields = line.split()
+            if fields and fields[0] in libs:
+                listed[fields[0]] = fields[1]
+        self.assertEqual(set(listed), libs)
+        for lib, package in listed.items():
+            self.assertIn("coverbal/native/lib/licenses/%s.copyright" % package, names, lib)
+        self.assertIn("coverbal/native/lib/licenses/common-licenses/LGPL-2.1", names)  # libsndfile's
 
     def test_install_enable_use_disable(self):
         result = bpy.ops.preferences.addon_install(filepath=self.zip, target='PREFS', overwrite=True)
@@ -87,8 +115,15 @@ class InstallFromZip(unittest.TestCase):
         self.assertEqual(os.path.dirname(module.__file__), installed)
         self.assertEqual(module.bl_info["blender"], (3, 4, 0))
         from coverbal.core import native
+        before = mapped_libraries()
         cb = native.load()
         self.assertTrue(cb.__file__.startswith(os.path.join(installed, "native")), cb.__file__)
+        # In this process: a bundled library is either the zip's copy or one Blender had loaded already.
+        bundled = set(os.listdir(os.path.join(installed, "native", "lib")))
+        for path in mapped_libraries() - before:
+            if os.path.basename(path) in bundled or any(path.split("/")[-1].startswith(b + ".") for b in bundled):
+                self.assertTrue(path.startswith(os.path.join(installed, "native", "lib")), path)
+        self.check_libraries_resolve_from_zip(os.path.join(installed, "native"), cb.__file__)
         for op in ("bake_bvh", "bake_gestures", "bake_all", "link_strip", "auto_bone_map"):
             self.assertTrue(hasattr(bpy.ops.coverbal, op), op)
         self.assertTrue(hasattr(bpy.types.Scene, "coverbal"))
@@ -102,6 +137,40 @@ class InstallFromZip(unittest.TestCase):
         addon_utils.disable("coverbal", default_set=True)
         self.assertFalse(hasattr(bpy.types.Scene, "coverbal"))
         self.assertFalse(hasattr(bpy.types, "COVERBAL_PT_view3d"))
+
+
+    def check_libraries_resolve_from_zip(self, native_dir, module_file):
+        lib_dir = os.path.join(native_dir, "lib")
+        bundled = {n for n in os.listdir(lib_dir) if ".so" in n}
+        env = {k: v for k, v in os.environ.items() if k != "LD_LIBRARY_PATH"}
+        # ldd: every dependency apart from glibc resolves inside the installed add-on.
+        out = subprocess.run(["ldd", module_file], check=True, stdout=subprocess.PIPE, text=True, env=env).stdout
+        resolved = {}
+        for line in out.splitlines():
+            fields = line.split()
+            if len(fields) >= 3 and fields[1] == "=>":
+                resolved[fields[0]] = fields[2]
+        self.assertLessEqual(REQUIRED_LIBS, set(resolved))
+        for soname, path in resolved.items():
+            if not GLIBC.match(soname):
+                self.assertEqual(path, os.path.join(lib_dir, soname), "%s resolves outside the zip" % soname)
+        # A fresh CPython of the same version imports it: what the loader really maps comes from the zip.
+        python = "/usr/bin/python3"
+        tag = "cpython-%d%d" % sys.version_info[:2]
+        version = subprocess.run([python, "-c", "import sys; print('cpython-%d%d' % sys.version_info[:2])"],
+                                 stdout=subprocess.PIPE, text=True).stdout.strip() if os.path.exists(python) else ""
+        if version != tag:
+            print("skipped the fresh-process check: %s is not %s" % (python, tag))
+            return
+        code = ("import sys; sys.path.insert(0, %r); import _coverbal; "
+                "print('\\n'.join({l.split()[-1] for l in open('/proc/self/maps') if '.so' in l}))" % native_dir)
+        maps = subprocess.run([python, "-c", code], check=True, stdout=subprocess.PIPE, text=True, env=env,
+                              cwd=self.tmp.name).stdout.split()
+        for lib in bundled:
+            self.assertIn(os.path.join(lib_dir, lib), maps, "%s not loaded from the zip" % lib)
+            stem = lib.split(".so")[0] + ".so"
+            self.assertFalse([p for p in maps if os.path.basename(p).startswith(stem) and not p.startswith(lib_dir)],
+                             "a system copy of %s is loaded too" % lib)
 
 
 class NativeModuleMessages(unittest.TestCase):

@@ -4,6 +4,13 @@
 # The zip installs as a legacy add-on on Blender 3.4 (bl_info) and as an extension on 4.2+
 # (blender_manifest.toml); the module must match the Blender's Python (Debian 12: CPython 3.11).
 #
+# The shared libraries the module needs apart from glibc (libsndfile and its codecs, FFTW, libsamplerate,
+# OpenBLAS with libgfortran, libcrypto, libstdc++, libgcc_s) are copied into coverbal/native/lib/ with
+# an $ORIGIN-relative RUNPATH (patchelf), so the zip does not need them installed. Their Debian copyright
+# files and a NOTICE.txt (package, version, source package) go alongside. A process that already has a
+# library of the same soname loaded (Debian's Blender links most of them) keeps using that one.
+# Needs: ldd, patchelf, dpkg (the libraries' licences are looked up in the Debian package database).
+#
 # usage: scripts/build_addon.sh [BUILD_DIR] [OUTPUT_ZIP]
 #   BUILD_DIR   CMake build directory holding native/_coverbal*.so (default: build); built if missing
 #   OUTPUT_ZIP  default: BUILD_DIR/coverbal-<version>-linux-x64.zip
@@ -36,7 +43,69 @@ trap 'rm -rf "$stage"' EXIT
    -print0 | xargs -0 cp --parents -t "$stage")
 mkdir -p "$stage/coverbal/native"
 cp "${modules[0]}" "$stage/coverbal/native/"
-strip --strip-unneeded "$stage/coverbal/native/$(basename "${modules[0]}")" 2>/dev/null || true
+module="$stage/coverbal/native/$(basename "${modules[0]}")"
+strip --strip-unneeded "$module" 2>/dev/null || true
+
+# ---- bundled shared libraries -------------------------------------------------------------------------
+command -v patchelf >/dev/null || { echo "build_addon: patchelf is needed (apt-get install patchelf)" >&2; exit 1; }
+libdir="$stage/coverbal/native/lib"
+mkdir -p "$libdir/licenses"
+notice="$libdir/NOTICE.txt"
+{
+  echo "Shared libraries bundled with the Coverbal native module (coverbal/native/lib), copied from the"
+  echo "Debian packages below; each one's copyright and licence notice is in licenses/<package>.copyright,"
+  echo "the full licence texts those files refer to are in licenses/common-licenses/."
+  echo "Their source code is the Debian source package of the version given (e.g. from snapshot.debian.org)."
+  echo
+  printf '%-22s %-26s %-24s %s\n' "library" "package" "version" "source package"
+} > "$notice"
+# glibc's own libraries stay with the system (they are tied to its dynamic loader).
+is_glibc() {
+  case "$1" in
+    linux-vdso.so.*|ld-linux*.so.*|libc.so.*|libm.so.*|libmvec.so.*|libpthread.so.*|libdl.so.*|librt.so.*| \
+    libresolv.so.*|libutil.so.*|libanl.so.*|libnsl.so.*) return 0 ;;
+  esac
+  return 1
+}
+deps="$(ldd "$module")"
+if grep -q "not found" <<<"$deps"; then
+  echo "build_addon: the module has unresolved libraries:" >&2; grep "not found" <<<"$deps" >&2; exit 1
+fi
+declare -A real_of
+while read -r soname path; do
+  is_glibc "$soname" || real_of["$soname"]="$(readlink -f "$path")"
+done < <(awk '$2 == "=>" && $3 ~ /^\// {print $1, $3}' <<<"$deps")
+# Owning packages in one dpkg query (usr-merge: a file may be registered under /lib or /usr/lib).
+declare -A pkg_of
+while IFS= read -r line; do
+  pkg="${line%%: /*}"; file="/${line#*: /}"
+  pkg_of["$file"]="${pkg%%:*}"; pkg_of["/usr$file"]="${pkg%%:*}"
+done < <(dpkg -S "${real_of[@]}" $(for r in "${real_of[@]}"; do echo "${r#/usr}"; done) 2>/dev/null || true)
+for soname in $(printf '%s\n' "${!real_of[@]}" | sort); do
+  real="${real_of[$soname]}"
+  pkg="${pkg_of[$real]:-}"
+  copyright="/usr/share/doc/$pkg/copyright"
+  if [ -z "$pkg" ] || [ ! -f "$copyright" ]; then
+    echo "build_addon: no Debian package/copyright file found for $soname ($real); not bundling without a licence" >&2
+    exit 1
+  fi
+  cp -L "$real" "$libdir/$soname"
+  chmod 0644 "$libdir/$soname"
+  patchelf --set-rpath '$ORIGIN' "$libdir/$soname"
+  cp -L "$copyright" "$libdir/licenses/$pkg.copyright"
+  printf '%-22s %-26s %-24s %s\n' "$soname" "$pkg" "$(dpkg-query -W -f='${Version}\n' "$pkg" | head -n1)" \
+    "$(dpkg-query -W -f='${source:Package} ${source:Version}\n' "$pkg" | head -n1)" >> "$notice"
+done
+# Licence texts the copyright files refer to instead of quoting them.
+mkdir -p "$libdir/licenses/common-licenses"
+for name in $(grep -ho '/usr/share/common-licenses/[A-Za-z0-9.+_-]*' "$libdir"/licenses/*.copyright | sed 's/\.$//' | sort -u); do
+  [ -f "$name" ] && cp -L "$name" "$libdir/licenses/common-licenses/"
+done
+patchelf --set-rpath '$ORIGIN/lib' "$module"
+# The newest glibc symbol version anything in native/ needs: the oldest glibc the zip runs on.
+glibc="$(objdump -T "$module" "$libdir"/*.so* | grep -o 'GLIBC_[0-9.]*' | sort -uV | tail -n1)"
+isa="$(sed -n 's/^COVERBAL_ISA:STRING=//p' "$build/CMakeCache.txt" 2>/dev/null)"
+{ echo; echo "Requires glibc >= ${glibc#GLIBC_} and an x86-64 CPU (module built for: ${isa:-unknown})."; } >> "$notice"
 # Licence alongside the code (GPL-3.0-or-later requires it to travel with the binary).
 [ -f "$repo/LICENSE" ] && cp "$repo/LICENSE" "$stage/coverbal/LICENSE"
 
