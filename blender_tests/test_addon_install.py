@@ -226,6 +226,32 @@ class Manifest(unittest.TestCase):
         self.assertEqual(manifest["license"], ["SPDX:GPL-3.0-or-later"])
         self.assertEqual(manifest["platforms"], ["linux-x64"])
 
+    def test_manifest_follows_the_extension_rules(self):
+        """What Blender's extension validator (bl_pkg blender_ext.py, strict mode) checks, as far as it
+        applies: short texts of at most 64 characters without final punctuation, known permission keys,
+        add-on tags from the platform's list, three-number Blender versions."""
+        path = os.path.join(support.ADDON_DIR, "coverbal", "blender_manifest.toml")
+        with open(path, "rb") as fh:
+            manifest = tomllib.load(fh)
+        for key in ("schema_version", "id", "version", "name", "tagline", "maintainer", "type", "license",
+                    "blender_version_min"):
+            self.assertIn(key, manifest)
+        terse = [("tagline", manifest["tagline"])] + [("permissions." + k, v)
+                                                     for k, v in manifest.get("permissions", {}).items()]
+        for what, text in terse:
+            self.assertLessEqual(len(text), 64, what)
+            self.assertTrue(text[-1].isalnum() or text[-1] in ")]}", what)
+            self.assertEqual(text, text.strip(), what)
+        self.assertLessEqual(set(manifest.get("permissions", {})), {"files", "network", "clipboard", "camera",
+                                                                    "microphone"})
+        tags = {"3D View", "Add Curve", "Add Mesh", "Animation", "Bake", "Camera", "Compositing", "Development",
+                "Game Engine", "Geometry Nodes", "Grease Pencil", "Import-Export", "Lighting", "Material",
+                "Modeling", "Mesh", "Node", "Object", "Paint", "Pipeline", "Physics", "Render", "Rigging", "Scene",
+                "Sculpt", "Sequencer", "System", "Text Editor", "Tracking", "User Interface", "UV"}
+        self.assertLessEqual(set(manifest["tags"]), tags)
+        self.assertRegex(manifest["blender_version_min"], r"^\d+\.\d+\.\d+$")
+        self.assertTrue(manifest["id"].isidentifier() and "__" not in manifest["id"])
+
 
 if __name__ == "__main__":
     support.run([InstallFromZip, NativeModuleMessages, Manifest])

@@ -51,8 +51,8 @@ def write_gesture_track(scene, sound_strip, labels, first_frame):
     for s in old:
         strips.remove(s)
     for k, (start, length) in enumerate(_runs(labels)):
-        s = strips.new_effect("Gesture %s %d" % (sound_strip.name, k + 1), 'COLOR', channel,
-                              first_frame + start, frame_end=first_frame + start + length)
+        s = compat.new_color_strip(scene, "Gesture %s %d" % (sound_strip.name, k + 1), channel,
+                                   first_frame + start, first_frame + start + length)
         s.color = GESTURE_COLOR
         s[GESTURE_TAG] = sound_strip.name
     return channel

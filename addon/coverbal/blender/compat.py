@@ -6,6 +6,9 @@
   slot in 4.4 and is removed in 5.0, where F-curves live in layers[].strips[].channelbag(slot).
   ``Action.fcurve_ensure_for_datablock`` (4.4+) creates layer, strip, slot and channelbag as needed.
 * NLA strips and animation data got ``action_slot`` (4.4+).
+* ``new_effect`` takes ``frame_end`` up to 4.5 and ``length`` from 5.0 (read from the RNA signature).
+* 5.0 gives each workspace a ``sequencer_scene`` that the sequencer shows; it may differ from the window's
+  scene (context.scene), where the add-on looks for strips and characters (see sequencer_scene_differs).
 Only Blender 3.4 is exercised by blender_tests here; the newer branches follow the documented APIs.
 """
 import bpy
@@ -53,6 +56,22 @@ def new_sound_strip(scene, name, filepath, channel=1, frame_start=1):
     return top_strips(scene).new_sound(name, filepath, channel, frame_start)
 
 
+def new_color_strip(scene, name, channel, frame_start, frame_end):
+    """A COLOR effect strip covering [frame_start, frame_end)."""
+    strips = top_strips(scene)
+    params = strips.bl_rna.functions["new_effect"].parameters.keys()
+    if "length" in params:  # 5.0+
+        return strips.new_effect(name, 'COLOR', channel, frame_start, length=frame_end - frame_start)
+    return strips.new_effect(name, 'COLOR', channel, frame_start, frame_end=frame_end)
+
+
+def sequencer_scene_differs(context):
+    """True on 5.0+ when the workspace's sequencer shows another scene than context.scene (the add-on
+    links and bakes strips of context.scene, where the characters are)."""
+    seq_scene = getattr(context, "sequencer_scene", None)
+    return seq_scene is not None and seq_scene != context.scene
+
+
 def strip_sound_offset(strip):
     """Seconds skipped inside the file at the strip's start (``sound_offset``, newer Blenders), else 0."""
     return float(getattr(strip, "sound_offset", 0.0))
@@ -90,9 +109,16 @@ def _channelbags(action):
                 yield bag
 
 
+def _is_layered(action):
+    # 4.4/4.5 keep action.fcurves as a view of the first slot; 5.0 removed it, so an empty action (no
+    # layers yet) must not fall back to it there.
+    return HAS_SLOTTED_ACTIONS and getattr(action, "layers", None) is not None and (
+        len(action.layers) or not hasattr(action, "fcurves"))
+
+
 def action_fcurves(action):
     """All F-curves of an action, whatever the Blender version."""
-    if HAS_SLOTTED_ACTIONS and getattr(action, "layers", None) is not None and len(action.layers):
+    if _is_layered(action):
         out = []
         for bag in _channelbags(action):
             out.extend(bag.fcurves)
@@ -101,7 +127,7 @@ def action_fcurves(action):
 
 
 def clear_fcurves(action):
-    if HAS_SLOTTED_ACTIONS and getattr(action, "layers", None) is not None and len(action.layers):
+    if _is_layered(action):
         for bag in _channelbags(action):
             for fc in list(bag.fcurves):
                 bag.fcurves.remove(fc)

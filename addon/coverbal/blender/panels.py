@@ -40,6 +40,9 @@ def _wrap(text, width):
 def draw_links(layout, context):
     s = context.scene.coverbal
     layout.label(text="Speech Links")
+    if compat.sequencer_scene_differs(context):  # Blender 5.0+: the sequencer may show another scene
+        layout.label(text="Strips are taken from scene '%s', not the sequencer's '%s'"
+                     % (context.scene.name, context.sequencer_scene.name), icon='ERROR')
     row = layout.row()
     row.template_list("COVERBAL_UL_links", "", s, "links", s, "link_index", rows=2)
     col = row.column(align=True)
