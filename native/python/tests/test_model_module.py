@@ -96,3 +96,47 @@ def test_errors_name_files(tmp_path):
     m = _coverbal.load_model(MODEL)
     with pytest.raises(ValueError, match="speech.wav"):
         _coverbal.generate(m, str(notaudio))
+
+
+def test_beat_timing_through_the_python_api(model):
+    assert model.annotation_scheme == "wrist-height"
+    plain = _coverbal.generate(model, CLIP, fps=30.0, seed=2)
+    timed = _coverbal.generate(model, CLIP, fps=30.0, seed=2, beat_timing=True)
+    np.testing.assert_array_equal(plain["labels"], timed["labels"])
+    assert plain["motion"].frames == timed["motion"].frames
+    assert not np.array_equal(plain["motion"].channels, timed["motion"].channels)
+    # From labels, the timing needs the speech; given it, the same result as from the file.
+    samples = decode_flac(CLIP)
+    with pytest.raises(ValueError):
+        _coverbal.generate_from_labels(model, plain["labels"].tolist(), fps=30.0, beat_timing=True)
+    again = _coverbal.generate_from_labels(model, plain["labels"].tolist(), duration_s=timed["duration_s"], fps=30.0,
+                                           seed=2, beat_timing=True, audio_samples=samples, sample_rate=44100.0)
+    assert again["motion"].frames == timed["motion"].frames
+    # Another decoder, so not bit-identical; the re-timed motion stays close to the file's.
+    assert np.abs(again["motion"].channels - timed["motion"].channels).mean() < 2.0
+
+
+def swinging_arm_bvh(frames=60):
+    """Right arm still for 20 frames, a fast 9 deg/frame swing for 13, then held up (15 fps, metres, Y up)."""
+    arm = lambda side, x: (f"  JOINT {side}Arm\n  {{\n   OFFSET {x} 0 0\n   CHANNELS 3 Zrotation Yrotation Xrotation\n"
+                           f"   JOINT {side}ForeArm\n   {{\n    OFFSET 0 -0.3 0\n    CHANNELS 3 Zrotation Yrotation Xrotation\n"
+                           f"    JOINT {side}Hand\n    {{\n     OFFSET 0 -0.3 0\n     CHANNELS 3 Zrotation Yrotation Xrotation\n"
+                           f"     End Site\n     {{\n      OFFSET 0 -0.1 0\n     }}\n    }}\n   }}\n  }}\n")
+    text = ("HIERARCHY\nROOT Hips\n{\n OFFSET 0 1 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+            " JOINT Chest\n {\n  OFFSET 0 0.5 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n"
+            + arm("Right", -0.2) + arm("Left", 0.2) + " }\n}\n" + f"MOTION\nFrames: {frames}\nFrame Time: 0.0666666667\n")
+    for f in range(frames):
+        angle = 0 if f < 20 else min(9.0 * (f - 19), 117.0)
+        text += "0 0 0 0 0 0 0 0 0 " + str(-angle) + " 0 0" + " 0" * 15 + "\n"
+    return _coverbal.parse_bvh(text, "swing.bvh")
+
+
+def test_activity_annotation_from_python():
+    motion = swinging_arm_bvh()
+    a = _coverbal.annotate(motion, scheme="activity")
+    labels = np.asarray(a["labels"])
+    assert (labels[:18] == 0).all() and (labels[22:31] == 2).all() and (labels[37:] == 1).all(), labels
+    assert a["wrist_speed"].shape == (60,)
+    assert a["wrist_speed"][25] > 0.9 > a["wrist_speed"][5]
+    with pytest.raises(ValueError):
+        _coverbal.annotate(motion, scheme="speed")
