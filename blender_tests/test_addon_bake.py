@@ -491,6 +491,35 @@ class BakeGesturesEndToEnd(BakeTestCase):
         heights = np.array(heights)
         self.assertGreater(heights[n // 3 + 8: 2 * n // 3 - 4].mean(), heights[:n // 3 - 8].mean() + 0.05)
 
+    def test_beat_timing_bake_and_resynthesize(self):
+        """Beat timing on a link: same label track, different (re-timed) keys; Resynthesize decodes the speech
+        for it too."""
+        from coverbal.blender import annotations, compat
+        obj = training_armature()
+        clip = os.path.join(support.ROOT, "assets", "speech", "jfk.flac")
+        compat.new_sound_strip(self.scene, "Speech", clip, 1, 1)
+        bpy.context.view_layer.objects.active = obj
+        bpy.ops.coverbal.link_strip(strip="Speech")
+        link = self.scene.coverbal.links[0]
+
+        def wrist_track():
+            hand = obj.pose.bones["RightHand"]
+            out = []
+            for f in range(1, 200, 3):
+                self.scene.frame_set(f)
+                out.append(tuple(obj.matrix_world @ hand.head))
+            return np.array(out)
+
+        self.assertEqual(bpy.ops.coverbal.bake_gestures(), {'FINISHED'})
+        plain, plain_labels = wrist_track(), annotations.read_gesture_track(self.scene, "Speech", 1, 200)
+        link.beat_timing = True
+        self.assertEqual(bpy.ops.coverbal.bake_gestures(), {'FINISHED'})
+        timed = wrist_track()
+        np.testing.assert_array_equal(annotations.read_gesture_track(self.scene, "Speech", 1, 200), plain_labels)
+        self.assertGreater(np.abs(timed - plain).max(), 0.005)  # metres: re-timed somewhere
+        self.assertEqual(bpy.ops.coverbal.resynthesize(), {'FINISHED'})
+        np.testing.assert_allclose(wrist_track(), timed, atol=1e-4)  # same track, same timing
+
     def test_resynthesize_needs_a_bake_first(self):
         from coverbal.blender import compat
         obj = training_armature()
@@ -527,6 +556,29 @@ class GestureTrack(BakeTestCase):
         moved.frame_start += 1
         edited[moved.frame_final_start - 15:moved.frame_final_end - 15] = 1
         np.testing.assert_array_equal(annotations.read_gesture_track(self.scene, "Speech", 15, 80), edited)
+
+    def test_levels_of_an_activity_model(self):
+        """Three labels: each non-zero level is its own strip, named and coloured by level, and reads back;
+        an artist's untagged strip counts as level 1, overlaps take the higher level."""
+        from coverbal.blender import annotations, compat
+        sound = compat.new_sound_strip(self.scene, "Speech", self.wav, 1, 10)
+        labels = np.array([0] * 5 + [1] * 6 + [2] * 4 + [1] * 3 + [0] * 2 + [2] * 5, dtype=np.int8)
+        names = ["rest", "low activity", "high activity"]
+        channel = annotations.write_gesture_track(self.scene, sound, labels, 1, names)
+        strips = sorted(annotations.gesture_strips(self.scene, "Speech"), key=lambda s: s.frame_final_start)
+        self.assertEqual([s[annotations.LABEL_TAG] for s in strips], [1, 2, 1, 2])
+        self.assertTrue(strips[1].name.startswith("High activity"))
+        self.assertNotEqual(tuple(strips[0].color), tuple(strips[1].color))
+        np.testing.assert_array_equal(annotations.read_gesture_track(self.scene, "Speech", 1, len(labels)), labels)
+        compat.new_color_strip(self.scene, "mine", channel, 1, 4)  # the artist adds a span in the rest
+        edited = labels.copy()
+        edited[0:3] = 1
+        np.testing.assert_array_equal(annotations.read_gesture_track(self.scene, "Speech", 1, len(labels)), edited)
+        # A label the model does not know is refused by Resynthesize's pipeline, not passed on.
+        from coverbal.core import pipeline, timing
+        t = timing.StripTiming(1.0, 1, 1 + len(labels), 24.0, 0.0)
+        with self.assertRaisesRegex(pipeline.SourceError, "label 2"):
+            pipeline.resynthesize_for_strip(pipeline.GenerationRequest("Speech", "", t), labels)
 
 
 if __name__ == "__main__":

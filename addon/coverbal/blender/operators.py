@@ -335,6 +335,7 @@ def _bake_link(op, context, link, modal=False):
     request.samples = samples[first:end]
     request.sample_rate = rate
     request.seed = int(link.seed)
+    request.beat_timing = bool(link.beat_timing)
 
     def work(progress):
         return pipeline.generate_for_strip(request, progress)
@@ -344,7 +345,8 @@ def _bake_link(op, context, link, modal=False):
                                           "strip:" + request.strip_name, mode, options)
         strip = compat.find_strip(ctx.scene, request.strip_name)
         if motion.gesture_labels is not None and strip is not None:
-            annotations.write_gesture_track(ctx.scene, strip, motion.gesture_labels, request.timing.frame_final_start)
+            annotations.write_gesture_track(ctx.scene, strip, motion.gesture_labels, request.timing.frame_final_start,
+                                            motion.label_names)
         _report_warnings(op, result.warnings, result.notes)
         op.report({'INFO'}, "Coverbal: baked '%s' onto %s as action '%s'" % (request.strip_name, obj.name,
                                                                              action.name))
@@ -436,6 +438,16 @@ class COVERBAL_OT_resynthesize(_LinkJob, bpy.types.Operator):
         labels = annotations.read_gesture_track(scene, request.strip_name, request.timing.frame_final_start,
                                                 request.timing.frame_count)
         request.seed = int(link.seed)
+        request.beat_timing = bool(link.beat_timing)
+        if request.beat_timing:  # the timing comes from the speech: decode it as Bake Gestures does
+            try:
+                samples, rate = bake.decode_audio_with_aud(request.audio_path, 16000)
+            except USER_ERRORS as e:
+                self.report({'ERROR'}, "Coverbal: %s" % e)
+                return {'CANCELLED'}
+            first, end = request.timing.sample_range(rate, len(samples))
+            request.samples = samples[first:end]
+            request.sample_rate = rate
         obj = link.armature
         options = retarget.RetargetOptions(face_forward=scene.coverbal.face_forward,
                                            root_motion=scene.coverbal.root_motion)
@@ -449,7 +461,7 @@ class COVERBAL_OT_resynthesize(_LinkJob, bpy.types.Operator):
                                               "strip:" + request.strip_name, mode, options)
             _report_warnings(self, result.warnings, result.notes)
             self.report({'INFO'}, "Coverbal: resynthesized '%s' on %s from its gesture track (%d of %d frames "
-                        "gesture)" % (request.strip_name, obj.name, int(np.sum(labels)), len(labels)))
+                        "gesture)" % (request.strip_name, obj.name, int(np.count_nonzero(labels)), len(labels)))
             return {'FINISHED'}
 
         return self.run_job(context, work, finish, "resynthesize", modal=modal)

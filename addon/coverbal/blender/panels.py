@@ -59,6 +59,7 @@ def draw_links(layout, context):
             col.prop(link, "strip")
         col.prop(link, "model_path")
         col.prop(link, "seed")
+        col.prop(link, "beat_timing")
     col = layout.column(align=True)
     col.prop(s, "bake_mode")
     row = col.row(align=True)

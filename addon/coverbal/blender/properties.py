@@ -41,6 +41,10 @@ class CoverbalStripLink(bpy.types.PropertyGroup):
                                   "motion segments")
     model_path: StringProperty(name="Model", subtype='FILE_PATH',
                                description="Gesture model file; empty uses the bundled demo model")
+    beat_timing: BoolProperty(name="Beat Timing", default=False,
+                              description="Re-time each motion segment slightly (monotone, at most 25% faster or "
+                                          "slower) so the arms speed up where the speech gets loud. Off by default: "
+                                          "it makes motion follow loudness more closely than real speakers do")
 
 
 class CoverbalSceneSettings(bpy.types.PropertyGroup):

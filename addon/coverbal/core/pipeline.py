@@ -78,6 +78,7 @@ class GenerationRequest:
     samples: Optional[np.ndarray] = None  # [N] float32 mono: the audible part, decoded by Blender's aud
     sample_rate: int = 0
     seed: int = 0                       # variation seed (same seed, same motion)
+    beat_timing: bool = False           # re-time segments to the speech (needs samples, also for Resynthesize)
 
 
 def _fit_frames(g, fps, frame_count):
@@ -94,6 +95,7 @@ def _fit_frames(g, fps, frame_count):
     model_fps = float(g.get("model_fps", 15.0))
     idx = np.minimum((np.arange(frame_count) * model_fps / fps).astype(np.int64), len(labels) - 1)
     source.gesture_labels = labels[idx].astype(np.int8)
+    source.label_names = list(g.get("label_names", []))
     return source
 
 
@@ -114,10 +116,12 @@ def generate_for_strip(request: GenerationRequest, progress: Optional[Callable] 
     try:
         g = cb.generate_samples(model, np.ascontiguousarray(request.samples, dtype=np.float32),
                                 float(request.sample_rate), fps=float(request.timing.fps), seed=int(request.seed),
-                                progress=None if progress is None else (lambda f, s: progress(0.05 + 0.9 * f, s)))
+                                progress=None if progress is None else (lambda f, s: progress(0.05 + 0.9 * f, s)),
+                                beat_timing=bool(request.beat_timing))
     except ValueError as e:
         raise SourceError("strip '%s': %s" % (request.strip_name, e)) from e
     g["model_fps"] = model.fps
+    g["label_names"] = list(model.label_names)
     _report(progress, 0.97, "converting motion")
     return _fit_frames(g, request.timing.fps, request.timing.frame_count)
 
@@ -125,7 +129,8 @@ def generate_for_strip(request: GenerationRequest, progress: Optional[Callable] 
 def resynthesize_for_strip(request: GenerationRequest, scene_labels, progress: Optional[Callable] = None):
     """Edited gesture track -> SourceMotion, as generate_for_strip but without the speech model.
 
-    scene_labels: [frame_count] per scene frame of the audible range (1 = gesture)."""
+    scene_labels: [frame_count] per scene frame of the audible range (0 = non-gesture / rest, 1 = gesture, or a
+    level of an activity model)."""
     path = models.resolve_model_path(request.model_path)
     n = request.timing.frame_count
     if n <= 0:
@@ -140,9 +145,24 @@ def resynthesize_for_strip(request: GenerationRequest, scene_labels, progress: O
     count = max(1, int(math.ceil(seconds * model.fps - 1e-9)))
     # Model frame t covers time t / model.fps: take the scene frame showing that time.
     idx = np.minimum((np.arange(count) * fps / model.fps).astype(np.int64), n - 1)
-    labels = (scene_labels[idx] != 0).astype(np.int32).tolist()
+    labels = scene_labels[idx].astype(np.int32)
+    K = len(model.label_names)
+    if labels.min() < 0 or labels.max() >= K:
+        raise SourceError("gesture track of strip '%s' has label %d; model %s knows %d labels (%s)"
+                          % (request.strip_name, int(labels.max()), path, K, ", ".join(model.label_names)))
     cb = native.load()
-    g = cb.generate_from_labels(model, labels, duration_s=seconds, fps=fps, seed=int(request.seed),
-                                progress=None if progress is None else (lambda f, s: progress(0.05 + 0.9 * f, s)))
+    audio = {}
+    if request.beat_timing:
+        if request.samples is None or len(request.samples) == 0:
+            raise SourceError("strip '%s': beat timing needs its audio samples" % request.strip_name)
+        audio = dict(audio_samples=np.ascontiguousarray(request.samples, dtype=np.float32),
+                     sample_rate=float(request.sample_rate))
+    try:
+        g = cb.generate_from_labels(model, labels.tolist(), duration_s=seconds, fps=fps, seed=int(request.seed),
+                                    progress=None if progress is None else (lambda f, s: progress(0.05 + 0.9 * f, s)),
+                                    beat_timing=bool(request.beat_timing), **audio)
+    except ValueError as e:
+        raise SourceError("strip '%s': %s" % (request.strip_name, e)) from e
     g["model_fps"] = model.fps
+    g["label_names"] = list(model.label_names)
     return _fit_frames(g, fps, n)

@@ -58,7 +58,8 @@ class SourceMotion:
     fps: float
     world_rotations: np.ndarray  # [F][J][4] world
     root_positions: np.ndarray   # [F][3] world, metres (the root joint's position)
-    gesture_labels: Optional[np.ndarray] = None  # [F] 1 = gesture frame (generated motion), shown in the sequencer
+    gesture_labels: Optional[np.ndarray] = None  # [F] per-frame labels of generated motion, shown in the sequencer
+    label_names: Optional[List[str]] = None      # [K] the model's label names
 
     @property
     def frames(self):
