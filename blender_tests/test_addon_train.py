@@ -104,6 +104,25 @@ class TrainModel(unittest.TestCase):
         self.assertEqual(bpy.ops.coverbal.bake_gestures(), {'FINISHED'})
         self.assertEqual(obj.animation_data.action.name, "Speech")
 
+    def test_activity_model_bakes_a_level_track(self):
+        from coverbal.blender import annotations, compat
+        out = os.path.join(self.tmp, "activity.cvb")
+        fixtures.training_armature()
+        bpy.context.scene.sequence_editor_create()
+        compat.new_sound_strip(bpy.context.scene, "Speech", os.path.join(self.takes, "take1.wav"), 1, 1)
+        bpy.ops.coverbal.link_strip(strip="Speech")
+        result = bpy.ops.coverbal.train_model(directory=self.takes, output=out, latent_dim=3, iterations=30,
+                                              annotation='activity')
+        self.assertEqual(result, {'FINISHED'})
+        import _coverbal
+        model = _coverbal.load_model(out)
+        self.assertEqual(model.annotation_scheme, "activity")
+        self.assertEqual(model.label_names, ["rest", "low activity", "high activity"])
+        self.assertEqual(bpy.ops.coverbal.bake_gestures(), {'FINISHED'})
+        for s in annotations.gesture_strips(bpy.context.scene, "Speech"):
+            self.assertIn(s[annotations.LABEL_TAG], (1, 2))
+        self.assertEqual(bpy.ops.coverbal.resynthesize(), {'FINISHED'})
+
     def test_cancel_writes_nothing(self):
         from coverbal.core import training
         out = os.path.join(self.tmp, "cancelled.cvb")

@@ -482,6 +482,12 @@ class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
                             description="GPDM optimiser iterations")
     use_for_link: BoolProperty(name="Use for Selected Link", default=True,
                                description="Make the selected strip link use the new model")
+    annotation: EnumProperty(
+        name="Labels", default='wrist-height',
+        items=[('wrist-height', "Gesture / Rest", "The paper's labels: gesture while a wrist is raised"),
+               ('activity', "Activity Levels", "Rest / low / high activity by wrist speed (shown as one strip "
+                "per level in the sequencer)")],
+        description="How the training motion is labelled, i.e. what the speech model learns to predict")
 
     _interactive = False  # set when started from the UI: then training runs as a modal job
 
@@ -506,12 +512,12 @@ class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
         except USER_ERRORS as e:
             self.report({'ERROR'}, "Coverbal: %s" % e)
             return {'CANCELLED'}
-        latent_dim, iterations = self.latent_dim, self.iterations
+        latent_dim, iterations, annotation = self.latent_dim, self.iterations, self.annotation
         scene = context.scene
         link_index = scene.coverbal.link_index if self.use_for_link else -1
 
         def work(progress):
-            return training.train(takes, output, latent_dim, iterations, progress=progress)
+            return training.train(takes, output, latent_dim, iterations, progress=progress, annotation=annotation)
 
         def finish(ctx, path):
             links = ctx.scene.coverbal.links

@@ -35,10 +35,12 @@ def find_takes(folder):
     return takes
 
 
-def train(takes, output, latent_dim=9, iterations=300, inducing_points=None, progress=None, log=None):
+def train(takes, output, latent_dim=9, iterations=300, inducing_points=None, progress=None, log=None,
+          annotation="wrist-height"):
     """Trains and saves a model to `output` (atomically; nothing is written when cancelled or failing).
 
-    inducing_points None: dense up to 2500 frames at 15 fps, else sparse with 300 (as `coverbal train`)."""
+    inducing_points None: dense up to 2500 frames at 15 fps, else sparse with 300 (as `coverbal train`).
+    annotation: 'wrist-height' (the paper's gesture / non-gesture labels) or 'activity' (rest / low / high)."""
     cb = native.load()
     if inducing_points is None:
         frames = 0
@@ -50,7 +52,7 @@ def train(takes, output, latent_dim=9, iterations=300, inducing_points=None, pro
         inducing_points = 300 if frames > 2500 else 0
     try:
         model = cb.train_model(takes, latent_dim=int(latent_dim), fps=15.0, inducing_points=int(inducing_points),
-                               iterations=int(iterations), log=log, progress=progress)
+                               iterations=int(iterations), log=log, progress=progress, annotation=annotation)
     except ValueError as e:  # InputError names the file and the problem
         raise TrainingError(str(e)) from e
     model.save(output)
