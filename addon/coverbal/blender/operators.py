@@ -311,6 +311,20 @@ def _check_audio_readable(path):
         raise pipeline.SourceError("cannot read audio file %s: %s" % (path, e)) from e
 
 
+def _decode_request_audio(op, request):
+    """Fills request.samples with the strip's audible samples. Decoding uses Blender's aud (every format ffmpeg
+    reads), so it runs on the main thread. Returns False after reporting an error."""
+    try:
+        samples, rate = bake.decode_audio_with_aud(request.audio_path, 16000)
+    except USER_ERRORS as e:
+        op.report({'ERROR'}, "Coverbal: %s" % e)
+        return False
+    first, end = request.timing.sample_range(rate, len(samples))
+    request.samples = samples[first:end]
+    request.sample_rate = rate
+    return True
+
+
 def _bake_link(op, context, link, modal=False):
     """Validates, generates and bakes one link; returns the operator result set."""
     scene = context.scene
@@ -326,14 +340,8 @@ def _bake_link(op, context, link, modal=False):
                                        root_motion=scene.coverbal.root_motion)
     mode = scene.coverbal.bake_mode
 
-    try:  # decoding uses Blender's aud (every format ffmpeg reads), so it runs here on the main thread
-        samples, rate = bake.decode_audio_with_aud(request.audio_path, 16000)
-    except USER_ERRORS as e:
-        op.report({'ERROR'}, "Coverbal: %s" % e)
+    if not _decode_request_audio(op, request):
         return {'CANCELLED'}
-    first, end = request.timing.sample_range(rate, len(samples))
-    request.samples = samples[first:end]
-    request.sample_rate = rate
     request.seed = int(link.seed)
     request.beat_timing = bool(link.beat_timing)
 
@@ -439,15 +447,9 @@ class COVERBAL_OT_resynthesize(_LinkJob, bpy.types.Operator):
                                                 request.timing.frame_count)
         request.seed = int(link.seed)
         request.beat_timing = bool(link.beat_timing)
-        if request.beat_timing:  # the timing comes from the speech: decode it as Bake Gestures does
-            try:
-                samples, rate = bake.decode_audio_with_aud(request.audio_path, 16000)
-            except USER_ERRORS as e:
-                self.report({'ERROR'}, "Coverbal: %s" % e)
-                return {'CANCELLED'}
-            first, end = request.timing.sample_range(rate, len(samples))
-            request.samples = samples[first:end]
-            request.sample_rate = rate
+        # The timing comes from the speech: decode it as Bake Gestures does.
+        if request.beat_timing and not _decode_request_audio(self, request):
+            return {'CANCELLED'}
         obj = link.armature
         options = retarget.RetargetOptions(face_forward=scene.coverbal.face_forward,
                                            root_motion=scene.coverbal.root_motion)
