@@ -2,11 +2,14 @@
 """Bakes speech onto a character and renders a Workbench preview with the sound, headless.
 
   blender --background --factory-startup --python-exit-code 1 --python scripts/render_preview.py -- \
-      --speech CLIP --rig CHARACTER.fbx --out-dir DIR [--model MODEL] [--seconds S] [--fps 24] [--still-frame N]
+      --speech CLIP --rig CHARACTER.fbx --out-dir DIR [--model MODEL | --bvh MOTION.bvh] [--seconds S] [--fps 24]
+      [--still-frame N]
 
 Writes DIR/preview.mp4 (H.264 + AAC, the speech muxed in), DIR/preview.png (a still) and DIR/preview.blend
 (the baked scene, to open in Blender). Uses the add-on's own operators (link strip, Bake Gestures), so it
-exercises exactly what an artist's button press does.
+exercises exactly what an artist's button press does. With --bvh the motion of that file (e.g. what
+`coverbal generate` wrote for the clip) is baked with Bake BVH Motion instead of generating it, so the
+retarget can be looked at without the model (the speech is still the soundtrack).
 """
 import argparse
 import math
@@ -30,6 +33,7 @@ def parse_args():
     ap.add_argument("--rig", required=True)
     ap.add_argument("--out-dir", required=True)
     ap.add_argument("--model", default="")
+    ap.add_argument("--bvh", default="", help="bake this BVH instead of generating from the speech")
     ap.add_argument("--seconds", type=float, default=0.0, help="render only the first S seconds (0 = all)")
     ap.add_argument("--fps", type=int, default=24)
     ap.add_argument("--resolution", type=int, nargs=2, default=(640, 480))
@@ -61,7 +65,10 @@ def main():
     if args.model:
         scene.coverbal.links[0].model_path = os.path.abspath(args.model)
     start = time.time()
-    result = bpy.ops.coverbal.bake_gestures()
+    if args.bvh:
+        result = bpy.ops.coverbal.bake_bvh(filepath=os.path.abspath(args.bvh), frame_start=1)
+    else:
+        result = bpy.ops.coverbal.bake_gestures()
     if result != {'FINISHED'}:
         raise SystemExit("render_preview: bake failed: %s" % result)
     print("render_preview: baked %d frames in %.2f s" % (strip.frame_final_duration, time.time() - start))
