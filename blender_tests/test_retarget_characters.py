@@ -57,15 +57,33 @@ def bake(obj, path, **kw):
 
 
 def bone_tracks(obj, bones, frames):
-    """World head positions [F][len(bones)][3] as Blender evaluates them, frames 1..frames."""
+    """World head positions [F][len(bones)][3] as Blender evaluates them, frames 1..frames. A name ending in
+    ':tail' gives that bone's tail."""
     scene = bpy.context.scene
     out = np.zeros((frames, len(bones), 3))
     mw = obj.matrix_world
     for f in range(frames):
         scene.frame_set(1 + f)
         for k, b in enumerate(bones):
-            out[f, k] = tuple(mw @ obj.pose.bones[b].head)
+            name, _, end = b.partition(":")
+            pb = obj.pose.bones[name]
+            out[f, k] = tuple(mw @ (pb.tail if end == "tail" else pb.head))
     return out
+
+
+def shoulder_heights(points):
+    """points [F][3][3]: neck base, right and left upper-arm joints. Returns [F][2]: the height of each
+    upper arm above the neck base over the distance between the upper arms (scale-free; a shrug raises it)."""
+    width = np.linalg.norm(points[:, 2] - points[:, 1], axis=1)
+    return (points[:, 1:, 2] - points[:, :1, 2]) / width[:, None]
+
+
+def bend_angles(points):
+    """points [F][3][3]: elbow, wrist, hand tip. Returns [F] the wrist bend in degrees (0 = straight)."""
+    a = points[:, 1] - points[:, 0]
+    b = points[:, 2] - points[:, 1]
+    cos = np.sum(a * b, axis=1) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1))
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
 
 
 class Characters(unittest.TestCase):
@@ -75,6 +93,11 @@ class Characters(unittest.TestCase):
             self.skipTest("shared data absent: " + BVH)
         bpy.ops.wm.read_factory_settings(use_empty=True)
         self.src, self.names = source_positions(self.path)
+        cb = native.load()
+        motion = cb.read_bvh(self.path)
+        self.src_rest = retarget.source_skeleton_from_bvh(motion.joint_names, motion.parents,
+                                                          np.asarray(motion.offsets)).rest_positions
+        assert list(motion.joint_names) == self.names
 
     def check_wrists(self, obj, right, left, min_r=0.9):
         frames = self.src.shape[0]
@@ -89,6 +112,41 @@ class Characters(unittest.TestCase):
         # Right hand on the character's right (-X when facing -Y), left on its left, every frame.
         self.assertTrue(np.all(tracks[:, 0, 0] < tracks[:, 1, 0]))
         return tracks
+
+    def check_shoulders(self, obj, neck, right_arm, left_arm, tolerance=0.03, absolute_tolerance=None):
+        """No shrug: per frame, each upper arm's height above the neck base over the shoulder width
+        (shoulder_heights; Spine3_end is the training skeleton's neck base) moves away from its rest value
+        as the speaker's does, within `tolerance`; with absolute_tolerance the values themselves must match
+        too (the rest values differ with the character's proportions: the metarig's neck sits lower)."""
+        joints = [self.names.index(n) for n in ("Spine3_end", "RightArm", "LeftArm")]
+        src = shoulder_heights(self.src[:, joints])
+        src_rest = shoulder_heights(self.src_rest[None, joints])[0]
+        bones = [neck, right_arm, left_arm]
+        tgt = shoulder_heights(bone_tracks(obj, bones, self.src.shape[0]))
+        mw = obj.matrix_world
+        tgt_rest = shoulder_heights(np.array([[tuple(mw @ obj.data.bones[b].head_local) for b in bones]]))[0]
+        err = np.abs(tgt - src)
+        change_err = np.abs((tgt - tgt_rest) - (src - src_rest))
+        for k, side in enumerate(("right", "left")):
+            print("%s %s shoulder height/width: speaker mean %.3f (rest %.3f), character mean %.3f (rest %.3f), "
+                  "max |diff| %.3f, max |diff of change from rest| %.3f"
+                  % (obj.name, side, src[:, k].mean(), src_rest[k], tgt[:, k].mean(), tgt_rest[k],
+                     err[:, k].max(), change_err[:, k].max()))
+        self.assertLess(change_err.max(), tolerance, "the character's shoulders do not move like the speaker's")
+        if absolute_tolerance is not None:
+            self.assertLess(err.max(), absolute_tolerance, "the character's shoulders do not sit like the speaker's")
+
+    def check_wrist_bends(self, obj, right, left, tolerance=15.0):
+        """Hands in line with the forearms as the speaker's are: per frame the wrist bend (forearm -> hand
+        direction) matches within `tolerance` degrees. right/left: (elbow, wrist, hand tip) point names."""
+        for side, points in (("Right", right), ("Left", left)):
+            joints = ["%sForeArm" % side, "%sHand" % side, "%sHand_end" % side]
+            src = bend_angles(self.src[:, [self.names.index(n) for n in joints]])
+            tgt = bend_angles(bone_tracks(obj, list(points), self.src.shape[0]))
+            err = np.abs(tgt - src)
+            print("%s %s wrist bend: speaker mean %.1f deg, character mean %.1f deg, max |diff| %.1f deg"
+                  % (obj.name, side, src.mean(), tgt.mean(), err.max()))
+            self.assertLess(err.max(), tolerance, "the %s hand bends away from the forearm" % side.lower())
 
     def test_training_skeleton_reproduces_forward_kinematics(self):
         cb = native.load()
@@ -132,9 +190,19 @@ class Characters(unittest.TestCase):
         bake(obj, self.path)
         self.assertEqual(obj.coverbal.detected_preset, "GENEA")
         self.check_wrists(obj, "b_r_wrist", "b_l_wrist")
+        self.check_shoulders(obj, "b_neck0", "b_r_arm", "b_l_arm", absolute_tolerance=0.06)
+        # The hand's tail points up like every tail of this FBX; its direction is towards the middle finger.
+        self.check_wrist_bends(obj, ("b_r_forearm", "b_r_wrist", "b_r_middle1"),
+                               ("b_l_forearm", "b_l_wrist", "b_l_middle1"))
         # Twist bones are unmapped: no keys, so the artist's own rig logic stays in charge.
         paths = {fc.data_path for fc in obj.animation_data.action.fcurves}
         self.assertFalse(any("twist" in p for p in paths))
+        # The legs stay planted (the takes have no leg motion; b_root is unmapped).
+        legs = ["b_root", "b_l_leg", "b_r_leg", "b_l_foot", "b_r_foot"]
+        tracks = bone_tracks(obj, legs, self.src.shape[0])
+        drift = np.linalg.norm(tracks - tracks[:1], axis=2).max()
+        print("GENEA legs: max knee/foot displacement %.2e m" % drift)
+        self.assertLess(drift, 1e-4)
 
     def test_rigify_metarig(self):
         addon_utils.enable("rigify", default_set=True)
@@ -145,6 +213,8 @@ class Characters(unittest.TestCase):
             bake(obj, self.path)
             self.assertEqual(obj.coverbal.detected_preset, "RIGIFY_METARIG")
             self.check_wrists(obj, "hand.R", "hand.L")
+            self.check_shoulders(obj, "spine.004", "upper_arm.R", "upper_arm.L")
+            self.check_wrist_bends(obj, ("forearm.R", "hand.R", "hand.R:tail"), ("forearm.L", "hand.L", "hand.L:tail"))
             paths = {fc.data_path for fc in obj.animation_data.action.fcurves}
             self.assertIn('pose.bones["shoulder.R"].rotation_euler', paths)  # keyed in the bone's own mode
         finally:

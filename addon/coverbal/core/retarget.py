@@ -19,7 +19,9 @@ source's facing to the character's facing (each found from its rest pose: forwar
 x up), so a character turned in the scene gestures relative to its own front. A(j) is the rest
 alignment: the shortest rotation taking the source bone's rest direction (turned by F) onto the target
 bone's rest direction (ZEGGS rests with arms straight up, most characters in a T or A pose; without A the
-arms would swing the wrong way). A = identity for the root and where a direction is ambiguous.
+arms would swing the wrong way). A = identity for the root, where a direction is ambiguous, and for the
+clavicles, whose source rest is the neutral pose and whose source "bone" is no clavicle direction
+(RetargetOptions.neutral_rest_joints).
 T_world is then turned into each pose bone's local rotation (``rotation_quaternion`` of the basis):
     P(b) = P(parent) * (R_rest(parent)^-1 * R_rest(b)) * basis(b)     (armature space, rotations only)
     basis(b) = R_rest(b)^-1 * R_rest(parent) * P(parent)^-1 * P(b)
@@ -93,6 +95,12 @@ class RetargetOptions:
     # Source joints whose rest positions give left and right (facing = (left - right) x up); the first pair
     # present in the bone map is used, else the facing rotation F is the identity.
     facing_pairs: tuple = (("LeftArm", "RightArm"), ("LeftShoulder", "RightShoulder"), ("LeftHand", "RightHand"))
+    # Source joints aligned rest to rest (A = identity): the target bone moves from its own rest by the
+    # source's world delta. The ZEGGS clavicles: their rest (all channels zero) is the speaker's relaxed
+    # shoulder, but the joint sits at the chest centre, so its "bone" (chest centre -> upper arm) rises about
+    # 40 degrees while a character's clavicle (neck base -> upper arm) is level or drops; matching those
+    # directions would lift the character's shoulders by that difference on every frame (a shrug).
+    neutral_rest_joints: tuple = ("LeftShoulder", "RightShoulder")
 
 
 @dataclass
@@ -170,11 +178,39 @@ def _extent(points):
     return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))) if len(points) else 0.0
 
 
-def rest_alignments(source: SourceSkeleton, target: TargetSkeleton, pairs, min_fraction=0.02, facing=None):
+def _leaf_direction(target: TargetSkeleton, b, parent_b, heads, tails, min_length):
+    """Rest direction [3] (world) of a mapped target bone b with no mapped bone below it (a hand).
+
+    Its tail when the rig's tails follow its chains: the tail of its mapped parent parent_b (a forearm)
+    points at b's head (within 25 degrees). Rigs imported from FBX without bone orientation have every tail
+    along one axis instead (the GENEA avatar's all point up, the hand's too, while its fingers point
+    out): then the direction to the centroid of b's children (the finger roots), or without children the
+    parent's chain direction (a straight wrist)."""
+    tail = tails[b] - heads[b]
+    if parent_b is None:
+        return tail
+    chain = heads[b] - heads[parent_b]
+    parent_tail = tails[parent_b] - heads[parent_b]
+    norms = np.linalg.norm(chain) * np.linalg.norm(parent_tail)
+    if norms > 0.0 and np.dot(chain, parent_tail) >= np.cos(np.radians(25.0)) * norms:
+        return tail
+    kids = [i for i, p in enumerate(target.parents) if p == b]
+    if kids:
+        to_kids = np.mean(heads[kids], axis=0) - heads[b]
+        if np.linalg.norm(to_kids) >= min_length:
+            return to_kids
+    return chain
+
+
+def rest_alignments(source: SourceSkeleton, target: TargetSkeleton, pairs, min_fraction=0.02, facing=None,
+                    neutral_rest=()):
     """A(j) [4] per mapped source joint (dict j -> quaternion), see the module docstring.
 
     The bone direction of j is towards its single nearest mapped descendant (both skeletons); a leaf uses
-    the direction to its only child (an End Site) in the source and head -> tail in the target.
+    the direction to its only child (an End Site) in the source and, in the target, head -> tail or what
+    _leaf_direction finds when the rig's tails are arbitrary. Joints in `neutral_rest` (indices) keep
+    A = identity: their source rest is already the neutral pose the target's rest shows (see
+    RetargetOptions.neutral_rest_joints).
     """
     mapped = {j: b for j, b in pairs}
     facing = quat.IDENTITY if facing is None else facing
@@ -182,17 +218,19 @@ def rest_alignments(source: SourceSkeleton, target: TargetSkeleton, pairs, min_f
     tgt_heads = target.world_heads()
     tgt_tails = target.world_tails()
     tgt_size = _extent(tgt_heads)
-    has_mapped_ancestor = {}
+    mapped_ancestor = {}
     for j in mapped:
         p = source.parents[j]
         while p >= 0 and p not in mapped:
             p = source.parents[p]
-        has_mapped_ancestor[j] = p >= 0
+        mapped_ancestor[j] = p
     out = {}
     for j, b in mapped.items():
         out[j] = quat.IDENTITY.copy()
-        if not has_mapped_ancestor[j]:
+        if mapped_ancestor[j] < 0:
             continue  # the root: both skeletons stand up and face -Y; keep its rest as is
+        if j in neutral_rest:
+            continue
         below = _nearest_mapped_descendants(source.parents, mapped, j)
         if len(below) == 1:
             c = below[0]
@@ -203,7 +241,10 @@ def rest_alignments(source: SourceSkeleton, target: TargetSkeleton, pairs, min_f
             if len(kids) != 1:
                 continue
             src_dir = source.rest_positions[kids[0]] - source.rest_positions[j]
-            tgt_dir = tgt_tails[b] - tgt_heads[b]
+            parent = mapped_ancestor[j]
+            parent_b = mapped[parent] if _nearest_mapped_descendants(source.parents, mapped, parent) == [j] \
+                else None
+            tgt_dir = _leaf_direction(target, b, parent_b, tgt_heads, tgt_tails, min_fraction * tgt_size)
         else:
             continue  # a branching joint (chest): no single direction to align
         if (np.linalg.norm(src_dir) < min_fraction * src_size or
@@ -279,7 +320,8 @@ def retarget(motion: SourceMotion, target: TargetSkeleton, bone_map: Dict[str, s
     if frames == 0:
         raise RetargetError("the motion has no frames")
     facing = facing_rotation(source, target, pairs, options.facing_pairs)
-    align = rest_alignments(source, target, pairs, options.min_alignment_fraction, facing)
+    neutral = {source.index(n) for n in options.neutral_rest_joints if n in source.names}
+    align = rest_alignments(source, target, pairs, options.min_alignment_fraction, facing, neutral)
 
     # World deltas D(t, j) [F][4] of the mapped source joints.
     deltas = {j: quat.multiply(motion.world_rotations[:, j], quat.conjugate(source.rest_rotations[j]))
