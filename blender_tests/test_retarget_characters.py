@@ -248,6 +248,9 @@ class Characters(unittest.TestCase):
             self.assertEqual(mapping["LeftHand"], "hand_fk.L")
             self.assertEqual(mapping["Spine2"], "")  # left to the two FK spine controls on purpose
             self.check_wrists(obj, "DEF-hand.R", "DEF-hand.L", min_r=0.99)
+            self.check_shoulders(obj, "DEF-spine.004", "DEF-upper_arm.R", "DEF-upper_arm.L")
+            self.check_wrist_bends(obj, ("DEF-forearm.R", "DEF-hand.R", "DEF-hand.R:tail"),
+                                   ("DEF-forearm.L", "DEF-hand.L", "DEF-hand.L:tail"))
             # FK while our action plays, keyed in it; the artist's action is stashed with its own key.
             curves = {fc.data_path: fc for fc in obj.animation_data.action.fcurves}
             for side in "LR":
