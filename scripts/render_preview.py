@@ -90,8 +90,9 @@ def main():
     cam_data.lens = 50
     cam = bpy.data.objects.new("Preview", cam_data)
     scene.collection.objects.link(cam)
-    # The character faces -Y in Blender after the FBX import: look from the front, a little from the side.
-    distance = 2.3 * height
+    # The character faces -Y in Blender after the FBX import: look from the front, a little from the side. A
+    # medium shot (thighs up at 50 mm, 4:3) keeps the hands large enough to read the gestures.
+    distance = 1.5 * height
     cam.location = upper + Vector((0.35 * distance, -distance, 0.05 * height))
     look_at(cam, upper)
     scene.camera = cam
