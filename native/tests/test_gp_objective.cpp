@@ -142,6 +142,73 @@ TEST(GpdmObjective, GplvmGradientWithoutDynamics) {
   check_gradient_blocks(objective, theta, 1e-4);
 }
 
+// W profiled out: gradients of the remaining blocks vs finite differences of the profiled objective; its
+// value equals the full objective at the closed-form W, where the full objective's W gradient vanishes.
+TEST(GpdmObjective, ProfiledScalesGradientAndStationarity) {
+  std::mt19937 rng(17);
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::Index n = 15, d = 6, q = 3;
+    const std::vector<int> lengths = trial == 1 ? std::vector<int>{15} : std::vector<int>{9, 6};
+    GpdmObjectiveOptions opt;
+    opt.dynamics_weight = trial == 2 ? 0.0 : 1.0;
+    opt.profile_scales = true;
+    const Eigen::MatrixXd Y = random_matrix(n, d, rng) * random_matrix(d, d, rng, 0.7);
+    GpdmObjective profiled(Y, lengths, q, map_kernel(), dyn_kernel(), opt);
+    EXPECT_EQ(profiled.layout().w_count, 0);
+    const Eigen::MatrixXd X = random_matrix(n, q, rng);
+    const Eigen::VectorXd theta = profiled.pack(X, map_kernel(), dyn_kernel(), Eigen::VectorXd::Ones(d));
+    check_gradient_blocks(profiled, theta, 1e-4);
+
+    Eigen::VectorXd g(profiled.dimension());
+    const double value = profiled.evaluate(theta, g);
+    const Eigen::VectorXd w = profiled.scales();
+    opt.profile_scales = false;
+    GpdmObjective full(Y, lengths, q, map_kernel(), dyn_kernel(), opt);
+    Eigen::VectorXd gf(full.dimension());
+    const double full_value = full.evaluate(full.pack(X, map_kernel(), dyn_kernel(), w), gf);
+    EXPECT_NEAR(value, full_value, 1e-10 * std::abs(full_value));
+    const auto& L = full.layout();
+    EXPECT_LT(gf.segment(L.w_offset, L.w_count).cwiseAbs().maxCoeff(), 1e-8 * static_cast<double>(n));
+    // any other W is worse
+    const double worse = full.evaluate(full.pack(X, map_kernel(), dyn_kernel(), w * 1.1), gf);
+    EXPECT_GT(worse, full_value);
+  }
+}
+
+// The mapping term is invariant under X -> cX, beta_2 -> beta_2 / c^2 while the whole posterior falls as
+// X shrinks (dynamics amplitudes and noise following c^2): the degeneracy fix_mapping_width removes. With
+// it, the beta_2 gradient is 0 and every other entry is unchanged.
+TEST(GpdmObjective, LatentScaleDegeneracyAndFixedMappingWidth) {
+  std::mt19937 rng(23);
+  const Eigen::Index n = 16, d = 5, q = 2;
+  const Eigen::MatrixXd Y = random_matrix(n, d, rng), X = random_matrix(n, q, rng);
+  const Eigen::VectorXd w = Eigen::VectorXd::Ones(d);
+  GpdmObjective free(Y, {16}, q, map_kernel(), dyn_kernel());
+  Eigen::VectorXd g(free.dimension()), g2(free.dimension());
+  free.evaluate(free.pack(X, map_kernel(), dyn_kernel(), w), g);
+  const GpdmTerms t1 = free.last_terms();
+  const double c = 0.5;
+  Kernel mk = map_kernel(), dk = dyn_kernel();
+  mk.rbf_inverse_width /= c * c;
+  dk.rbf_variance *= c * c;
+  dk.rbf_inverse_width /= c * c;
+  dk.noise_precision /= c * c;
+  const double shrunk = free.evaluate(free.pack(c * X, mk, dk, w), g2);
+  EXPECT_NEAR(free.last_terms().mapping, t1.mapping, 1e-9 * std::abs(t1.mapping));
+  EXPECT_LT(shrunk, t1.mapping + t1.dynamics + t1.first_frames + t1.priors - 10.0);
+
+  GpdmObjectiveOptions opt;
+  opt.fix_mapping_width = true;
+  GpdmObjective fixed(Y, {16}, q, map_kernel(), dyn_kernel(), opt);
+  Eigen::VectorXd gf(fixed.dimension());
+  fixed.evaluate(fixed.pack(X, map_kernel(), dyn_kernel(), w), gf);
+  const Eigen::Index width = fixed.layout().map_offset + 1;  // KernelParam order: variance, inverse width, ...
+  EXPECT_EQ(gf[width], 0.0);
+  EXPECT_NE(g[width], 0.0);
+  gf[width] = g[width];
+  EXPECT_LT((gf - g).cwiseAbs().maxCoeff(), 1e-12 * g.cwiseAbs().maxCoeff());
+}
+
 TEST(GpdmObjective, ValueMatchesDirectDenseEvaluation) {
   std::mt19937 rng(5);
   const Eigen::Index n = 20, d = 6, q = 3;

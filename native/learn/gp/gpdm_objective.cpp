@@ -60,8 +60,11 @@ struct DenseGpBuffers {
 //   dF/dx_i = 2 sum_j G_ij dk(x_i, x_j)/dx_i = -2 gamma (rowsum(M)_i x_i - (M Xs)_i) + 2 linear (G Xs)_i,
 //   with M = G .* K_rbf (both symmetric, only lower triangles touched).
 // Writes dXs (set, not added), dlog (set; KernelParam order). Returns +inf if K is not positive definite.
+// profile_w (optional): T holds the unscaled columns y_k and the term is evaluated for T W with the column
+// scales w_k^2 = n / (y_k^T K^{-1} y_k + profile_prior) written into *profile_w (W profiled out).
 double dense_gp_term(const Kernel& k, const Eigen::MatrixXd& Xs, const Eigen::MatrixXd& T, double weight,
-                     DenseGpBuffers& b, Eigen::MatrixXd& dXs, Eigen::VectorXd& dlog) {
+                     DenseGpBuffers& b, Eigen::MatrixXd& dXs, Eigen::VectorXd& dlog,
+                     Eigen::VectorXd* profile_w = nullptr, double profile_prior = 0.0) {
   const Eigen::Index n = Xs.rows(), q = Xs.cols(), c = T.cols();
   const double var = k.rbf_variance, gamma = k.rbf_inverse_width, lin = k.has_linear ? k.linear_variance : 0.0,
                bias = k.has_bias ? k.bias : 0.0, noise = 1.0 / k.noise_precision;
@@ -86,7 +89,18 @@ double dense_gp_term(const Kernel& k, const Eigen::MatrixXd& Xs, const Eigen::Ma
   const double log_det = log_det_from_cholesky(b.K);
   b.A = T;
   cholesky_solve(b.K, b.A);
-  const double quad = T.cwiseProduct(b.A).sum();
+  double quad = 0;
+  if (profile_w) {
+    for (Eigen::Index j = 0; j < c; ++j) {
+      const double a = T.col(j).dot(b.A.col(j));
+      const double w = std::sqrt(static_cast<double>(n) / (std::max(a, 0.0) + profile_prior));
+      (*profile_w)[j] = w;
+      b.A.col(j) *= w;
+      quad += w * w * a;
+    }
+  } else {
+    quad = T.cwiseProduct(b.A).sum();
+  }
   const double value =
       weight * (0.5 * static_cast<double>(c) * log_det + 0.5 * quad + 0.5 * static_cast<double>(n * c) * kLog2Pi);
   if (!inverse_from_cholesky(b.K)) return std::numeric_limits<double>::infinity();
@@ -172,6 +186,8 @@ GpdmObjective::GpdmObjective(Eigen::MatrixXd Y, const std::vector<int>& sequence
   if (Y_.rows() < 2 || Y_.cols() < 1) throw std::invalid_argument("gpdm: Y must be [N >= 2][D >= 1]");
   if (!(options_.dynamics_weight >= 0)) throw std::invalid_argument("gpdm: dynamics_weight must be >= 0");
   if (!(options_.scale_prior_width > 0)) throw std::invalid_argument("gpdm: scale_prior_width must be > 0");
+  if (options_.profile_scales && !options_.learn_scales)
+    throw std::invalid_argument("gpdm: profile_scales needs learn_scales");
   pairs_ = make_dynamics_pairs(sequence_lengths, Y_.rows());
   auto& L = layout_;
   L.n = Y_.rows();
@@ -182,7 +198,7 @@ GpdmObjective::GpdmObjective(Eigen::MatrixXd Y, const std::vector<int>& sequence
   L.dyn_offset = L.map_offset + L.map_count;
   L.dyn_count = options_.dynamics_weight > 0 ? dyn_kernel_.active_count() : 0;
   L.w_offset = L.dyn_offset + L.dyn_count;
-  L.w_count = options_.learn_scales ? L.d : 0;
+  L.w_count = options_.learn_scales && !options_.profile_scales ? L.d : 0;
   L.size = L.w_offset + L.w_count;
 
   const Eigen::Index n = L.n, q = L.q, nd = static_cast<Eigen::Index>(pairs_.in_index.size());
@@ -250,7 +266,6 @@ double GpdmObjective::mapping_term(Eigen::VectorXd& grad) {
   const Eigen::Index q = L.q;
   Xaug_.leftCols(q) = X_;
   Xaug_.col(q).setOnes();
-  Yw_.noalias() = Y_ * w_.asDiagonal();
   DenseGpBuffers b{Ky_, Ry_, Ay_, Xaug_, Py_, nullptr, diag_};
   Eigen::MatrixXd P2;
   if (map_kernel_.has_linear) {
@@ -258,17 +273,25 @@ double GpdmObjective::mapping_term(Eigen::VectorXd& grad) {
     b.P2 = &P2;
   }
   Eigen::VectorXd dlog;
-  double value = dense_gp_term(map_kernel_, X_, Yw_, 1.0, b, dX_, dlog);
+  const double kappa2 = options_.scale_prior_width * options_.scale_prior_width;
+  double value;
+  if (options_.profile_scales) {
+    value = dense_gp_term(map_kernel_, X_, Y_, 1.0, b, dX_, dlog, &w_, 1.0 / kappa2);
+  } else {
+    Yw_.noalias() = Y_ * w_.asDiagonal();
+    value = dense_gp_term(map_kernel_, X_, Yw_, 1.0, b, dX_, dlog);
+  }
   if (!std::isfinite(value)) return value;
   int count = 0;
   const auto idx = map_kernel_.active_params(count);
   for (int i = 0; i < count; ++i) {
     const auto p = static_cast<KernelParam>(idx[i]);
     grad[L.map_offset + i] = dlog[p] + (Kernel::has_scale_prior(p) ? 1.0 : 0.0);
+    if (p == kRbfInverseWidth && options_.fix_mapping_width) grad[L.map_offset + i] = 0;
+    if ((p == kRbfVariance || p == kNoisePrecision) && options_.fix_mapping_snr) grad[L.map_offset + i] = 0;
     if (Kernel::has_scale_prior(p)) terms_.priors += std::log(map_kernel_.value(p));
   }
   // -N log|W| + sum w^2 / (2 kappa^2); dF/dlog w_k = w_k y_k.A_k - N + w_k^2 / kappa^2
-  const double kappa2 = options_.scale_prior_width * options_.scale_prior_width;
   value -= static_cast<double>(L.n) * w_.array().log().sum();
   terms_.priors += w_.squaredNorm() / (2 * kappa2);
   if (L.w_count) {
@@ -307,7 +330,7 @@ double GpdmObjective::dynamics_term(Eigen::VectorXd& grad) {
   const auto idx = dyn_kernel_.active_params(count);
   for (int i = 0; i < count; ++i) {
     const auto p = static_cast<KernelParam>(idx[i]);
-    grad[L.dyn_offset + i] = dlog[p] + (Kernel::has_scale_prior(p) ? 1.0 : 0.0);
+    grad[L.dyn_offset + i] = options_.fix_dynamics_kernel ? 0.0 : dlog[p] + (Kernel::has_scale_prior(p) ? 1.0 : 0.0);
     if (Kernel::has_scale_prior(p)) terms_.priors += std::log(dyn_kernel_.value(p));
   }
   for (Eigen::Index i = 0; i < nd; ++i) {

@@ -34,6 +34,24 @@ struct GpdmObjectiveOptions {
   double dynamics_weight = 1.0;     // lambda (see above); 0 disables the dynamics GP
   bool learn_scales = true;         // optimise W (else w = 1 fixed, no block in theta)
   double scale_prior_width = 1e3;   // kappa of the Gaussian prior on each w_k (the paper's 10^3)
+  // W in closed form: for fixed X and kernel the mapping term is minimised over each w_k by
+  //   w_k^2 = N / (y_k^T K_Y^{-1} y_k + 1/kappa^2)
+  // so W is profiled out (no W block in theta; gradients w.r.t. the rest are the partial derivatives at
+  // the optimal W, by the envelope theorem). Needs learn_scales. scales() gives W at the last evaluation.
+  bool profile_scales = false;
+  // Keep the mapping RBF inverse width beta_2 at its packed value (its gradient is reported as 0, so a
+  // gradient method never moves it). The mapping term is invariant under X -> cX, beta_2 -> beta_2/c^2,
+  // while the dynamics term falls by about Q Nd log(1/c) as the latent points shrink (its kernel
+  // amplitudes and noise following c^2), so with a free beta_2 the posterior has no minimum: X drifts
+  // towards 0 for ever. Fixing beta_2 fixes that gauge.
+  bool fix_mapping_width = false;
+  // Keep the mapping RBF variance beta_1 and noise precision beta_3 at their packed values (gradients
+  // reported as 0), i.e. a fixed signal-to-noise ratio beta_1 beta_3. With both free (and W absorbing
+  // the overall scale) the posterior keeps falling as the noise goes to 0 and the mapping interpolates
+  // the training poses: a long, ill-conditioned descent that makes held-out poses worse.
+  bool fix_mapping_snr = false;
+  // Keep every dynamics hyperparameter at its packed value (gradients reported as 0).
+  bool fix_dynamics_kernel = false;
 };
 
 // Index ranges of the blocks in theta.
@@ -78,6 +96,8 @@ class GpdmObjective : public optim::Objective {
               Eigen::VectorXd& w) const;
   const GpdmTerms& last_terms() const { return terms_; }
   const DynamicsPairs& pairs() const { return pairs_; }
+  // W at the last evaluation (the profiled optimum with profile_scales, else the unpacked value).
+  const Eigen::VectorXd& scales() const { return w_; }
   // Bytes held in work buffers (O(N^2)).
   std::size_t buffer_bytes() const;
 
