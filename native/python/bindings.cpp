@@ -586,7 +586,8 @@ void bind_gp(py::module_& m) {
          bool balanced, int inducing_points, int max_iterations, double gradient_tolerance, bool learn_scales,
          bool mapping_bias, int blas_threads, double min_dimension_sd, double relative_decrease,
          int relative_decrease_window, int lbfgs_history, bool profile_scales, int warm_start_stride,
-         bool fix_latent_scale, const py::object& on_iteration, const py::object& progress) {
+         bool fix_latent_scale, double mapping_snr, bool fix_dynamics_kernel, int warm_start_iterations,
+         const py::object& on_iteration, const py::object& progress) {
         gp::GpdmConfig c;
         c.min_dimension_sd = min_dimension_sd;
         c.relative_decrease = relative_decrease;
@@ -595,6 +596,9 @@ void bind_gp(py::module_& m) {
         c.profile_scales = profile_scales;
         c.warm_start_stride = warm_start_stride;
         c.fix_latent_scale = fix_latent_scale;
+        c.mapping_snr = mapping_snr;
+        c.fix_dynamics_kernel = fix_dynamics_kernel;
+        c.warm_start_iterations = warm_start_iterations;
         c.latent_dim = latent_dim;
         c.dynamics_weight = dynamics_weight;
         c.balanced = balanced;
@@ -635,7 +639,10 @@ void bind_gp(py::module_& m) {
       py::arg("lbfgs_history") = gp::GpdmConfig{}.lbfgs_history,
       py::arg("profile_scales") = gp::GpdmConfig{}.profile_scales,
       py::arg("warm_start_stride") = gp::GpdmConfig{}.warm_start_stride,
-      py::arg("fix_latent_scale") = gp::GpdmConfig{}.fix_latent_scale, py::arg("on_iteration") = py::none(),
+      py::arg("fix_latent_scale") = gp::GpdmConfig{}.fix_latent_scale,
+      py::arg("mapping_snr") = gp::GpdmConfig{}.mapping_snr,
+      py::arg("fix_dynamics_kernel") = gp::GpdmConfig{}.fix_dynamics_kernel,
+      py::arg("warm_start_iterations") = gp::GpdmConfig{}.warm_start_iterations, py::arg("on_iteration") = py::none(),
       py::arg("progress") = py::none(),
       "Trains a GPDM on poses Y [N][D] made of consecutive sequences (lengths sum to N). dynamics_weight 0 =\n"
       "GPLVM; balanced = weight D/Q; inducing_points > 0 = sparse DTC model. on_iteration(dict) -> False stops\n"

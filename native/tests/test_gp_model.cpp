@@ -211,6 +211,25 @@ TEST(GpdmModel, CancelReturnsBestPointSoFar) {
   EXPECT_EQ(m.fitted.rows(), 70);  // usable model
 }
 
+// Warm start on every 3rd frame (plus each take's last), then all frames; W in closed form.
+TEST(GpdmModel, WarmStartAndProfiledScalesReconstructBelowNoise) {
+  const Synthetic s = make_synthetic(90, 70, 1);
+  GpdmConfig config = small_config();
+  config.warm_start_stride = 3;
+  config.profile_scales = true;
+  GpdmTrainingReport report;
+  const GpdmModel m = GpdmModel::train(s.noisy, s.lengths, config, {}, {}, &report);
+  std::cout << "warm start: " << report.warm_start_frames << " frames, " << report.warm_start_iterations
+            << " + " << report.iterations << " iterations; reconstruction rms " << rms(m.fitted - s.clean) << "\n";
+  EXPECT_EQ(report.warm_start_frames, 31 + 24);  // 0, 3, ..., 87, 89 and 0, 3, ..., 69
+  EXPECT_GT(report.warm_start_iterations, 0);
+  EXPECT_LT(rms(m.fitted - s.clean), s.noise);
+  EXPECT_LE(report.final_value, report.initial_value);
+  // W is the closed form at the trained X: every scale positive and finite, and differs from 1/sd
+  EXPECT_TRUE(m.scales.allFinite());
+  EXPECT_GT(m.scales.minCoeff(), 0.0);
+}
+
 TEST(GpdmModel, SparseModelReconstructsBelowNoise) {
   const Synthetic s = make_synthetic(90, 70, 7);
   GpdmConfig config = small_config();

@@ -23,6 +23,10 @@ void GpdmConfig::check() const {
   if (max_iterations < 0 || max_evaluations < 1) throw std::invalid_argument("gpdm: bad iteration limits");
   if (blas_threads < 0) throw std::invalid_argument("gpdm: blas_threads must be >= 0");
   if (!(min_dimension_sd >= 0)) throw std::invalid_argument("gpdm: min_dimension_sd must be >= 0");
+  if (relative_decrease_window < 1 || lbfgs_history < 1 || warm_start_stride < 0 || warm_start_iterations < 0)
+    throw std::invalid_argument("gpdm: bad relative_decrease_window, lbfgs_history or warm_start_stride");
+  if (!(mapping_snr >= 0)) throw std::invalid_argument("gpdm: mapping_snr must be >= 0");
+  if (profile_scales && !learn_scales) throw std::invalid_argument("gpdm: profile_scales needs learn_scales");
 }
 
 Eigen::MatrixXd pca_latent(const Eigen::MatrixXd& Yc, Eigen::Index q) {
@@ -91,6 +95,41 @@ Eigen::MatrixXd evenly_spaced_rows(const Eigen::MatrixXd& X, Eigen::Index m) {
   return Z;
 }
 
+// Frames kept by the warm start: every `stride`-th frame of each sequence and its last frame.
+std::vector<Eigen::Index> strided_rows(const std::vector<int>& lengths, int stride, std::vector<int>& sub_lengths) {
+  std::vector<Eigen::Index> rows;
+  sub_lengths.clear();
+  Eigen::Index start = 0;
+  for (int len : lengths) {
+    int count = 0;
+    for (int t = 0; t < len; t += stride, ++count) rows.push_back(start + t);
+    if ((len - 1) % stride != 0) {
+      rows.push_back(start + len - 1);
+      ++count;
+    }
+    sub_lengths.push_back(count);
+    start += len;
+  }
+  return rows;
+}
+
+// Latent points for every frame from those of the strided frames (rows), linear in time inside each sequence.
+Eigen::MatrixXd interpolate_rows(const Eigen::MatrixXd& Xs, const std::vector<Eigen::Index>& rows, Eigen::Index n) {
+  Eigen::MatrixXd X(n, Xs.cols());
+  for (size_t j = 0; j < rows.size(); ++j) {
+    X.row(rows[j]) = Xs.row(static_cast<Eigen::Index>(j));
+    // rows are increasing; a gap inside a sequence is filled linearly (sequence starts have no gap before them)
+    if (j + 1 < rows.size()) {
+      const Eigen::Index a = rows[j], b = rows[j + 1];
+      for (Eigen::Index t = a + 1; t < b; ++t) {
+        const double u = static_cast<double>(t - a) / static_cast<double>(b - a);
+        X.row(t) = (1 - u) * Xs.row(static_cast<Eigen::Index>(j)) + u * Xs.row(static_cast<Eigen::Index>(j + 1));
+      }
+    }
+  }
+  return X;
+}
+
 }  // namespace
 
 GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& sequence_lengths, const GpdmConfig& config,
@@ -137,13 +176,19 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
   GpdmObjectiveOptions opt;
   opt.dynamics_weight = config.balanced ? static_cast<double>(da) / static_cast<double>(q) : config.dynamics_weight;
   opt.learn_scales = config.learn_scales;
+  opt.profile_scales = config.profile_scales && config.inducing_points == 0;
+  opt.fix_mapping_width = config.fix_latent_scale && config.inducing_points == 0;
+  opt.fix_mapping_snr = config.mapping_snr > 0 && config.inducing_points == 0;
+  opt.fix_dynamics_kernel = config.fix_dynamics_kernel && config.inducing_points == 0;
+  if (opt.fix_mapping_snr) map.noise_precision = config.mapping_snr;
 
   optim::LbfgsParams lp;
   lp.max_iterations = config.max_iterations;
   lp.max_evaluations = config.max_evaluations;
   lp.gradient_tolerance = config.gradient_tolerance;
   lp.relative_decrease = config.relative_decrease;
-  lp.past = 5;
+  lp.past = config.relative_decrease_window;
+  lp.history = config.lbfgs_history;
   GpdmTrainingReport rep;
   auto log_cb = [&](const optim::IterationLog& l) {
     rep.log.push_back(l);
@@ -168,14 +213,68 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
     progress.update(0.97, "preparing predictions");
     model.prepare_sparse(Y);
   } else {
+    Eigen::MatrixXd X_init = X0;
+    Kernel map_init = map;
+    const Kernel& dyn_init = dyn;
+    Eigen::VectorXd w_init = w0;
+    bool cancelled_in_warm_start = false;
+    Progress full_progress = opt_progress;
+    std::vector<int> sub_lengths;
+    const std::vector<Eigen::Index> rows =
+        config.warm_start_stride > 1 ? strided_rows(sequence_lengths, config.warm_start_stride, sub_lengths)
+                                     : std::vector<Eigen::Index>{};
+    if (config.warm_start_stride > 1 && static_cast<Eigen::Index>(rows.size()) >= std::max<Eigen::Index>(3, q + 1) &&
+        static_cast<Eigen::Index>(rows.size()) < Y.rows()) {
+      const auto warm_start = Clock::now();
+      const auto ns = static_cast<Eigen::Index>(rows.size());
+      Eigen::MatrixXd Ys(ns, da), Xs(ns, q);
+      for (Eigen::Index j = 0; j < ns; ++j) {
+        Ys.row(j) = Ya.row(rows[static_cast<size_t>(j)]);
+        Xs.row(j) = X0.row(rows[static_cast<size_t>(j)]);
+      }
+      GpdmObjective sub(Ys, sub_lengths, q, map, dyn, opt);
+      optim::LbfgsParams lps = lp;
+      if (config.warm_start_iterations > 0) lps.max_iterations = config.warm_start_iterations;
+      const optim::LbfgsResult rs = optim::minimize_lbfgs(sub, sub.pack(Xs, map, dyn, w0), lps, on_iteration,
+                                                          progress.sub(0.02, 0.2));
+      // The dynamics kernel learned on k-frame steps does not fit 1-frame steps (its noise and linear
+      // term are tuned to k times larger moves): the full stage restarts it from the default.
+      Eigen::VectorXd ws;
+      Kernel dyn_sub;
+      sub.unpack(rs.x, Xs, map_init, dyn_sub, ws);
+      if (opt.profile_scales) {
+        Eigen::VectorXd g(rs.x.size());
+        sub.evaluate(rs.x, g);
+        ws = sub.scales();
+      }
+      if (config.learn_scales) w_init = ws;
+      X_init = interpolate_rows(Xs, rows, Y.rows());
+      rep.warm_start_frames = static_cast<int>(ns);
+      rep.warm_start_iterations = rs.iterations;
+      rep.warm_start_evaluations = rs.evaluations;
+      rep.warm_start_seconds = std::chrono::duration<double>(Clock::now() - warm_start).count();
+      cancelled_in_warm_start = rs.cancelled;
+      full_progress = progress.sub(0.2, 0.97);
+    }
     GpdmObjective objective(Ya, sequence_lengths, q, map, dyn, opt);
-    const Eigen::VectorXd theta0 = objective.pack(X0, map, dyn, w0);
+    const Eigen::VectorXd theta0 = objective.pack(X_init, map_init, dyn_init, w_init);
     Eigen::VectorXd g(theta0.size());
     rep.initial_value = objective.evaluate(theta0, g);
     rep.buffer_bytes = objective.buffer_bytes();
-    result = optim::minimize_lbfgs(objective, theta0, lp, log_cb, opt_progress);
+    if (cancelled_in_warm_start) {
+      result.x = theta0;
+      result.value = rep.initial_value;
+      result.cancelled = true;
+      result.stop_reason = "cancelled";
+    } else {
+      result = optim::minimize_lbfgs(objective, theta0, lp, log_cb, full_progress);
+    }
     Eigen::VectorXd w;
     objective.unpack(result.x, model.X, model.mapping, model.dynamics, w);
+    if (opt.profile_scales) {
+      objective.evaluate(result.x, g);
+      w = objective.scales();
+    }
     model.scales.setOnes();
     for (Eigen::Index j = 0; j < da; ++j) model.scales[model.active_dims[static_cast<size_t>(j)]] = w[j];
     progress.update(0.97, "preparing predictions");

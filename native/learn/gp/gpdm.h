@@ -37,11 +37,32 @@ struct GpdmConfig {
   int max_iterations = 300;          // L-BFGS iterations
   int max_evaluations = 1500;
   double gradient_tolerance = 1e-4;  // ||g||_inf <= tol * max(1, ||theta||_inf)
-  double relative_decrease = 1e-7;   // over 5 iterations
+  double relative_decrease = 1e-7;   // stop when f fell less than this * |f| over the last window
+  int relative_decrease_window = 5;  // iterations in that window (L-BFGS `past`)
+  int lbfgs_history = 10;            // L-BFGS memory (s, y) pairs
+  // Dense only: W in closed form given X and the kernel (profiled out, see GpdmObjectiveOptions).
+  bool profile_scales = false;
+  // Dense only: > 1 first trains on every k-th frame of each sequence (plus its last frame), from the
+  // same PCA start, then interpolates its latent points linearly in time to all frames and refines with
+  // the full objective from there (mapping kernel and W carried over, dynamics kernel restarted). Both
+  // stages use the same stopping rules.
+  int warm_start_stride = 0;
+  int warm_start_iterations = 0;     // iteration cap of the warm start stage (0 = max_iterations)
+  // Dense only: keep the mapping RBF inverse width at 1 (the PCA start has unit variance on its first
+  // latent axis), which removes the X -> cX scale degeneracy of the posterior (see GpdmObjectiveOptions).
+  bool fix_latent_scale = false;
+  // Dense only: > 0 fixes the mapping's signal-to-noise ratio: RBF variance 1, noise precision this
+  // (noise sd 1/sqrt(snr) of the RBF amplitude, per W-scaled dimension); 0 learns both.
+  double mapping_snr = 0;
+  // Dense only: keep the dynamics kernel at its start (RBF 0.2, width 1, linear 1, noise precision 100).
+  bool fix_dynamics_kernel = false;
   int blas_threads = 2;              // OpenBLAS threads (0 = library default / OPENBLAS_NUM_THREADS)
   // Dimensions whose standard deviation is below this are not modelled (predicted as their mean), like
   // constant ones. Pose vectors have near-static joints (sd ~0.002 rad) whose learned w would otherwise
-  // grow to ~1/sd and dominate projection; 0 keeps every non-constant dimension.
+  // grow to ~1/sd and dominate projection; 0 keeps every non-constant dimension. 0.02 (rad) measured on
+  // the ZEGGS takes: held-out projection error 0.190 -> 0.126 rad at 3000 frames, 0.056 -> 0.045 at 1000
+  // (docs/gpdm.md); not the default because the model pipeline's synthetic takes carry label signal in
+  // such dimensions (test_model_pipeline fails with 0.02).
   double min_dimension_sd = 0.0;
   void check() const;                // throws std::invalid_argument
 };
@@ -54,7 +75,10 @@ struct GpdmTrainingReport {
   bool converged = false, cancelled = false;
   std::string stop_reason;
   std::size_t buffer_bytes = 0;  // objective work buffers
-  std::vector<optim::IterationLog> log;
+  std::vector<optim::IterationLog> log;  // the full-data stage (after the warm start, if any)
+  // Warm start stage (warm_start_stride > 1), zero otherwise.
+  int warm_start_frames = 0, warm_start_iterations = 0, warm_start_evaluations = 0;
+  double warm_start_seconds = 0;
 };
 
 class GpdmModel {
