@@ -11,6 +11,8 @@ saves the model arrays (+ gesture labels) as an .npz for scripts/plot_manifold.p
   /usr/bin/python3 scripts/train_gpdm_real.py --frames 3000 --dynamics-weight 0  # GPLVM comparison
   /usr/bin/python3 scripts/train_gpdm_real.py --frames 3000 --inducing 200       # sparse on the same frames
   /usr/bin/python3 scripts/train_gpdm_real.py --frames 20000 --fps 60 --inducing 200   # scale test
+  /usr/bin/python3 scripts/train_gpdm_real.py --frames 3000 --max-iterations 5000 --relative-decrease 1e-5 \
+      --window 10 --max-seconds 600 --profile-scales 1 --snr 1000    # convergence runs (docs/gpdm.md)
 """
 import argparse
 import json
@@ -70,7 +72,23 @@ def main():
     ap.add_argument("--inducing", type=int, default=0, help="0 = dense GPDM")
     ap.add_argument("--max-iterations", type=int, default=300)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--min-sd", type=float, default=0.0, help="skip pose dimensions with sd below this (rad)")
+    ap.add_argument("--min-sd", type=float, default=None,
+                    help="skip pose dimensions with sd below this (rad; default: the C++ default, 0)")
+    ap.add_argument("--relative-decrease", type=float, default=None,
+                    help="stop when f fell less than this * |f| over --window iterations (default: the C++ default)")
+    ap.add_argument("--window", type=int, default=None, help="iterations of that window")
+    ap.add_argument("--history", type=int, default=None, help="L-BFGS memory")
+    ap.add_argument("--profile-scales", type=int, default=None, help="1: W in closed form given X (dense)")
+    ap.add_argument("--warm-start-stride", type=int, default=None,
+                    help="k > 1: train on every k-th frame first, interpolate, refine on all frames (dense)")
+    ap.add_argument("--fix-latent-scale", type=int, default=None,
+                    help="1: keep the mapping RBF inverse width at 1 (removes the X -> cX degeneracy; dense)")
+    ap.add_argument("--snr", type=float, default=None, help="> 0: fixed mapping signal-to-noise ratio (dense)")
+    ap.add_argument("--fix-dynamics", type=int, default=None, help="1: dynamics kernel fixed at its start (dense)")
+    ap.add_argument("--warm-start-iterations", type=int, default=None, help="iteration cap of the warm start stage")
+    ap.add_argument("--max-seconds", type=float, default=None,
+                    help="stop training (best point so far) after this many wall seconds, both stages together")
+    ap.add_argument("--log-json", help="write the per-iteration log (value, |g|, seconds) to this file")
     ap.add_argument("--save", help="write model arrays + labels to this .npz")
     ap.add_argument("--log-every", type=int, default=10)
     ap.add_argument("--holdout", type=int, default=200, help="unseen frames to project and reconstruct")
@@ -81,15 +99,33 @@ def main():
     Y, lengths, labels, held = load_takes(core, args.data, args.fps, args.frames, args.holdout)
     load_s = time.time() - t0
 
+    t_train = time.time()
+
     def on_iteration(d):
         if d["iteration"] % args.log_every == 0:
             print(f"  iter {d['iteration']:4d}  f {d['value']:.6e}  |g| {d['gradient_norm']:.3e}  "
                   f"{d['seconds']:.1f} s", file=sys.stderr, flush=True)
+        return args.max_seconds is None or time.time() - t_train < args.max_seconds
 
+    extra = {}
+    for key, value in (("min_dimension_sd", args.min_sd), ("relative_decrease", args.relative_decrease),
+                       ("relative_decrease_window", args.window),
+                       ("lbfgs_history", args.history), ("warm_start_stride", args.warm_start_stride),
+                       ("warm_start_iterations", args.warm_start_iterations)):
+        if value is not None:
+            extra[key] = value
+    if args.profile_scales is not None:
+        extra["profile_scales"] = bool(args.profile_scales)
+    if args.snr is not None:
+        extra["mapping_snr"] = args.snr
+    if args.fix_dynamics is not None:
+        extra["fix_dynamics_kernel"] = bool(args.fix_dynamics)
+    if args.fix_latent_scale is not None:
+        extra["fix_latent_scale"] = bool(args.fix_latent_scale)
     model, report = core.train_gpdm(Y, lengths, latent_dim=args.latent_dim, dynamics_weight=args.dynamics_weight,
                                     balanced=args.balanced, inducing_points=args.inducing,
                                     max_iterations=args.max_iterations, blas_threads=args.threads,
-                                    min_dimension_sd=args.min_sd, on_iteration=on_iteration)
+                                    on_iteration=on_iteration, **extra)
     X = np.asarray(model.X)
     rms = float(np.sqrt(np.mean((np.asarray(model.fitted) - Y) ** 2)))
     rms_per_dim_sd = float(np.sqrt(np.mean(((np.asarray(model.fitted) - Y) / (Y.std(0) + 1e-12)) ** 2)))
@@ -99,14 +135,38 @@ def main():
         recon = np.asarray(model.predict_mean(model.project_all(held, 100)))
         held_rms = float(np.sqrt(np.mean((recon - held) ** 2)))
         held_s = time.time() - t1
+    log = report["log"]
+    values = [entry["value"] for entry in log]
+    # Standard criterion (libLBFGS "delta" test): the objective fell less than 1e-5 |f| over the last 10
+    # iterations, i.e. below 1e-6 |f| per iteration on average. First iteration of the full-data stage where it held.
+    first_converged = None
+    for i in range(10, len(values)):
+        if values[i - 10] - values[i] <= 1e-5 * max(abs(values[i]), abs(values[i - 10]), 1.0):
+            first_converged = {"iteration": log[i]["iteration"], "seconds": round(log[i]["seconds"], 1),
+                               "value": values[i]}
+            break
+    rate = None
+    if len(values) > 10:
+        rate = (values[-11] - values[-1]) / abs(values[-1]) / 10
+    if args.log_json:
+        with open(args.log_json, "w") as f:
+            json.dump(log, f)
     out = {
         "frames": int(Y.shape[0]), "pose_dim": int(Y.shape[1]), "sequences": lengths, "fps": args.fps,
         "latent_dim": args.latent_dim, "dynamics_weight": args.dynamics_weight, "balanced": args.balanced,
-        "inducing": args.inducing, "threads": args.threads, "min_sd": args.min_sd,
+        "inducing": args.inducing, "threads": args.threads,
+        "modelled_dims": int(np.asarray(model.arrays()["gpdm.active_dims"]).size),
         "load_seconds": round(load_s, 2), "train_seconds": round(report["seconds"], 1),
         "iterations": report["iterations"], "evaluations": report["evaluations"],
         "seconds_per_evaluation": round(report["seconds"] / max(1, report["evaluations"]), 3),
         "stop_reason": report["stop_reason"], "converged": report["converged"],
+        "seconds_per_iteration": round(log[-1]["seconds"] / max(1, len(log)), 3) if log else None,
+        "criterion_1e-6_per_iteration_over_10": first_converged,
+        "final_relative_decrease_per_iteration": rate,
+        "final_gradient_norm": log[-1]["gradient_norm"] if log else None,
+        "warm_start": {k: report[k] for k in ("warm_start_frames", "warm_start_iterations",
+                                               "warm_start_evaluations", "warm_start_seconds")},
+        "options": extra,
         "initial_value": report["initial_value"], "final_value": report["final_value"],
         "buffer_MiB": round(report["buffer_bytes"] / 2 ** 20, 1),
         "peak_rss_MiB": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
@@ -115,6 +175,9 @@ def main():
         "heldout_frames": int(held.shape[0]), "heldout_projection_rms_rad": held_rms,
         "heldout_seconds_per_projection": round(held_s / held.shape[0], 4) if held_rms is not None else None,
         "mapping_noise_sd_scaled": float(1 / np.sqrt(model.mapping.noise_precision)),
+        "mapping_inverse_width": float(model.mapping.rbf_inverse_width),
+        "latent_rms": float(np.sqrt(np.mean(X ** 2))),
+        "scales_min_max": [float(np.min(model.scales)), float(np.max(model.scales))],
         "latent_steps": core.latent_path_statistics(X, lengths),
         "gesture_fraction": float(np.mean(labels)),
     }
