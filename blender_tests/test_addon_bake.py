@@ -541,7 +541,7 @@ class GestureTrack(BakeTestCase):
         np.testing.assert_array_equal(annotations.read_gesture_track(self.scene, "Speech", 15, 80), labels)
         # Re-writing replaces our strips only.
         annotations.write_gesture_track(self.scene, sound, labels, 15)
-        self.assertEqual(len(annotations.gesture_strips(self.scene, "Speech")), len(annotations._runs(labels)))
+        self.assertEqual(len(annotations.gesture_strips(self.scene, "Speech")), len(annotations._labelled_runs(labels)))
         self.assertIsNotNone(compat.find_strip(self.scene, "artist"))
         # The artist deletes the first span, adds one by hand and moves another.
         strips = sorted(annotations.gesture_strips(self.scene, "Speech"), key=lambda s: s.frame_final_start)

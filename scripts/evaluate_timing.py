@@ -40,6 +40,7 @@ os.environ.setdefault("COVERBAL_MODULE_DIR", os.path.join(ROOT, "build", "native
 from eval import metrics as M  # noqa: E402
 from eval import baselines as B  # noqa: E402
 from eval.audio import audio_onsets, read_audio_mono  # noqa: E402
+from evaluate import canonical as _canonical  # noqa: E402  (the common frame of scripts/evaluate.py)
 
 RATE = 15.0          # the correlation's frame rate (the issue's definition)
 OUT_FPS = 30.0       # generated motion, beat alignment
@@ -92,15 +93,13 @@ def best_lag_correlation(loud, speed, max_lag=MAX_LAG, mask=None):
     return best
 
 
+def canonical(cb, motion, skeleton, joints, fps):
+    return _canonical(cb, motion, skeleton, joints, fps)[0]
+
+
 def beat_positions(cb, motion):
     names = motion.joint_names
     return np.asarray(cb.world_positions(motion))[:, [names.index(j) for j in BEAT_JOINTS], :]
-
-
-def canonical(cb, motion, skeleton, joints, fps):
-    """Through the model's pose vectors (root heading/translation removed), as scripts/evaluate.py."""
-    Y, names = cb.pose_vectors(motion, joints)
-    return cb.motion_from_pose_vectors(skeleton, np.asarray(Y), list(names), fps)
 
 
 def train_or_reuse(cb, args, train, scheme, log):

@@ -128,9 +128,10 @@ Eigen::VectorXd wrist_speed(const WorldPose& world, const ArmChain& left, const 
     }
   }
   if (arms > 0) speed /= arms;
-  const int half = static_cast<int>(std::lround(smoothing_s * fps / 2));
+  // Centred moving average over 2 half + 1 frames ~ smoothing_s (15 fps, 0.2 s: 3 frames), shrinking at the ends
+  // (no padding bias).
+  const int half = static_cast<int>(std::floor(smoothing_s * fps / 2));
   if (half <= 0) return speed;
-  // Centred moving average over 2 half + 1 frames, shrinking at the ends (no padding bias).
   Eigen::VectorXd prefix(F + 1);
   prefix(0) = 0;
   for (int f = 0; f < F; ++f) prefix(f + 1) = prefix(f) + speed(f);

@@ -127,7 +127,7 @@ BeatWarp beat_warp(const Eigen::VectorXd& speed, const Eigen::VectorXd& drive, c
   const int end_cell = static_cast<int>(last - static_cast<long>(q) * (n - 1)) + band;  // = band
   out.cost = prev[static_cast<size_t>(end_cell)];
   out.identity_cost = beat_warp_cost(speed, drive, out.source_time, config);
-  if (!(out.cost <= out.identity_cost)) {  // cannot happen (the identity is on the grid); keep the identity if it did
+  if (!(out.cost <= out.identity_cost)) {  // the identity is on the grid: only rounding can get here
     out.cost = out.identity_cost;
     return out;
   }

@@ -20,11 +20,6 @@ GESTURE_COLOR = (0.25, 0.75, 0.35)
 LEVEL_COLORS = [GESTURE_COLOR, (0.9, 0.55, 0.15), (0.85, 0.2, 0.2), (0.6, 0.3, 0.8)]
 
 
-def _runs(labels):
-    """[(start, length)] of the runs of non-zero labels in labels [N] (a change of level starts a new run)."""
-    return [(s, n) for s, n, _ in _labelled_runs(labels)]
-
-
 def _labelled_runs(labels):
     """[(start, length, label)] of the runs of equal non-zero labels in labels [N]."""
     labels = np.asarray(labels).astype(np.int64).reshape(-1)
