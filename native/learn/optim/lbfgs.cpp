@@ -242,6 +242,7 @@ LbfgsResult minimize_lbfgs(Objective& objective, const Eigen::VectorXd& x0, cons
     log.step = ls.alpha;
     log.evaluations = result.evaluations;
     log.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    log.point = &x;
     bool keep_going = true;
     if (on_iteration) keep_going = on_iteration(log);
     try {

@@ -40,6 +40,7 @@ struct IterationLog {
   double step = 0;          // accepted step length along the search direction
   int evaluations = 0;      // objective evaluations so far
   double seconds = 0;       // wall time since the start
+  const Eigen::VectorXd* point = nullptr;  // x after the step; valid only inside the callback
 };
 
 struct LbfgsResult {
