@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // GPDM training on synthetic data with known structure: a noisy 3-D curve embedded nonlinearly in 30-D.
 // Reconstruction below the noise level, smoother latent paths with the dynamics term than without,
-// projection, prediction variance vs a direct formula, model arrays round trip, cancellation, sparse model.
+// projection, prediction variance vs a direct formula, model arrays round trip, cancellation, sparse model,
+// held-out early stopping.
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <Eigen/Cholesky>
@@ -242,6 +244,111 @@ TEST(GpdmModel, SparseModelReconstructsBelowNoise) {
   EXPECT_LT(rms(m.fitted - s.clean), s.noise);
   const GpdmModel r = GpdmModel::from_arrays(m.arrays());
   EXPECT_EQ((m.predict_mean(m.X) - r.predict_mean(r.X)).cwiseAbs().maxCoeff(), 0.0);
+}
+
+namespace {
+// Even frames of each take train (noisy), odd frames are held out (clean poses between training frames).
+struct Split {
+  Eigen::MatrixXd train, held_out;
+  std::vector<int> lengths;
+};
+Split split_even_odd(const Synthetic& s) {
+  Split out;
+  std::vector<Eigen::Index> even, odd;
+  Eigen::Index row = 0;
+  for (int len : s.lengths) {
+    int kept = 0;
+    for (int t = 0; t < len; ++t, ++row) {
+      if (t % 2 == 0) {
+        even.push_back(row);
+        ++kept;
+      } else {
+        odd.push_back(row);
+      }
+    }
+    out.lengths.push_back(kept);
+  }
+  out.train.resize(static_cast<Eigen::Index>(even.size()), s.noisy.cols());
+  out.held_out.resize(static_cast<Eigen::Index>(odd.size()), s.noisy.cols());
+  for (size_t i = 0; i < even.size(); ++i) out.train.row(static_cast<Eigen::Index>(i)) = s.noisy.row(even[i]);
+  for (size_t i = 0; i < odd.size(); ++i) out.held_out.row(static_cast<Eigen::Index>(i)) = s.clean.row(odd[i]);
+  return out;
+}
+
+void expect_best_check_returned(const GpdmModel& m, const GpdmTrainingReport& r, const Eigen::MatrixXd& held_out,
+                                const GpdmConfig& c) {
+  ASSERT_GE(r.validation.size(), 2u);
+  EXPECT_EQ(r.validation.front().iteration, 0);
+  double best = std::numeric_limits<double>::infinity();
+  for (const ValidationCheck& v : r.validation) best = std::min(best, v.rms);
+  EXPECT_EQ(r.best_validation_rms, best);
+  // The returned model is the one of the best check: its held-out error is that check's, to rounding.
+  EXPECT_NEAR(m.reconstruction_rms(held_out, c.validation_projection_iterations, 1), best, 1e-9 * best);
+}
+}  // namespace
+
+TEST(GpdmModel, EarlyStoppingReturnsTheBestHeldOutCheck) {
+  const Split d = split_even_odd(make_synthetic(180, 140, 11));
+  GpdmConfig c = small_config();
+  c.max_iterations = 400;
+  c.validation_interval = 5;
+  c.validation_patience = 3;
+  GpdmTrainingReport r;
+  const GpdmModel m = GpdmModel::train(d.train, d.lengths, c, {}, {}, &r, d.held_out);
+  std::cout << "early stopping: " << r.iterations << " iterations, " << r.validation.size() << " checks, best "
+            << r.best_validation_rms << " at " << r.best_validation_iteration << " (start "
+            << r.validation.front().rms << "); " << r.stop_reason << "\n";
+  for (const ValidationCheck& v : r.validation) std::cout << "  check " << v.iteration << ": " << v.rms << "\n";
+  expect_best_check_returned(m, r, d.held_out, c);
+  for (size_t i = 0; i + 1 < r.validation.size(); ++i) EXPECT_EQ(r.validation[i].iteration % 5, 0);
+  EXPECT_LT(r.best_validation_rms, 0.05);  // below the training noise
+  // Training on to the iteration cap without the held-out checks ends worse on the held-out poses.
+  GpdmTrainingReport full_report;
+  const GpdmModel full = GpdmModel::train(d.train, d.lengths, c, {}, {}, &full_report);
+  const double full_rms = full.reconstruction_rms(d.held_out, c.validation_projection_iterations, 1);
+  std::cout << "without early stopping: " << full_report.iterations << " iterations, held-out " << full_rms << "\n";
+  EXPECT_TRUE(r.early_stopped);
+  EXPECT_LT(r.best_validation_rms, 0.9 * full_rms);
+  {
+    EXPECT_LT(r.iterations, c.max_iterations);
+    int after_best = 0;
+    for (const ValidationCheck& v : r.validation) after_best += v.iteration > r.best_validation_iteration;
+    EXPECT_GE(after_best, c.validation_patience);
+  }
+}
+
+TEST(GpdmModel, EarlyStoppingPatienceStopsTraining) {
+  const Split d = split_even_odd(make_synthetic(90, 70, 12));
+  GpdmConfig c = small_config();
+  c.validation_interval = 4;
+  c.validation_patience = 2;
+  c.validation_min_improvement = 0.9;  // demands a 10x gain per check: only the first check can pass
+  GpdmTrainingReport r;
+  const GpdmModel m = GpdmModel::train(d.train, d.lengths, c, {}, {}, &r, d.held_out);
+  EXPECT_TRUE(r.early_stopped);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.iterations, 8);  // checks at 0 (best), 4 and 8 (no 10x gain): two without improvement
+  ASSERT_EQ(r.validation.size(), 3u);
+  EXPECT_NE(r.stop_reason.find("held-out"), std::string::npos);
+  expect_best_check_returned(m, r, d.held_out, c);
+
+  // With W in closed form the checks compute W the same way the trained model does.
+  GpdmConfig cp = c;
+  cp.profile_scales = true;
+  GpdmTrainingReport rp;
+  const GpdmModel mp = GpdmModel::train(d.train, d.lengths, cp, {}, {}, &rp, d.held_out);
+  EXPECT_TRUE(rp.early_stopped);
+  expect_best_check_returned(mp, rp, d.held_out, cp);
+
+  // The sparse model stops the same way and returns its best check too.
+  c.inducing_points = 20;
+  GpdmTrainingReport rs;
+  const GpdmModel ms = GpdmModel::train(d.train, d.lengths, c, {}, {}, &rs, d.held_out);
+  EXPECT_TRUE(rs.early_stopped);
+  expect_best_check_returned(ms, rs, d.held_out, c);
+
+  // Held-out poses of another width are refused.
+  EXPECT_THROW(GpdmModel::train(d.train, d.lengths, c, {}, {}, &rs, d.held_out.leftCols(5)), std::invalid_argument);
 }
 
 TEST(GpdmModel, RejectsBadInput) {

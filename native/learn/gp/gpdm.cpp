@@ -4,8 +4,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
+#include <functional>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -27,6 +30,10 @@ void GpdmConfig::check() const {
     throw std::invalid_argument("gpdm: bad relative_decrease_window, lbfgs_history or warm_start_stride");
   if (!(mapping_snr >= 0)) throw std::invalid_argument("gpdm: mapping_snr must be >= 0");
   if (profile_scales && !learn_scales) throw std::invalid_argument("gpdm: profile_scales needs learn_scales");
+  if (validation_interval < 1 || validation_patience < 1 || validation_projection_iterations < 0 ||
+      !(validation_min_improvement >= 0 && validation_min_improvement < 1))
+    throw std::invalid_argument("gpdm: bad validation_interval, validation_patience, validation_min_improvement or "
+                                "validation_projection_iterations");
 }
 
 Eigen::MatrixXd pca_latent(const Eigen::MatrixXd& Yc, Eigen::Index q) {
@@ -130,15 +137,99 @@ Eigen::MatrixXd interpolate_rows(const Eigen::MatrixXd& Xs, const std::vector<Ei
   return X;
 }
 
+// Dense support set for means only (no variance matrix: held-out checks project by least squares).
+// Ya: the centred active columns [N][D']. profile_prior >= 0 first sets the scales to their closed form
+// given X and the kernel, w_k^2 = N / (y_k^T K^-1 y_k + profile_prior), as GpdmObjective does.
+void prepare_dense_mean(GpdmModel& m, const Eigen::MatrixXd& Ya, double profile_prior) {
+  Eigen::MatrixXd K = train_kernel(m.mapping, m.X);
+  if (!cholesky_lower(K)) throw std::runtime_error("gpdm: K_Y is not positive definite");
+  Eigen::MatrixXd B = Ya;
+  if (profile_prior >= 0) {
+    cholesky_solve(K, B);  // K^-1 Y
+    for (Eigen::Index j = 0; j < Ya.cols(); ++j) {
+      const double a = std::max(0.0, Ya.col(j).dot(B.col(j)));
+      const double w = std::sqrt(static_cast<double>(Ya.rows()) / (a + profile_prior));
+      m.scales[m.active_dims[static_cast<size_t>(j)]] = w;
+      B.col(j) *= w;
+    }
+  } else {
+    for (Eigen::Index j = 0; j < Ya.cols(); ++j) B.col(j) *= m.scales[m.active_dims[static_cast<size_t>(j)]];
+    cholesky_solve(K, B);
+  }
+  m.support = m.X;
+  m.alpha = std::move(B);
+  m.variance_matrix.resize(0, 0);
+  m.fitted = m.predict_mean(m.X);
+}
+
+// Held-out early stopping (see GpdmConfig::validation_*): checks the model at a parameter vector and keeps
+// the best one.
+class HeldOutStopping {
+ public:
+  using ModelAt = std::function<GpdmModel(const Eigen::VectorXd&)>;
+  HeldOutStopping(const Eigen::MatrixXd& poses, const GpdmConfig& config, GpdmTrainingReport& report,
+                  Clock::time_point start, ModelAt model_at)
+      : poses_(poses), config_(config), report_(report), start_(start), model_at_(std::move(model_at)) {}
+
+  bool active() const { return poses_.rows() > 0; }
+  const Eigen::VectorXd& best() const { return best_theta_; }
+
+  // Returns false when training should stop.
+  bool check(int iteration, double objective, const Eigen::VectorXd& theta) {
+    const auto t0 = Clock::now();
+    ValidationCheck c;
+    c.iteration = iteration;
+    c.objective = objective;
+    c.rms = model_at_(theta).reconstruction_rms(poses_, config_.validation_projection_iterations,
+                                                std::max(1, config_.blas_threads));
+    c.seconds = std::chrono::duration<double>(Clock::now() - start_).count();
+    report_.validation_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+    report_.validation.push_back(c);
+    if (best_theta_.size() == 0 || c.rms < report_.best_validation_rms * (1 - config_.validation_min_improvement)) {
+      best_theta_ = theta;
+      report_.best_validation_iteration = iteration;
+      report_.best_validation_rms = c.rms;
+      since_best_ = 0;
+      return true;
+    }
+    // A small gain that misses the relative bar still moves the returned point, not the patience count.
+    if (c.rms < report_.best_validation_rms) {
+      best_theta_ = theta;
+      report_.best_validation_iteration = iteration;
+      report_.best_validation_rms = c.rms;
+    }
+    return ++since_best_ < config_.validation_patience;
+  }
+
+ private:
+  const Eigen::MatrixXd& poses_;
+  const GpdmConfig& config_;
+  GpdmTrainingReport& report_;
+  Clock::time_point start_;
+  ModelAt model_at_;
+  Eigen::VectorXd best_theta_;
+  int since_best_ = 0;
+};
+
+// After L-BFGS: the last point is checked too when it stopped between checks, then the best is returned.
+void finish_stopping(HeldOutStopping& stopping, const GpdmTrainingReport& rep, const GpdmConfig& config,
+                     optim::LbfgsResult& result) {
+  if (!stopping.active() || result.cancelled) return;
+  if (!rep.early_stopped && result.iterations % config.validation_interval != 0)
+    stopping.check(result.iterations, result.value, result.x);
+  result.x = stopping.best();
+}
 }  // namespace
 
 GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& sequence_lengths, const GpdmConfig& config,
                            const optim::IterationCallback& on_iteration, const Progress& progress,
-                           GpdmTrainingReport* report) {
+                           GpdmTrainingReport* report, const Eigen::MatrixXd& validation_poses) {
   config.check();
   const auto start = Clock::now();
   if (Y.rows() < 3) throw std::invalid_argument("gpdm: need at least 3 training frames");
   if (!Y.allFinite()) throw std::invalid_argument("gpdm: Y contains NaN or infinity");
+  if (validation_poses.rows() > 0 && (validation_poses.cols() != Y.cols() || !validation_poses.allFinite()))
+    throw std::invalid_argument("gpdm: validation poses must be finite [M][D] with the training D");
   set_blas_threads(config.blas_threads);
   progress.update(0.0, "initialising");
 
@@ -190,9 +281,18 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
   lp.past = config.relative_decrease_window;
   lp.history = config.lbfgs_history;
   GpdmTrainingReport rep;
+  // Set per path below: the model at a parameter vector of the full-data objective.
+  HeldOutStopping::ModelAt model_at;
+  HeldOutStopping stopping(validation_poses, config, rep, start, [&](const Eigen::VectorXd& t) { return model_at(t); });
   auto log_cb = [&](const optim::IterationLog& l) {
     rep.log.push_back(l);
-    return on_iteration ? on_iteration(l) : true;
+    bool keep_going = on_iteration ? on_iteration(l) : true;
+    if (keep_going && stopping.active() && l.point && l.iteration % config.validation_interval == 0 &&
+        !stopping.check(l.iteration, l.value, *l.point)) {
+      rep.early_stopped = true;
+      keep_going = false;
+    }
+    return keep_going;
   };
   const Progress opt_progress = progress.sub(0.02, 0.97);
 
@@ -205,7 +305,17 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
     Eigen::VectorXd g(theta0.size());
     rep.initial_value = objective.evaluate(theta0, g);
     rep.buffer_bytes = static_cast<std::size_t>(Y.rows() * m * 8 * 8);  // ~8 [N][M] temporaries per GP term
+    model_at = [&](const Eigen::VectorXd& theta) {
+      GpdmModel at = model;
+      Eigen::VectorXd w;
+      objective.unpack(theta, at.X, at.inducing, at.inducing_dynamics, at.mapping, at.dynamics, w);
+      for (Eigen::Index j = 0; j < da; ++j) at.scales[at.active_dims[static_cast<size_t>(j)]] = w[j];
+      at.prepare_sparse(Y);
+      return at;
+    };
+    if (stopping.active()) stopping.check(0, rep.initial_value, theta0);
     result = optim::minimize_lbfgs(objective, theta0, lp, log_cb, opt_progress);
+    finish_stopping(stopping, rep, config, result);
     Eigen::VectorXd w;
     objective.unpack(result.x, model.X, model.inducing, model.inducing_dynamics, model.mapping, model.dynamics, w);
     model.scales.setOnes();
@@ -261,13 +371,24 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
     Eigen::VectorXd g(theta0.size());
     rep.initial_value = objective.evaluate(theta0, g);
     rep.buffer_bytes = objective.buffer_bytes();
+    model_at = [&](const Eigen::VectorXd& theta) {
+      GpdmModel at = model;
+      Eigen::VectorXd w;
+      objective.unpack(theta, at.X, at.mapping, at.dynamics, w);
+      for (Eigen::Index j = 0; j < da; ++j) at.scales[at.active_dims[static_cast<size_t>(j)]] = w[j];
+      const double kappa = GpdmObjectiveOptions{}.scale_prior_width;
+      prepare_dense_mean(at, Ya, opt.profile_scales ? 1.0 / (kappa * kappa) : -1.0);
+      return at;
+    };
     if (cancelled_in_warm_start) {
       result.x = theta0;
       result.value = rep.initial_value;
       result.cancelled = true;
       result.stop_reason = "cancelled";
     } else {
+      if (stopping.active()) stopping.check(0, rep.initial_value, theta0);
       result = optim::minimize_lbfgs(objective, theta0, lp, log_cb, full_progress);
+      finish_stopping(stopping, rep, config, result);
     }
     Eigen::VectorXd w;
     objective.unpack(result.x, model.X, model.mapping, model.dynamics, w);
@@ -282,10 +403,19 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
   }
   rep.iterations = result.iterations;
   rep.evaluations = result.evaluations;
-  rep.final_value = result.value;
+  rep.final_value = result.value;  // replaced by the returned check's value under early stopping
   rep.converged = result.converged;
   rep.cancelled = result.cancelled;
   rep.stop_reason = result.stop_reason;
+  if (rep.early_stopped) {
+    rep.stop_reason = "held-out error did not improve by " + std::to_string(config.validation_min_improvement) +
+                      " for " + std::to_string(config.validation_patience) + " checks";
+  }
+  if (stopping.active() && !result.cancelled) {
+    rep.stop_reason += "; returned iteration " + std::to_string(rep.best_validation_iteration) + " (best held-out)";
+    for (const ValidationCheck& c : rep.validation)
+      if (c.iteration == rep.best_validation_iteration) rep.final_value = c.objective;
+  }
   rep.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   if (report) *report = std::move(rep);
   if (!result.cancelled) progress.update(1.0, "done");
@@ -410,11 +540,33 @@ Eigen::VectorXd GpdmModel::project(const Eigen::VectorXd& y, int max_iterations,
   return optim::minimize_lbfgs(objective, x0, p).x;
 }
 
-Eigen::MatrixXd GpdmModel::project_all(const Eigen::MatrixXd& Ys, int max_iterations, bool use_variance) const {
+Eigen::MatrixXd GpdmModel::project_all(const Eigen::MatrixXd& Ys, int max_iterations, bool use_variance,
+                                       int threads) const {
   Eigen::MatrixXd out(Ys.rows(), latent_dim());
-  for (Eigen::Index i = 0; i < Ys.rows(); ++i)
-    out.row(i) = project(Ys.row(i).transpose(), max_iterations, use_variance).transpose();
+  const Eigen::Index n = Ys.rows();
+  const int t = static_cast<int>(std::clamp<Eigen::Index>(threads, 1, std::max<Eigen::Index>(1, n)));
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(t));
+  auto run = [&](int part) {  // interleaved rows: neighbouring poses cost about the same
+    try {
+      for (Eigen::Index i = part; i < n; i += t)
+        out.row(i) = project(Ys.row(i).transpose(), max_iterations, use_variance).transpose();
+    } catch (...) {
+      errors[static_cast<size_t>(part)] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int part = 1; part < t; ++part) pool.emplace_back(run, part);
+  run(0);
+  for (std::thread& th : pool) th.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
   return out;
+}
+
+double GpdmModel::reconstruction_rms(const Eigen::MatrixXd& Ys, int max_iterations, int threads) const {
+  if (Ys.rows() == 0) return 0;
+  const Eigen::MatrixXd rec = predict_mean(project_all(Ys, max_iterations, false, threads));
+  return std::sqrt((rec - Ys).squaredNorm() / static_cast<double>(Ys.size()));
 }
 
 namespace {

@@ -64,7 +64,27 @@ struct GpdmConfig {
   // (docs/gpdm.md); not the default because the model pipeline's synthetic takes carry label signal in
   // such dimensions (test_model_pipeline fails with 0.02).
   double min_dimension_sd = 0.0;
+  // Held-out early stopping, used when train() is given validation poses (frames not in Y). Every
+  // validation_interval iterations (and at the start) the current model projects each held-out pose
+  // (least squares, validation_projection_iterations L-BFGS steps from the nearest reconstruction) and
+  // measures the RMS reconstruction error over all pose dimensions, in pose units. Training stops after
+  // validation_patience checks without a relative improvement of validation_min_improvement on the best
+  // check, and returns the parameters of the best check. Why: the posterior keeps falling slowly while
+  // the mapping moves towards interpolating the training poses, and the held-out error rises again
+  // (docs/gpdm.md, "Convergence"), so the objective's own tolerances stop too late or never.
+  int validation_interval = 10;
+  int validation_patience = 5;
+  double validation_min_improvement = 1e-3;
+  int validation_projection_iterations = 30;
   void check() const;                // throws std::invalid_argument
+};
+
+// One held-out check of early stopping.
+struct ValidationCheck {
+  int iteration = 0;     // full-data L-BFGS iteration (0 = the start)
+  double seconds = 0;    // since train() began
+  double objective = 0;  // negative log posterior at that iteration
+  double rms = 0;        // held-out reconstruction RMS, pose units
 };
 
 struct GpdmTrainingReport {
@@ -79,6 +99,12 @@ struct GpdmTrainingReport {
   // Warm start stage (warm_start_stride > 1), zero otherwise.
   int warm_start_frames = 0, warm_start_iterations = 0, warm_start_evaluations = 0;
   double warm_start_seconds = 0;
+  // Held-out early stopping (validation poses given), empty / -1 otherwise.
+  std::vector<ValidationCheck> validation;
+  int best_validation_iteration = -1;   // the iteration whose parameters were returned
+  double best_validation_rms = 0;
+  bool early_stopped = false;           // stopped by the patience rule (not a cap, tolerance or cancel)
+  double validation_seconds = 0;        // time spent in the checks
 };
 
 class GpdmModel {
@@ -98,9 +124,11 @@ class GpdmModel {
   Eigen::MatrixXd variance_matrix;     // V [M][M]
   Eigen::MatrixXd fitted;              // [N][D] mean(X): reconstructions of the training frames
 
+  // validation_poses: [M][D] held-out poses for early stopping (see GpdmConfig), or empty for none.
   static GpdmModel train(const Eigen::MatrixXd& Y, const std::vector<int>& sequence_lengths, const GpdmConfig& config,
                          const optim::IterationCallback& on_iteration = {}, const Progress& progress = {},
-                         GpdmTrainingReport* report = nullptr);
+                         GpdmTrainingReport* report = nullptr,
+                         const Eigen::MatrixXd& validation_poses = Eigen::MatrixXd());
 
   Eigen::Index latent_dim() const { return X.cols(); }
   Eigen::Index pose_dim() const { return mean.size(); }
@@ -114,8 +142,11 @@ class GpdmModel {
   // for a pose off the training manifold this prefers latent points far from the data (where s2 is large
   // and the mean falls back to the bias), so least squares is the default for reconstruction.
   Eigen::VectorXd project(const Eigen::VectorXd& y, int max_iterations = 100, bool use_variance = false) const;
-  // Projects every row of Ys [M][D] -> [M][Q].
-  Eigen::MatrixXd project_all(const Eigen::MatrixXd& Ys, int max_iterations = 100, bool use_variance = false) const;
+  // Projects every row of Ys [M][D] -> [M][Q] (rows split over `threads` std::threads).
+  Eigen::MatrixXd project_all(const Eigen::MatrixXd& Ys, int max_iterations = 100, bool use_variance = false,
+                              int threads = 1) const;
+  // RMS over all entries of Ys [M][D] - predict_mean(project_all(Ys)): the held-out reconstruction error.
+  double reconstruction_rms(const Eigen::MatrixXd& Ys, int max_iterations = 100, int threads = 1) const;
 
   // Named arrays + scalars (as 1x1 arrays) for the model file; from_arrays inverts it exactly.
   std::map<std::string, Eigen::MatrixXd> arrays() const;
