@@ -123,6 +123,19 @@ class TrainModel(unittest.TestCase):
             self.assertIn(s[annotations.LABEL_TAG], (1, 2))
         self.assertEqual(bpy.ops.coverbal.resynthesize(), {'FINISHED'})
 
+    def test_stop_early_ends_before_the_iteration_limit(self):
+        import json
+        import _coverbal
+        out = os.path.join(self.tmp, "early.cvb")
+        result = bpy.ops.coverbal.train_model(directory=self.takes, output=out, latent_dim=3, iterations=2000,
+                                              stop_early=True, use_for_link=False)
+        self.assertEqual(result, {'FINISHED'})
+        timings = json.loads(_coverbal.load_model(out).provenance_json)["timings"]
+        self.assertLess(timings["gpdm_iterations"], 2000)
+        self.assertIn("held-out", timings["gpdm_stop"])
+        self.assertGreater(timings["gpdm_validation_poses"], 0)
+        self.assertLessEqual(timings["gpdm_best_iteration"], timings["gpdm_iterations"])
+
     def test_cancel_writes_nothing(self):
         from coverbal.core import training
         out = os.path.join(self.tmp, "cancelled.cvb")

@@ -24,6 +24,9 @@ int run(const std::vector<std::string>& argv) {
       {"fps", 0, true, false, "model frame rate (default 15, the paper's)", "FPS"},
       {"inducing", 0, true, false, "sparse GPDM with M inducing points (default: dense up to 2500 frames, else 300)", "M"},
       {"iterations", 0, true, false, "GPDM L-BFGS iterations (default 300)", "N"},
+      {"early-stopping", 0, true, false, "GPDM held-out early stopping on up to N poses between training frames "
+                                         "(checked every 10 iterations, stops after 5 checks without a 0.1 % gain; "
+                                         "default 0 = off)", "N"},
       {"threshold", 0, true, false, "annotation wrist-lift threshold (default 0.25)", "X"},
       {"annotation", 0, true, false, "labels: wrist-height (the paper's gesture/non-gesture, default) or activity "
                                      "(rest / low / high wrist speed)", "SCHEME"},
@@ -62,6 +65,8 @@ int run(const std::vector<std::string>& argv) {
   opt.fps = args.get_double("fps", 15.0);
   opt.gpdm.latent_dim = static_cast<int>(args.get_int("latent-dim", 9));
   opt.gpdm.max_iterations = static_cast<int>(args.get_int("iterations", opt.gpdm.max_iterations));
+  opt.gpdm_validation_poses = static_cast<int>(args.get_int("early-stopping", 0));
+  if (opt.gpdm_validation_poses < 0) throw UsageError("--early-stopping expects a pose count >= 0");
   opt.annotation.threshold = args.get_double("threshold", opt.annotation.threshold);
   try {
     opt.annotation.scheme = motion::parse_annotation_scheme(args.get("annotation", "wrist-height"));

@@ -322,6 +322,7 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
   std::vector<std::vector<int>> crf_labels;
   std::vector<Eigen::MatrixXd> poses;
   std::vector<int> frame_labels, frame_sequence, seq_lengths;
+  std::vector<Eigen::RowVectorXd> between;  // held-out poses for GPDM early stopping
   motion::PoseLayout layout;
   std::string first_bvh;
   audio::FeatureConfig fcfg = options.features;
@@ -330,7 +331,8 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
   for (size_t i = 0; i < takes.size(); ++i) {
     const TakeSpec& take = takes[i];
     reading.update(static_cast<double>(i) / takes.size(), "reading " + take.bvh);
-    motion::Motion m = motion::resample(motion::read_bvh(take.bvh), model.fps);
+    const motion::Motion source = motion::read_bvh(take.bvh);
+    motion::Motion m = motion::resample(source, model.fps);
     if (m.frames() < 3) throw InputError(take.bvh, "take is too short to learn from (" + std::to_string(m.frames()) + " frames at the model rate)");
     if (model.base.skeleton.joints.empty()) {
       model.base.skeleton = m.skeleton;
@@ -355,6 +357,12 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
       frame_labels.insert(frame_labels.end(), ann.labels.begin(), ann.labels.end());
       frame_sequence.insert(frame_sequence.end(), static_cast<size_t>(m.frames()), static_cast<int>(i));
       seq_lengths.push_back(m.frames());
+      if (options.gpdm_validation_poses > 0) {
+        // Odd frames at twice the rate lie half-way between training frames (time 0 is frame 0 in both).
+        const motion::Motion twice = motion::resample(source, 2 * model.fps);
+        const Eigen::MatrixXd y2 = motion::to_pose_vectors(twice.skeleton, motion::decode(twice), layout);
+        for (Eigen::Index r = 1; r + 1 < y2.rows() && r < 2 * m.frames() - 1; r += 2) between.push_back(y2.row(r));
+      }
     }
     if (!take.audio.empty() && train_speech) {
       const audio::FeatureTrack ft = audio::compute_features_file(take.audio, fcfg);
@@ -386,6 +394,16 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
     const auto t0 = Clock::now();
     say("gpdm: " + std::to_string(N) + " frames, D = " + std::to_string(Y.cols()) + ", Q = " +
         std::to_string(options.gpdm.latent_dim) + (options.gpdm.inducing_points > 0 ? ", sparse M = " + std::to_string(options.gpdm.inducing_points) : ", dense"));
+    Eigen::MatrixXd validation;
+    if (!between.empty()) {
+      const auto count = std::min<Eigen::Index>(options.gpdm_validation_poses, static_cast<Eigen::Index>(between.size()));
+      validation.resize(count, Y.cols());
+      for (Eigen::Index j = 0; j < count; ++j) {  // evenly over all takes
+        const auto r = count == 1 ? 0 : static_cast<size_t>(j * (static_cast<Eigen::Index>(between.size()) - 1) / (count - 1));
+        validation.row(j) = between[r];
+      }
+      say("gpdm: early stopping on " + std::to_string(count) + " held-out poses between training frames");
+    }
     gp::GpdmTrainingReport report;
     model.gpdm = gp::GpdmModel::train(
         Y, seq_lengths, options.gpdm,
@@ -396,11 +414,17 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
           say(os.str());
           return true;
         },
-        progress.sub(0.15, 0.8), &report);
+        progress.sub(0.15, 0.8), &report, validation);
     if (report.cancelled) throw Cancelled();
     timings["gpdm_seconds"] = seconds_since(t0);
     timings["gpdm_iterations"] = report.iterations;
     timings["gpdm_stop"] = report.stop_reason;
+    if (!report.validation.empty()) {
+      timings["gpdm_best_iteration"] = report.best_validation_iteration;
+      timings["gpdm_validation_rms"] = report.best_validation_rms;
+      timings["gpdm_validation_poses"] = validation.rows();
+      say("gpdm: " + report.stop_reason + ", held-out rms " + std::to_string(report.best_validation_rms));
+    }
     const auto t1 = Clock::now();
     model.forward = gp::SecondOrderPredictor::train(model.gpdm.X, seq_lengths, gp::PredictorDirection::kForward,
                                                     options.predictors, progress.sub(0.8, 0.85));

@@ -97,6 +97,10 @@ struct TrainOptions {
   CrfInput crf_input = CrfInput::kRelativeAndSpeaking;
   crf::TrainConfig crf;
   gp::GpdmConfig gpdm;
+  // > 0: held-out early stopping of the GPDM (GpdmConfig::validation_*) on up to this many poses half-way
+  // between consecutive training frames (each take resampled at twice the model rate; frames the model
+  // rate drops, so unseen by the GPDM). 0 = off: L-BFGS runs to gpdm.max_iterations or its tolerances.
+  int gpdm_validation_poses = 0;
   gp::PredictorConfig predictors;
   // Train only one half, taking the other from an existing model (the paper's point: speech model across
   // speakers, motion model from one actor).

@@ -6,6 +6,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <optional>
 
 #include "audio/features.h"
 #include "common/error.h"
@@ -497,6 +498,20 @@ py::dict gp_report_dict(const gp::GpdmTrainingReport& r) {
   d["warm_start_iterations"] = r.warm_start_iterations;
   d["warm_start_evaluations"] = r.warm_start_evaluations;
   d["warm_start_seconds"] = r.warm_start_seconds;
+  py::list checks;
+  for (const auto& c : r.validation) {
+    py::dict e;
+    e["iteration"] = c.iteration;
+    e["seconds"] = c.seconds;
+    e["objective"] = c.objective;
+    e["rms"] = c.rms;
+    checks.append(e);
+  }
+  d["validation"] = checks;
+  d["best_validation_iteration"] = r.best_validation_iteration;
+  d["best_validation_rms"] = r.best_validation_rms;
+  d["early_stopped"] = r.early_stopped;
+  d["validation_seconds"] = r.validation_seconds;
   py::list log;
   for (const auto& l : r.log) log.append(gp_iteration_dict(l));
   d["log"] = log;
@@ -571,11 +586,17 @@ void bind_gp(py::module_& m) {
       }, py::arg("pose"), py::arg("max_iterations") = 100, py::arg("use_variance") = false,
          "Latent point [Q] of a pose [D], optimised from the nearest training reconstruction (least squares;\n"
          "use_variance: full -log p(y|x)). max_iterations 0 returns the nearest-neighbour start.")
-      .def("project_all", [](const gp::GpdmModel& g, const Eigen::MatrixXd& ys, int iters, bool use_variance) {
+      .def("project_all", [](const gp::GpdmModel& g, const Eigen::MatrixXd& ys, int iters, bool use_variance,
+                             int threads) {
         py::gil_scoped_release nogil;
-        return RowMatrix(g.project_all(ys, iters, use_variance));
-      }, py::arg("poses"), py::arg("max_iterations") = 100, py::arg("use_variance") = false,
-         "Projects every row of poses [M][D] -> [M][Q].")
+        return RowMatrix(g.project_all(ys, iters, use_variance, threads));
+      }, py::arg("poses"), py::arg("max_iterations") = 100, py::arg("use_variance") = false, py::arg("threads") = 1,
+         "Projects every row of poses [M][D] -> [M][Q] (rows split over `threads` threads).")
+      .def("reconstruction_rms", [](const gp::GpdmModel& g, const Eigen::MatrixXd& ys, int iters, int threads) {
+        py::gil_scoped_release nogil;
+        return g.reconstruction_rms(ys, iters, threads);
+      }, py::arg("poses"), py::arg("max_iterations") = 100, py::arg("threads") = 1,
+         "RMS of poses [M][D] minus their reconstruction (projected, then the GP mean): the held-out error.")
       .def("arrays", [](const gp::GpdmModel& g) { return gp_arrays_dict(g.arrays()); },
            "Named arrays (dict str -> 2-D float array) holding the whole model.")
       .def_static("from_arrays", [](const py::dict& d) { return gp::GpdmModel::from_arrays(gp_arrays_from(d)); },
@@ -587,8 +608,14 @@ void bind_gp(py::module_& m) {
          bool mapping_bias, int blas_threads, double min_dimension_sd, double relative_decrease,
          int relative_decrease_window, int lbfgs_history, bool profile_scales, int warm_start_stride,
          bool fix_latent_scale, double mapping_snr, bool fix_dynamics_kernel, int warm_start_iterations,
-         const py::object& on_iteration, const py::object& progress) {
+         const std::optional<Eigen::MatrixXd>& validation_poses, int validation_interval, int validation_patience,
+         double validation_min_improvement, int validation_projection_iterations, const py::object& on_iteration,
+         const py::object& progress) {
         gp::GpdmConfig c;
+        c.validation_interval = validation_interval;
+        c.validation_patience = validation_patience;
+        c.validation_min_improvement = validation_min_improvement;
+        c.validation_projection_iterations = validation_projection_iterations;
         c.min_dimension_sd = min_dimension_sd;
         c.relative_decrease = relative_decrease;
         c.relative_decrease_window = relative_decrease_window;
@@ -626,7 +653,8 @@ void bind_gp(py::module_& m) {
         gp::GpdmModel model;
         {
           py::gil_scoped_release nogil;
-          model = gp::GpdmModel::train(Y, lengths, c, cb, pr, &report);
+          model = gp::GpdmModel::train(Y, lengths, c, cb, pr, &report,
+                                       validation_poses ? *validation_poses : Eigen::MatrixXd());
         }
         return py::make_tuple(std::move(model), gp_report_dict(report));
       },
@@ -642,12 +670,19 @@ void bind_gp(py::module_& m) {
       py::arg("fix_latent_scale") = gp::GpdmConfig{}.fix_latent_scale,
       py::arg("mapping_snr") = gp::GpdmConfig{}.mapping_snr,
       py::arg("fix_dynamics_kernel") = gp::GpdmConfig{}.fix_dynamics_kernel,
-      py::arg("warm_start_iterations") = gp::GpdmConfig{}.warm_start_iterations, py::arg("on_iteration") = py::none(),
-      py::arg("progress") = py::none(),
+      py::arg("warm_start_iterations") = gp::GpdmConfig{}.warm_start_iterations,
+      py::arg("validation_poses") = py::none(), py::arg("validation_interval") = gp::GpdmConfig{}.validation_interval,
+      py::arg("validation_patience") = gp::GpdmConfig{}.validation_patience,
+      py::arg("validation_min_improvement") = gp::GpdmConfig{}.validation_min_improvement,
+      py::arg("validation_projection_iterations") = gp::GpdmConfig{}.validation_projection_iterations,
+      py::arg("on_iteration") = py::none(), py::arg("progress") = py::none(),
       "Trains a GPDM on poses Y [N][D] made of consecutive sequences (lengths sum to N). dynamics_weight 0 =\n"
-      "GPLVM; balanced = weight D/Q; inducing_points > 0 = sparse DTC model. on_iteration(dict) -> False stops\n"
-      "early; progress(fraction, stage) -> False cancels (the best point so far is returned).\n"
-      "Returns (GpdmModel, report dict with iterations, seconds, stop_reason, log, ...).");
+      "GPLVM; balanced = weight D/Q; inducing_points > 0 = sparse DTC model. validation_poses [M][D] (frames\n"
+      "not in Y) turn on held-out early stopping: checked every validation_interval iterations, stopped after\n"
+      "validation_patience checks without a validation_min_improvement relative gain, best check returned.\n"
+      "on_iteration(dict) -> False stops early; progress(fraction, stage) -> False cancels (the best point so\n"
+      "far is returned). Returns (GpdmModel, report dict with iterations, seconds, stop_reason, log,\n"
+      "validation, best_validation_iteration, early_stopped, ...).");
   py::class_<gp::SecondOrderPredictor>(m, "LatentPredictor",
                                        "Second-order latent GP predictor: forward f(x_{t-2}, x_{t-1}) -> x_t or "
                                        "backward g(x_{t+2}, x_{t+1}) -> x_t")
@@ -986,7 +1021,7 @@ void bind_model(py::module_& m) {
         "beat_timing needs the speech: audio_samples [n] or [n][channels] at sample_rate.");
   m.def("train_model", [](const std::vector<std::pair<std::string, std::string>>& takes, int latent_dim, double fps,
                           int inducing_points, int iterations, const py::object& log, const py::object& progress,
-                          const std::string& annotation) {
+                          const std::string& annotation, int early_stopping) {
     std::vector<model::TakeSpec> specs;
     for (const auto& [bvh, audio_path] : takes) specs.push_back({bvh, audio_path});
     model::TrainOptions o;
@@ -995,6 +1030,7 @@ void bind_model(py::module_& m) {
     o.gpdm.latent_dim = latent_dim;
     o.gpdm.inducing_points = inducing_points;
     o.gpdm.max_iterations = iterations;
+    o.gpdm_validation_poses = early_stopping;
     const Progress p = make_progress(progress);
     std::function<void(const std::string&)> log_fn;
     if (!log.is_none()) {
@@ -1015,9 +1051,10 @@ void bind_model(py::module_& m) {
     return out;
   }, py::arg("takes"), py::arg("latent_dim") = 9, py::arg("fps") = 15.0, py::arg("inducing_points") = 0,
         py::arg("iterations") = 300, py::arg("log") = py::none(), py::arg("progress") = py::none(),
-        py::arg("annotation") = "wrist-height",
+        py::arg("annotation") = "wrist-height", py::arg("early_stopping") = 0,
         "Trains a model from [(bvh, audio or '')] takes ('' = motion only); annotation: 'wrist-height' (the\n"
-        "paper's labels) or 'activity' (rest / low / high wrist speed). Runs without the GIL; progress may\n"
+        "paper's labels) or 'activity' (rest / low / high wrist speed); early_stopping N > 0: GPDM held-out\n"
+        "early stopping on up to N poses between training frames. Runs without the GIL; progress may\n"
         "return False to cancel (raises Cancelled, nothing returned).");
 }
 

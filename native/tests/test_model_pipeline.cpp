@@ -9,6 +9,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -255,6 +256,27 @@ TEST_F(SyntheticModel, MotionOnlyRetrainKeepsTheSpeechModel) {
   EXPECT_FALSE(mo.has_speech_model);
   audio::FeatureConfig fc;
   EXPECT_THROW(model::predict_labels(mo, audio::compute_features_file(dir_->file("unseen.wav"), fc)), std::invalid_argument);
+}
+
+TEST_F(SyntheticModel, GpdmEarlyStoppingOnPosesBetweenFrames) {
+  std::vector<model::TakeSpec> motion_only = {{dir_->file("take1.bvh"), ""}};
+  model::TrainOptions o = tiny_options();
+  o.gpdm.max_iterations = 300;
+  o.gpdm_validation_poses = 40;
+  std::vector<std::string> lines;
+  const model::CoverbalModel m = model::train_model(motion_only, o, [&](const std::string& l) { lines.push_back(l); });
+  EXPECT_EQ(m.gpdm.X.rows(), 150);  // the held-out poses are not training frames
+  bool announced = false;
+  for (const auto& l : lines) announced |= l.find("early stopping on 40 held-out poses") != std::string::npos;
+  EXPECT_TRUE(announced);
+  const nlohmann::json t = nlohmann::json::parse(m.provenance_json)["timings"];
+  std::cout << "gpdm: " << t["gpdm_iterations"] << " iterations, best " << t["gpdm_best_iteration"] << ", held-out rms "
+            << t["gpdm_validation_rms"] << "; " << t["gpdm_stop"] << "\n";
+  EXPECT_EQ(t["gpdm_validation_poses"].get<int>(), 40);
+  EXPECT_LE(t["gpdm_best_iteration"].get<int>(), t["gpdm_iterations"].get<int>());
+  EXPECT_LT(t["gpdm_iterations"].get<int>(), 300);  // the patience rule stopped it
+  EXPECT_GT(t["gpdm_validation_rms"].get<double>(), 0.0);
+  EXPECT_LT(t["gpdm_validation_rms"].get<double>(), 0.05);  // rad: between-frame poses of a smooth take
 }
 
 TEST_F(SyntheticModel, UnreadableAudioNamesTheFile) {

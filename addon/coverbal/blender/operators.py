@@ -482,6 +482,9 @@ class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
                             description="GPDM latent dimensions (the paper uses 9)")
     iterations: IntProperty(name="Iterations", default=300, min=1, max=5000,
                             description="GPDM optimiser iterations")
+    stop_early: BoolProperty(name="Stop Early", default=False,
+                             description="Stop the motion model once its error on poses between the training "
+                             "frames stops improving (Iterations stays the limit); usually much faster")
     use_for_link: BoolProperty(name="Use for Selected Link", default=True,
                                description="Make the selected strip link use the new model")
     annotation: EnumProperty(
@@ -514,12 +517,14 @@ class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
         except USER_ERRORS as e:
             self.report({'ERROR'}, "Coverbal: %s" % e)
             return {'CANCELLED'}
-        latent_dim, iterations, annotation = self.latent_dim, self.iterations, self.annotation
+        latent_dim, iterations, annotation, stop_early = (self.latent_dim, self.iterations, self.annotation,
+                                                          self.stop_early)
         scene = context.scene
         link_index = scene.coverbal.link_index if self.use_for_link else -1
 
         def work(progress):
-            return training.train(takes, output, latent_dim, iterations, progress=progress, annotation=annotation)
+            return training.train(takes, output, latent_dim, iterations, progress=progress, annotation=annotation,
+                                  stop_early=stop_early)
 
         def finish(ctx, path):
             links = ctx.scene.coverbal.links

@@ -35,12 +35,18 @@ def find_takes(folder):
     return takes
 
 
+# Held-out poses for GPDM early stopping when it is on (as `coverbal train --early-stopping 300`).
+EARLY_STOPPING_POSES = 300
+
+
 def train(takes, output, latent_dim=9, iterations=300, inducing_points=None, progress=None, log=None,
-          annotation="wrist-height"):
+          annotation="wrist-height", stop_early=False):
     """Trains and saves a model to `output` (atomically; nothing is written when cancelled or failing).
 
     inducing_points None: dense up to 2500 frames at 15 fps, else sparse with 300 (as `coverbal train`).
-    annotation: 'wrist-height' (the paper's gesture / non-gesture labels) or 'activity' (rest / low / high)."""
+    annotation: 'wrist-height' (the paper's gesture / non-gesture labels) or 'activity' (rest / low / high).
+    stop_early: stop the GPDM once its error on poses between the training frames stops improving
+    (`iterations` stays the cap; docs/gpdm.md, "Held-out early stopping")."""
     cb = native.load()
     if inducing_points is None:
         frames = 0
@@ -52,7 +58,8 @@ def train(takes, output, latent_dim=9, iterations=300, inducing_points=None, pro
         inducing_points = 300 if frames > 2500 else 0
     try:
         model = cb.train_model(takes, latent_dim=int(latent_dim), fps=15.0, inducing_points=int(inducing_points),
-                               iterations=int(iterations), log=log, progress=progress, annotation=annotation)
+                               iterations=int(iterations), log=log, progress=progress, annotation=annotation,
+                               early_stopping=EARLY_STOPPING_POSES if stop_early else 0)
     except ValueError as e:  # InputError names the file and the problem
         raise TrainingError(str(e)) from e
     model.save(output)
