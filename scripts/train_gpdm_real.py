@@ -13,6 +13,12 @@ saves the model arrays (+ gesture labels) as an .npz for scripts/plot_manifold.p
   /usr/bin/python3 scripts/train_gpdm_real.py --frames 20000 --fps 60 --inducing 200   # scale test
   /usr/bin/python3 scripts/train_gpdm_real.py --frames 3000 --max-iterations 5000 --relative-decrease 1e-5 \
       --window 10 --max-seconds 600 --profile-scales 1 --snr 1000    # convergence runs (docs/gpdm.md)
+  /usr/bin/python3 scripts/train_gpdm_real.py --frames 3000 --max-iterations 5000 --max-seconds 600 \
+      --validation other-take                                         # held-out early stopping
+
+Validation poses for early stopping never overlap the reported held-out frames: `other-take` spreads them
+over the first take the training does not use (002, the motion-only take, at 3000 frames), `between` takes
+the poses half-way between consecutive training frames (the source mocap at twice the rate).
 """
 import argparse
 import json
@@ -60,6 +66,23 @@ def load_takes(core, data_dir, fps, frames, holdout):
     return np.vstack(ys), lengths, np.concatenate(labels), held
 
 
+def validation_poses(core, data_dir, fps, lengths, kind, count):
+    """[count][D] held-out poses for early stopping (see the module docstring)."""
+    if kind == "other-take":
+        if len(lengths) >= len(TAKES):
+            raise SystemExit("--validation other-take: every take is used for training")
+        motion = core.resample(core.read_bvh(os.path.join(data_dir, TAKES[len(lengths)])), fps)
+        y = np.asarray(core.pose_vectors(motion)[0])
+    else:  # between: odd frames at twice the rate lie half-way between training frames
+        parts = []
+        for name, n in zip(TAKES, lengths):
+            y2 = np.asarray(core.pose_vectors(core.resample(core.read_bvh(os.path.join(data_dir, name)), 2 * fps))[0])
+            parts.append(y2[1:2 * n - 1:2])
+        y = np.vstack(parts)
+    rows = np.linspace(0, y.shape[0] - 1, min(count, y.shape[0])).round().astype(int)
+    return y[rows]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", default=os.path.join(ROOT, "..", "shared", "data", "zeggs"))
@@ -92,11 +115,20 @@ def main():
     ap.add_argument("--save", help="write model arrays + labels to this .npz")
     ap.add_argument("--log-every", type=int, default=10)
     ap.add_argument("--holdout", type=int, default=200, help="unseen frames to project and reconstruct")
+    ap.add_argument("--validation", choices=["none", "other-take", "between"], default="none",
+                    help="held-out early stopping on these poses (never the --holdout frames)")
+    ap.add_argument("--validation-frames", type=int, default=200)
+    ap.add_argument("--validation-interval", type=int, default=None, help="iterations between checks")
+    ap.add_argument("--patience", type=int, default=None, help="checks without improvement before stopping")
+    ap.add_argument("--min-improvement", type=float, default=None, help="relative gain that counts")
     args = ap.parse_args()
 
     core = import_core(args.build)
     t0 = time.time()
     Y, lengths, labels, held = load_takes(core, args.data, args.fps, args.frames, args.holdout)
+    valid = None
+    if args.validation != "none":
+        valid = validation_poses(core, args.data, args.fps, lengths, args.validation, args.validation_frames)
     load_s = time.time() - t0
 
     t_train = time.time()
@@ -122,6 +154,14 @@ def main():
         extra["fix_dynamics_kernel"] = bool(args.fix_dynamics)
     if args.fix_latent_scale is not None:
         extra["fix_latent_scale"] = bool(args.fix_latent_scale)
+    for key, value in (("validation_interval", args.validation_interval), ("validation_patience", args.patience),
+                       ("validation_min_improvement", args.min_improvement)):
+        if value is not None:
+            extra[key] = value
+    options = dict(extra)
+    if valid is not None:
+        extra["validation_poses"] = valid
+        options["validation"] = f"{args.validation} ({valid.shape[0]} poses)"
     model, report = core.train_gpdm(Y, lengths, latent_dim=args.latent_dim, dynamics_weight=args.dynamics_weight,
                                     balanced=args.balanced, inducing_points=args.inducing,
                                     max_iterations=args.max_iterations, blas_threads=args.threads,
@@ -166,7 +206,12 @@ def main():
         "final_gradient_norm": log[-1]["gradient_norm"] if log else None,
         "warm_start": {k: report[k] for k in ("warm_start_frames", "warm_start_iterations",
                                                "warm_start_evaluations", "warm_start_seconds")},
-        "options": extra,
+        "options": options,
+        "validation": {"checks": [{k: (round(v, 5) if isinstance(v, float) else v) for k, v in c.items()}
+                                  for c in report["validation"]],
+                       "best_iteration": report["best_validation_iteration"],
+                       "best_rms_rad": report["best_validation_rms"], "early_stopped": report["early_stopped"],
+                       "seconds_in_checks": round(report["validation_seconds"], 1)} if valid is not None else None,
         "initial_value": report["initial_value"], "final_value": report["final_value"],
         "buffer_MiB": round(report["buffer_bytes"] / 2 ** 20, 1),
         "peak_rss_MiB": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
