@@ -180,8 +180,15 @@ class HeldOutStopping {
     ValidationCheck c;
     c.iteration = iteration;
     c.objective = objective;
-    c.rms = model_at_(theta).reconstruction_rms(poses_, config_.validation_projection_iterations,
-                                                std::max(1, config_.blas_threads));
+    // A point whose model cannot be built or scored (K_Y not positive definite in floating point) counts
+    // as no improvement rather than ending the training.
+    c.rms = std::numeric_limits<double>::infinity();
+    try {
+      const double rms = model_at_(theta).reconstruction_rms(poses_, config_.validation_projection_iterations,
+                                                             std::max(1, config_.blas_threads));
+      if (std::isfinite(rms)) c.rms = rms;
+    } catch (const std::runtime_error&) {
+    }
     c.seconds = std::chrono::duration<double>(Clock::now() - start_).count();
     report_.validation_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
     report_.validation.push_back(c);
