@@ -9,6 +9,7 @@ linear-blend transitions, direct mapping (ridge regression speech -> poses). See
 docs/evaluation.md for exactly what each one does.
 
 Usage: /usr/bin/python3 scripts/evaluate.py [--out out/eval] [--iterations 150] [--inducing 200] [--reuse-models]
+                                           [--early-stopping N]
 Module: COVERBAL_MODULE_DIR (default /work/main/build/native). Data: COVERBAL_SHARED_DATA (default ../shared/data).
 ZEGGS data is CC BY-NC-ND: this script only reads it; outputs are statistics and plots in out/ (gitignored).
 """
@@ -61,15 +62,20 @@ def run_direction(cb, args, train, test, log):
     if args.reuse_models and os.path.exists(model_path):
         log(f"[{train}->{test}] reusing {model_path}")
     else:
-        log(f"[{train}->{test}] training on {train} (Q=9, 15 fps, sparse M={args.inducing}, {args.iterations} iterations)")
+        log(f"[{train}->{test}] training on {train} (Q=9, 15 fps, sparse M={args.inducing}, {args.iterations} iterations"
+            + (f", early stopping on {args.early_stopping} poses)" if args.early_stopping else ")"))
         lines = []
         model = cb.train_model([(tr_bvh, tr_wav)], latent_dim=9, fps=15.0, inducing_points=args.inducing,
-                               iterations=args.iterations, log=lines.append)
+                               iterations=args.iterations, log=lines.append, early_stopping=args.early_stopping)
         model.save(model_path)
         with open(os.path.join(args.out, f"train_{train}.log"), "w") as f:
             f.write("\n".join(lines) + "\n")
     timings["train_s"] = time.time() - t0
     model = cb.load_model(model_path)
+    trained = json.loads(model.provenance_json).get("timings", {})
+    for key in ("gpdm_seconds", "gpdm_iterations", "gpdm_best_iteration"):
+        if key in trained:
+            timings[key] = trained[key]
     parts = B.PipelineParts(cb, model_path)
     joints = list(model.pose_joints)
     fps = args.fps
@@ -362,6 +368,8 @@ def main():
     ap.add_argument("--fps", type=float, default=30.0, help="output / evaluation frame rate")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--reuse-models", action="store_true", help="load out/eval/model_<train>.cvb if it exists")
+    ap.add_argument("--early-stopping", type=int, default=0,
+                    help="GPDM held-out early stopping on up to N poses between training frames (0 = off)")
     args = ap.parse_args()
     pairs = [p.split(":") for p in args.pairs.split(",")]
     for a, b in pairs:
@@ -388,7 +396,9 @@ def main():
     except OSError:
         head = "?"
     module_time = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(os.path.getmtime(cb.__file__)))
-    settings = (f"git {head}, module built {module_time}; GPDM Q = 9 at 15 fps, sparse M = {args.inducing}, {args.iterations} L-BFGS iterations, CRF defaults, "
+    settings = (f"git {head}, module built {module_time}; GPDM Q = 9 at 15 fps, sparse M = {args.inducing}, {args.iterations} L-BFGS iterations"
+                + (f" (early stopping on {args.early_stopping} held-out poses)" if args.early_stopping else "")
+                + ", CRF defaults, "
                 f"seed {args.seed}, evaluated at {args.fps:g} fps; total {time.time() - t_start:.0f} s"
                 + (" (models reused from a previous run)" if args.reuse_models else ""))
     write_report(args.out, results, settings)
