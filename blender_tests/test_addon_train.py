@@ -132,7 +132,7 @@ class TrainModel(unittest.TestCase):
         self.assertEqual(result, {'FINISHED'})
         timings = json.loads(_coverbal.load_model(out).provenance_json)["timings"]
         self.assertLess(timings["gpdm_iterations"], 2000)
-        self.assertIn("held-out", timings["gpdm_stop"])
+        self.assertTrue(timings["gpdm_early_stopped"])
         self.assertGreater(timings["gpdm_validation_poses"], 0)
         self.assertLessEqual(timings["gpdm_best_iteration"], timings["gpdm_iterations"])
 

@@ -66,7 +66,7 @@ def run_direction(cb, args, train, test, log):
             + (f", early stopping on {args.early_stopping} poses)" if args.early_stopping else ")"))
         lines = []
         model = cb.train_model([(tr_bvh, tr_wav)], latent_dim=9, fps=15.0, inducing_points=args.inducing,
-                               iterations=args.iterations, log=lines.append, early_stopping=args.early_stopping)
+                               iterations=args.iterations, log=lines.append, early_stopping_poses=args.early_stopping)
         model.save(model_path)
         with open(os.path.join(args.out, f"train_{train}.log"), "w") as f:
             f.write("\n".join(lines) + "\n")

@@ -359,9 +359,16 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
       seq_lengths.push_back(m.frames());
       if (options.gpdm_validation_poses > 0) {
         // Odd frames at twice the rate lie half-way between training frames (time 0 is frame 0 in both).
-        const motion::Motion twice = motion::resample(source, 2 * model.fps);
-        const Eigen::MatrixXd y2 = motion::to_pose_vectors(twice.skeleton, motion::decode(twice), layout);
-        for (Eigen::Index r = 1; r + 1 < y2.rows() && r < 2 * m.frames() - 1; r += 2) between.push_back(y2.row(r));
+        // They are unseen mocap only when the source has frames there; from a slower source they would
+        // be interpolations of training frames and say nothing about overfitting, so such takes give none.
+        if (source.frame_time > 1.0 / (2 * model.fps) * (1 + 1e-6)) {
+          say("gpdm: " + take.bvh + " is below twice the model rate (" + std::to_string(1.0 / source.frame_time) +
+              " fps): no held-out poses from it");
+        } else {
+          const motion::Motion twice = motion::resample(source, 2 * model.fps);
+          const Eigen::MatrixXd y2 = motion::to_pose_vectors(twice.skeleton, motion::decode(twice), layout);
+          for (Eigen::Index r = 1; r < y2.rows() && r < 2 * m.frames() - 1; r += 2) between.push_back(y2.row(r));
+        }
       }
     }
     if (!take.audio.empty() && train_speech) {
@@ -403,6 +410,8 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
         validation.row(j) = between[r];
       }
       say("gpdm: early stopping on " + std::to_string(count) + " held-out poses between training frames");
+    } else if (options.gpdm_validation_poses > 0) {
+      say("gpdm: early stopping is off: no take has frames between the model's frames");
     }
     gp::GpdmTrainingReport report;
     model.gpdm = gp::GpdmModel::train(
@@ -423,6 +432,7 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
       timings["gpdm_best_iteration"] = report.best_validation_iteration;
       timings["gpdm_validation_rms"] = report.best_validation_rms;
       timings["gpdm_validation_poses"] = validation.rows();
+      timings["gpdm_early_stopped"] = report.early_stopped;
       say("gpdm: " + report.stop_reason + ", held-out rms " + std::to_string(report.best_validation_rms));
     }
     const auto t1 = Clock::now();

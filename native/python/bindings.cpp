@@ -680,8 +680,8 @@ void bind_gp(py::module_& m) {
       "GPLVM; balanced = weight D/Q; inducing_points > 0 = sparse DTC model. validation_poses [M][D] (frames\n"
       "not in Y) turn on held-out early stopping: checked every validation_interval iterations, stopped after\n"
       "validation_patience checks without a validation_min_improvement relative gain, best check returned.\n"
-      "on_iteration(dict) -> False stops early; progress(fraction, stage) -> False cancels (the best point so\n"
-      "far is returned). Returns (GpdmModel, report dict with iterations, seconds, stop_reason, log,\n"
+      "on_iteration(dict) -> False stops early (with validation: the best check is returned); progress(fraction,\n"
+      "stage) -> False cancels (the lowest-objective point so far is returned). Returns (GpdmModel, report dict with iterations, seconds, stop_reason, log,\n"
       "validation, best_validation_iteration, early_stopped, ...).");
   py::class_<gp::SecondOrderPredictor>(m, "LatentPredictor",
                                        "Second-order latent GP predictor: forward f(x_{t-2}, x_{t-1}) -> x_t or "
@@ -1021,7 +1021,7 @@ void bind_model(py::module_& m) {
         "beat_timing needs the speech: audio_samples [n] or [n][channels] at sample_rate.");
   m.def("train_model", [](const std::vector<std::pair<std::string, std::string>>& takes, int latent_dim, double fps,
                           int inducing_points, int iterations, const py::object& log, const py::object& progress,
-                          const std::string& annotation, int early_stopping) {
+                          const std::string& annotation, int early_stopping_poses) {
     std::vector<model::TakeSpec> specs;
     for (const auto& [bvh, audio_path] : takes) specs.push_back({bvh, audio_path});
     model::TrainOptions o;
@@ -1030,7 +1030,7 @@ void bind_model(py::module_& m) {
     o.gpdm.latent_dim = latent_dim;
     o.gpdm.inducing_points = inducing_points;
     o.gpdm.max_iterations = iterations;
-    o.gpdm_validation_poses = early_stopping;
+    o.gpdm_validation_poses = early_stopping_poses;
     const Progress p = make_progress(progress);
     std::function<void(const std::string&)> log_fn;
     if (!log.is_none()) {
@@ -1051,10 +1051,10 @@ void bind_model(py::module_& m) {
     return out;
   }, py::arg("takes"), py::arg("latent_dim") = 9, py::arg("fps") = 15.0, py::arg("inducing_points") = 0,
         py::arg("iterations") = 300, py::arg("log") = py::none(), py::arg("progress") = py::none(),
-        py::arg("annotation") = "wrist-height", py::arg("early_stopping") = 0,
+        py::arg("annotation") = "wrist-height", py::arg("early_stopping_poses") = 0,
         "Trains a model from [(bvh, audio or '')] takes ('' = motion only); annotation: 'wrist-height' (the\n"
-        "paper's labels) or 'activity' (rest / low / high wrist speed); early_stopping N > 0: GPDM held-out\n"
-        "early stopping on up to N poses between training frames. Runs without the GIL; progress may\n"
+        "paper's labels) or 'activity' (rest / low / high wrist speed); early_stopping_poses N > 0: GPDM\n"
+        "held-out early stopping on up to N poses between training frames (sources at >= 2x fps only). Runs without the GIL; progress may\n"
         "return False to cancel (raises Cancelled, nothing returned).");
 }
 

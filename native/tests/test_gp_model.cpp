@@ -309,12 +309,19 @@ TEST(GpdmModel, EarlyStoppingReturnsTheBestHeldOutCheck) {
   std::cout << "without early stopping: " << full_report.iterations << " iterations, held-out " << full_rms << "\n";
   EXPECT_TRUE(r.early_stopped);
   EXPECT_LT(r.best_validation_rms, 0.9 * full_rms);
-  {
-    EXPECT_LT(r.iterations, c.max_iterations);
-    int after_best = 0;
-    for (const ValidationCheck& v : r.validation) after_best += v.iteration > r.best_validation_iteration;
-    EXPECT_GE(after_best, c.validation_patience);
+  EXPECT_LT(r.iterations, c.max_iterations);
+  // The patience rule, replayed: exactly `patience` checks after the last one that beat the bar.
+  double bar_best = std::numeric_limits<double>::infinity();
+  size_t last_beating = 0;
+  for (size_t i = 0; i < r.validation.size(); ++i) {
+    if (r.validation[i].rms < bar_best * (1 - c.validation_min_improvement)) {
+      bar_best = r.validation[i].rms;
+      last_beating = i;
+    } else {
+      bar_best = std::min(bar_best, r.validation[i].rms);
+    }
   }
+  EXPECT_EQ(r.validation.size() - 1 - last_beating, static_cast<size_t>(c.validation_patience));
 }
 
 TEST(GpdmModel, EarlyStoppingPatienceStopsTraining) {
@@ -349,6 +356,36 @@ TEST(GpdmModel, EarlyStoppingPatienceStopsTraining) {
 
   // Held-out poses of another width are refused.
   EXPECT_THROW(GpdmModel::train(d.train, d.lengths, c, {}, {}, &rs, d.held_out.leftCols(5)), std::invalid_argument);
+}
+
+// Whatever ends the run (here the caller's callback, at a check iteration and between two), the last point is
+// checked and the best check is returned; the warm start stage is not checked.
+TEST(GpdmModel, EarlyStoppingChecksTheLastPointWhenTheCallerStops) {
+  const Split d = split_even_odd(make_synthetic(90, 70, 13));
+  GpdmConfig c = small_config();
+  c.validation_interval = 5;
+  c.validation_patience = 100;
+  for (int stop_at : {10, 12}) {
+    GpdmTrainingReport r;
+    const GpdmModel m = GpdmModel::train(d.train, d.lengths, c, [&](const optim::IterationLog& l) {
+      return l.iteration < stop_at;
+    }, {}, &r, d.held_out);
+    EXPECT_EQ(r.iterations, stop_at);
+    EXPECT_FALSE(r.early_stopped);
+    ASSERT_FALSE(r.validation.empty());
+    EXPECT_EQ(r.validation.back().iteration, stop_at);
+    EXPECT_EQ(r.validation.size(), stop_at == 10 ? 3u : 4u);  // 0, 5, 10 / 0, 5, 10, 12
+    for (const optim::IterationLog& l : r.log) EXPECT_EQ(l.point, nullptr);
+    expect_best_check_returned(m, r, d.held_out, c);
+  }
+  c.warm_start_stride = 3;
+  c.max_iterations = 12;
+  GpdmTrainingReport w;
+  const GpdmModel mw = GpdmModel::train(d.train, d.lengths, c, {}, {}, &w, d.held_out);
+  EXPECT_GT(w.warm_start_iterations, 0);
+  EXPECT_EQ(w.validation.front().iteration, 0);  // the full-data stage's start, after the warm start
+  EXPECT_EQ(w.validation.back().iteration, w.iterations);
+  expect_best_check_returned(mw, w, d.held_out, c);
 }
 
 TEST(GpdmModel, RejectsBadInput) {

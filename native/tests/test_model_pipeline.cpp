@@ -274,9 +274,25 @@ TEST_F(SyntheticModel, GpdmEarlyStoppingOnPosesBetweenFrames) {
             << t["gpdm_validation_rms"] << "; " << t["gpdm_stop"] << "\n";
   EXPECT_EQ(t["gpdm_validation_poses"].get<int>(), 40);
   EXPECT_LE(t["gpdm_best_iteration"].get<int>(), t["gpdm_iterations"].get<int>());
-  EXPECT_LT(t["gpdm_iterations"].get<int>(), 300);  // the patience rule stopped it
+  EXPECT_TRUE(t["gpdm_early_stopped"].get<bool>());  // the patience rule stopped it
+  EXPECT_LT(t["gpdm_iterations"].get<int>(), 300);
   EXPECT_GT(t["gpdm_validation_rms"].get<double>(), 0.0);
   EXPECT_LT(t["gpdm_validation_rms"].get<double>(), 0.05);  // rad: between-frame poses of a smooth take
+}
+
+TEST_F(SyntheticModel, GpdmEarlyStoppingNeedsASourceAboveTwiceTheModelRate) {
+  const std::string slow = dir_->file("take_20fps.bvh");
+  motion::write_bvh(slow, synthetic_take(10.0, 20.0, 0.4));  // 20 fps < 2 x 15 fps
+  model::TrainOptions o = tiny_options();
+  o.gpdm_validation_poses = 40;
+  std::vector<std::string> lines;
+  const model::CoverbalModel m = model::train_model({{slow, ""}}, o, [&](const std::string& l) { lines.push_back(l); });
+  bool said = false;
+  for (const auto& l : lines) said |= l.find("early stopping is off") != std::string::npos;
+  EXPECT_TRUE(said);
+  const nlohmann::json t = nlohmann::json::parse(m.provenance_json)["timings"];
+  EXPECT_FALSE(t.contains("gpdm_early_stopped"));
+  EXPECT_EQ(t["gpdm_iterations"].get<int>(), o.gpdm.max_iterations);
 }
 
 TEST_F(SyntheticModel, UnreadableAudioNamesTheFile) {

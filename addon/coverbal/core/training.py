@@ -59,7 +59,7 @@ def train(takes, output, latent_dim=9, iterations=300, inducing_points=None, pro
     try:
         model = cb.train_model(takes, latent_dim=int(latent_dim), fps=15.0, inducing_points=int(inducing_points),
                                iterations=int(iterations), log=log, progress=progress, annotation=annotation,
-                               early_stopping=EARLY_STOPPING_POSES if stop_early else 0)
+                               early_stopping_poses=EARLY_STOPPING_POSES if stop_early else 0)
     except ValueError as e:  # InputError names the file and the problem
         raise TrainingError(str(e)) from e
     model.save(output)

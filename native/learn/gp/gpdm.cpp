@@ -7,6 +7,7 @@
 #include <exception>
 #include <functional>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -173,6 +174,7 @@ class HeldOutStopping {
 
   bool active() const { return poses_.rows() > 0; }
   const Eigen::VectorXd& best() const { return best_theta_; }
+  int last_checked() const { return last_checked_; }
 
   // Returns false when training should stop.
   bool check(int iteration, double objective, const Eigen::VectorXd& theta) {
@@ -187,11 +189,12 @@ class HeldOutStopping {
       const double rms = model_at_(theta).reconstruction_rms(poses_, config_.validation_projection_iterations,
                                                              std::max(1, config_.blas_threads));
       if (std::isfinite(rms)) c.rms = rms;
-    } catch (const std::runtime_error&) {
+    } catch (const std::exception&) {
     }
     c.seconds = std::chrono::duration<double>(Clock::now() - start_).count();
     report_.validation_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
     report_.validation.push_back(c);
+    last_checked_ = iteration;
     if (best_theta_.size() == 0 || c.rms < report_.best_validation_rms * (1 - config_.validation_min_improvement)) {
       best_theta_ = theta;
       report_.best_validation_iteration = iteration;
@@ -216,14 +219,14 @@ class HeldOutStopping {
   ModelAt model_at_;
   Eigen::VectorXd best_theta_;
   int since_best_ = 0;
+  int last_checked_ = -1;
 };
 
-// After L-BFGS: the last point is checked too when it stopped between checks, then the best is returned.
-void finish_stopping(HeldOutStopping& stopping, const GpdmTrainingReport& rep, const GpdmConfig& config,
-                     optim::LbfgsResult& result) {
+// After L-BFGS: the last point is checked too when it was not (a tolerance, cap or the caller's callback
+// stopped between checks), then the best is returned.
+void finish_stopping(HeldOutStopping& stopping, optim::LbfgsResult& result) {
   if (!stopping.active() || result.cancelled) return;
-  if (!rep.early_stopped && result.iterations % config.validation_interval != 0)
-    stopping.check(result.iterations, result.value, result.x);
+  if (stopping.last_checked() != result.iterations) stopping.check(result.iterations, result.value, result.x);
   result.x = stopping.best();
 }
 }  // namespace
@@ -293,6 +296,7 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
   HeldOutStopping stopping(validation_poses, config, rep, start, [&](const Eigen::VectorXd& t) { return model_at(t); });
   auto log_cb = [&](const optim::IterationLog& l) {
     rep.log.push_back(l);
+    rep.log.back().point = nullptr;  // points into the optimiser's state, gone after it returns
     bool keep_going = on_iteration ? on_iteration(l) : true;
     if (keep_going && stopping.active() && l.point && l.iteration % config.validation_interval == 0 &&
         !stopping.check(l.iteration, l.value, *l.point)) {
@@ -322,7 +326,7 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
     };
     if (stopping.active()) stopping.check(0, rep.initial_value, theta0);
     result = optim::minimize_lbfgs(objective, theta0, lp, log_cb, opt_progress);
-    finish_stopping(stopping, rep, config, result);
+    finish_stopping(stopping, result);
     Eigen::VectorXd w;
     objective.unpack(result.x, model.X, model.inducing, model.inducing_dynamics, model.mapping, model.dynamics, w);
     model.scales.setOnes();
@@ -383,7 +387,7 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
       Eigen::VectorXd w;
       objective.unpack(theta, at.X, at.mapping, at.dynamics, w);
       for (Eigen::Index j = 0; j < da; ++j) at.scales[at.active_dims[static_cast<size_t>(j)]] = w[j];
-      const double kappa = GpdmObjectiveOptions{}.scale_prior_width;
+      const double kappa = opt.scale_prior_width;
       prepare_dense_mean(at, Ya, opt.profile_scales ? 1.0 / (kappa * kappa) : -1.0);
       return at;
     };
@@ -395,7 +399,7 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
     } else {
       if (stopping.active()) stopping.check(0, rep.initial_value, theta0);
       result = optim::minimize_lbfgs(objective, theta0, lp, log_cb, full_progress);
-      finish_stopping(stopping, rep, config, result);
+      finish_stopping(stopping, result);
     }
     Eigen::VectorXd w;
     objective.unpack(result.x, model.X, model.mapping, model.dynamics, w);
@@ -415,8 +419,10 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
   rep.cancelled = result.cancelled;
   rep.stop_reason = result.stop_reason;
   if (rep.early_stopped) {
-    rep.stop_reason = "held-out error did not improve by " + std::to_string(config.validation_min_improvement) +
-                      " for " + std::to_string(config.validation_patience) + " checks";
+    std::ostringstream why;
+    why << "held-out error did not improve by " << 100 * config.validation_min_improvement << " % for "
+        << config.validation_patience << " checks";
+    rep.stop_reason = why.str();
   }
   if (stopping.active() && !result.cancelled) {
     rep.stop_reason += "; returned iteration " + std::to_string(rep.best_validation_iteration) + " (best held-out)";

@@ -67,9 +67,12 @@ struct GpdmConfig {
   // Held-out early stopping, used when train() is given validation poses (frames not in Y). Every
   // validation_interval iterations (and at the start) the current model projects each held-out pose
   // (least squares, validation_projection_iterations L-BFGS steps from the nearest reconstruction) and
-  // measures the RMS reconstruction error over all pose dimensions, in pose units. Training stops after
+  // measures the RMS reconstruction error over all pose dimensions (the unmodelled ones too: their error
+  // is the same at every check), in pose units, on max(1, blas_threads) threads. Training stops after
   // validation_patience checks without a relative improvement of validation_min_improvement on the best
-  // check, and returns the parameters of the best check. Why: the posterior keeps falling slowly while
+  // check, and returns the parameters of the best check, also when a cap, a tolerance or the caller's
+  // callback ends the run (the last point is checked then); a cancel returns the lowest-objective point.
+  // Only the full-data stage is checked (not the warm start). Why: the posterior keeps falling slowly while
   // the mapping moves towards interpolating the training poses, and the held-out error rises again
   // (docs/gpdm.md, "Convergence"), so the objective's own tolerances stop too late or never.
   int validation_interval = 10;
