@@ -139,25 +139,17 @@ def main():
                   f"{d['seconds']:.1f} s", file=sys.stderr, flush=True)
         return args.max_seconds is None or time.time() - t_train < args.max_seconds
 
-    extra = {}
-    for key, value in (("min_dimension_sd", args.min_sd), ("relative_decrease", args.relative_decrease),
-                       ("relative_decrease_window", args.window),
-                       ("lbfgs_history", args.history), ("warm_start_stride", args.warm_start_stride),
-                       ("warm_start_iterations", args.warm_start_iterations)):
+    extra = {}  # train_gpdm keyword -> value, for the options given (the C++ defaults otherwise)
+    for key, value, convert in (
+            ("min_dimension_sd", args.min_sd, float), ("relative_decrease", args.relative_decrease, float),
+            ("relative_decrease_window", args.window, int), ("lbfgs_history", args.history, int),
+            ("warm_start_stride", args.warm_start_stride, int), ("warm_start_iterations", args.warm_start_iterations, int),
+            ("profile_scales", args.profile_scales, bool), ("mapping_snr", args.snr, float),
+            ("fix_dynamics_kernel", args.fix_dynamics, bool), ("fix_latent_scale", args.fix_latent_scale, bool),
+            ("validation_interval", args.validation_interval, int), ("validation_patience", args.patience, int),
+            ("validation_min_improvement", args.min_improvement, float)):
         if value is not None:
-            extra[key] = value
-    if args.profile_scales is not None:
-        extra["profile_scales"] = bool(args.profile_scales)
-    if args.snr is not None:
-        extra["mapping_snr"] = args.snr
-    if args.fix_dynamics is not None:
-        extra["fix_dynamics_kernel"] = bool(args.fix_dynamics)
-    if args.fix_latent_scale is not None:
-        extra["fix_latent_scale"] = bool(args.fix_latent_scale)
-    for key, value in (("validation_interval", args.validation_interval), ("validation_patience", args.patience),
-                       ("validation_min_improvement", args.min_improvement)):
-        if value is not None:
-            extra[key] = value
+            extra[key] = convert(value)
     options = dict(extra)
     if valid is not None:
         extra["validation_poses"] = valid

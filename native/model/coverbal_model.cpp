@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
+#include "common/subsample.h"
 #include "crf/serialize.h"
 #include "motion/bvh.h"
 #include "motion/kinematics.h"
@@ -404,11 +405,9 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
     Eigen::MatrixXd validation;
     if (!between.empty()) {
       const auto count = std::min<Eigen::Index>(options.gpdm_validation_poses, static_cast<Eigen::Index>(between.size()));
+      const std::vector<Eigen::Index> picked = evenly_spaced_indices(static_cast<Eigen::Index>(between.size()), count);
       validation.resize(count, Y.cols());
-      for (Eigen::Index j = 0; j < count; ++j) {  // evenly over all takes
-        const auto r = count == 1 ? 0 : static_cast<size_t>(j * (static_cast<Eigen::Index>(between.size()) - 1) / (count - 1));
-        validation.row(j) = between[r];
-      }
+      for (Eigen::Index j = 0; j < count; ++j) validation.row(j) = between[static_cast<size_t>(picked[static_cast<size_t>(j)])];
       say("gpdm: early stopping on " + std::to_string(count) + " held-out poses between training frames");
     } else if (options.gpdm_validation_poses > 0) {
       say("gpdm: early stopping is off: no take has frames between the model's frames");

@@ -680,9 +680,10 @@ void bind_gp(py::module_& m) {
       "GPLVM; balanced = weight D/Q; inducing_points > 0 = sparse DTC model. validation_poses [M][D] (frames\n"
       "not in Y) turn on held-out early stopping: checked every validation_interval iterations, stopped after\n"
       "validation_patience checks without a validation_min_improvement relative gain, best check returned.\n"
-      "on_iteration(dict) -> False stops early (with validation: the best check is returned); progress(fraction,\n"
-      "stage) -> False cancels (the lowest-objective point so far is returned). Returns (GpdmModel, report dict with iterations, seconds, stop_reason, log,\n"
-      "validation, best_validation_iteration, early_stopped, ...).");
+      "on_iteration(dict) -> False stops early (with validation: the best check is returned);\n"
+      "progress(fraction, stage) -> False cancels (the lowest-objective point so far is returned).\n"
+      "Returns (GpdmModel, report dict with iterations, seconds, stop_reason, log, validation,\n"
+      "best_validation_iteration, early_stopped, ...).");
   py::class_<gp::SecondOrderPredictor>(m, "LatentPredictor",
                                        "Second-order latent GP predictor: forward f(x_{t-2}, x_{t-1}) -> x_t or "
                                        "backward g(x_{t+2}, x_{t+1}) -> x_t")
@@ -1054,7 +1055,8 @@ void bind_model(py::module_& m) {
         py::arg("annotation") = "wrist-height", py::arg("early_stopping_poses") = 0,
         "Trains a model from [(bvh, audio or '')] takes ('' = motion only); annotation: 'wrist-height' (the\n"
         "paper's labels) or 'activity' (rest / low / high wrist speed); early_stopping_poses N > 0: GPDM\n"
-        "held-out early stopping on up to N poses between training frames (sources at >= 2x fps only). Runs without the GIL; progress may\n"
+        "held-out early stopping on up to N poses between training frames (sources at >= 2x fps only).\n"
+        "Runs without the GIL; progress may\n"
         "return False to cancel (raises Cancelled, nothing returned).");
 }
 

@@ -78,14 +78,19 @@ def ensure_bone_map(obj):
 
 # ---- keyframes ----------------------------------------------------------------------------------------
 
+def _set_key_values(fcurve, frames, values):
+    """(frame, value) of every existing key, in one foreach_set."""
+    co = np.empty(2 * len(frames), dtype=np.float32)
+    co[0::2] = frames
+    co[1::2] = values
+    fcurve.keyframe_points.foreach_set("co", co)
+
+
 def _write_channel(fcurve, frames, values):
     """Bulk keyframes: keyframe_points.add + foreach_set (about 10x faster than keyframe_insert)."""
     n = len(frames)
     fcurve.keyframe_points.add(n)
-    co = np.empty(2 * n, dtype=np.float32)
-    co[0::2] = frames
-    co[1::2] = values
-    fcurve.keyframe_points.foreach_set("co", co)
+    _set_key_values(fcurve, frames, values)
     # Dense per-frame keys: linear interpolation follows the samples without Bezier overshoot.
     linear = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value
     fcurve.keyframe_points.foreach_set("interpolation", np.full(n, linear, dtype=np.int32))
@@ -301,10 +306,8 @@ def _refine_constrained_bones(obj, result, frames, curves, location_curves):
 
 
 def _rewrite_channel(fcurve, frames, values):
-    co = np.empty(2 * len(frames), dtype=np.float32)
-    co[0::2] = frames
-    co[1::2] = values
-    fcurve.keyframe_points.foreach_set("co", co)
+    """New values for the keys _write_channel wrote (same frames, interpolation kept)."""
+    _set_key_values(fcurve, frames, values)
     fcurve.update()
 
 

@@ -396,21 +396,23 @@ def basis_under_parent(rest_bone, rest_parent, parent_pose, pose):
     whose pose rotation is `parent_pose` [F][4] (as Blender evaluated it, constraints included):
         basis = (R_rest(parent)^-1 R_rest(b))^-1 P(parent)^-1 P(b)
     rest_parent None: a root bone, basis = R_rest(b)^-1 P(b)."""
-    if rest_parent is None:
-        carried = np.broadcast_to(rest_bone, np.shape(pose))
-    else:
-        carried = quat.multiply(parent_pose, quat.multiply(quat.conjugate(rest_parent), rest_bone))
+    carried = _carried_rest(rest_bone, rest_parent, parent_pose, len(pose))
     return quat.normalize(quat.multiply(quat.conjugate(carried), pose))
 
 
 def location_under_parent(rest_bone, rest_parent, parent_pose, translation):
     """Basis location [F][3] moving a bone's head by `translation` [F][3] (armature space) under a parent
     with the evaluated pose rotation parent_pose [F][4] (parent scale assumed 1)."""
+    carried = _carried_rest(rest_bone, rest_parent, parent_pose, len(translation))
+    return quat.rotate(quat.conjugate(carried), translation)
+
+
+def _carried_rest(rest_bone, rest_parent, parent_pose, frames):
+    """[F][4] the bone's rest frame carried by its parent's pose, P(parent) R_rest(parent)^-1 R_rest(b): the
+    frame its basis acts in (R_rest(b) for a root bone, rest_parent None)."""
     if rest_parent is None:
-        frame = np.broadcast_to(rest_bone, (len(translation), 4))
-    else:
-        frame = quat.multiply(parent_pose, quat.multiply(quat.conjugate(rest_parent), rest_bone))
-    return quat.rotate(quat.conjugate(frame), translation)
+        return np.broadcast_to(rest_bone, (frames, 4))
+    return quat.multiply(parent_pose, quat.multiply(quat.conjugate(rest_parent), rest_bone))
 
 
 def evaluation_stages(parents, plain, dependencies, keyed):

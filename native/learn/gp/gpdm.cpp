@@ -14,6 +14,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include "common/subsample.h"
 #include "learn/gp/gpdm_objective.h"
 #include "learn/gp/linalg.h"
 #include "learn/gp/sparse_gpdm_objective.h"
@@ -96,11 +97,7 @@ Eigen::MatrixXd active_columns(const Eigen::MatrixXd& Y, const std::vector<int>&
 
 // k-means++-free deterministic choice of inducing points: evenly spaced frames.
 Eigen::MatrixXd evenly_spaced_rows(const Eigen::MatrixXd& X, Eigen::Index m) {
-  Eigen::MatrixXd Z(m, X.cols());
-  for (Eigen::Index i = 0; i < m; ++i)
-    Z.row(i) = X.row(static_cast<Eigen::Index>((static_cast<double>(i) + 0.5) * static_cast<double>(X.rows()) /
-                                               static_cast<double>(m)));
-  return Z;
+  return X(evenly_spaced_indices(X.rows(), m), Eigen::all);
 }
 
 // Frames kept by the warm start: every `stride`-th frame of each sequence and its last frame.
@@ -138,18 +135,18 @@ Eigen::MatrixXd interpolate_rows(const Eigen::MatrixXd& Xs, const std::vector<Ei
   return X;
 }
 
-// Dense support set for means only (no variance matrix: held-out checks project by least squares).
-// Ya: the centred active columns [N][D']. profile_prior >= 0 first sets the scales to their closed form
-// given X and the kernel, w_k^2 = N / (y_k^T K^-1 y_k + profile_prior), as GpdmObjective does.
-void prepare_dense_mean(GpdmModel& m, const Eigen::MatrixXd& Ya, double profile_prior) {
+// Dense support set from X, the mapping kernel and the scales: alpha = K_Y^-1 Y W and the reconstructions
+// `fitted`, plus V = K_Y^-1 when with_variance (held-out checks project by least squares and skip it).
+// Ya: the centred active columns [N][D']. profile_prior >= 0 first sets W to its closed form given X and the
+// kernel (profiled_scale, as GpdmObjective does with profile_scales).
+void prepare_dense_support(GpdmModel& m, const Eigen::MatrixXd& Ya, double profile_prior, bool with_variance) {
   Eigen::MatrixXd K = train_kernel(m.mapping, m.X);
   if (!cholesky_lower(K)) throw std::runtime_error("gpdm: K_Y is not positive definite");
   Eigen::MatrixXd B = Ya;
   if (profile_prior >= 0) {
     cholesky_solve(K, B);  // K^-1 Y
     for (Eigen::Index j = 0; j < Ya.cols(); ++j) {
-      const double a = std::max(0.0, Ya.col(j).dot(B.col(j)));
-      const double w = std::sqrt(static_cast<double>(Ya.rows()) / (a + profile_prior));
+      const double w = profiled_scale(Ya.rows(), Ya.col(j).dot(B.col(j)), profile_prior);
       m.scales[m.active_dims[static_cast<size_t>(j)]] = w;
       B.col(j) *= w;
     }
@@ -159,7 +156,14 @@ void prepare_dense_mean(GpdmModel& m, const Eigen::MatrixXd& Ya, double profile_
   }
   m.support = m.X;
   m.alpha = std::move(B);
-  m.variance_matrix.resize(0, 0);
+  m.inducing.resize(0, m.X.cols());
+  if (with_variance) {
+    if (!inverse_from_cholesky(K)) throw std::runtime_error("gpdm: K_Y inverse failed");
+    symmetrize_from_lower(K);
+    m.variance_matrix = std::move(K);
+  } else {
+    m.variance_matrix.resize(0, 0);
+  }
   m.fitted = m.predict_mean(m.X);
 }
 
@@ -174,6 +178,7 @@ class HeldOutStopping {
 
   bool active() const { return poses_.rows() > 0; }
   const Eigen::VectorXd& best() const { return best_theta_; }
+  double best_objective() const { return best_objective_; }
   int last_checked() const { return last_checked_; }
 
   // Returns false when training should stop.
@@ -195,20 +200,17 @@ class HeldOutStopping {
     report_.validation_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
     report_.validation.push_back(c);
     last_checked_ = iteration;
-    if (best_theta_.size() == 0 || c.rms < report_.best_validation_rms * (1 - config_.validation_min_improvement)) {
-      best_theta_ = theta;
-      report_.best_validation_iteration = iteration;
-      report_.best_validation_rms = c.rms;
-      since_best_ = 0;
-      return true;
-    }
+    const bool first = best_theta_.size() == 0;
+    const bool beats_bar = first || c.rms < report_.best_validation_rms * (1 - config_.validation_min_improvement);
     // A small gain that misses the relative bar still moves the returned point, not the patience count.
-    if (c.rms < report_.best_validation_rms) {
+    if (first || c.rms < report_.best_validation_rms) {
       best_theta_ = theta;
+      best_objective_ = objective;
       report_.best_validation_iteration = iteration;
       report_.best_validation_rms = c.rms;
     }
-    return ++since_best_ < config_.validation_patience;
+    since_best_ = beats_bar ? 0 : since_best_ + 1;
+    return since_best_ < config_.validation_patience;
   }
 
  private:
@@ -218,16 +220,18 @@ class HeldOutStopping {
   Clock::time_point start_;
   ModelAt model_at_;
   Eigen::VectorXd best_theta_;
+  double best_objective_ = 0;
   int since_best_ = 0;
   int last_checked_ = -1;
 };
 
 // After L-BFGS: the last point is checked too when it was not (a tolerance, cap or the caller's callback
-// stopped between checks), then the best is returned.
+// stopped between checks), then the best check's point and objective are returned.
 void finish_stopping(HeldOutStopping& stopping, optim::LbfgsResult& result) {
   if (!stopping.active() || result.cancelled) return;
   if (stopping.last_checked() != result.iterations) stopping.check(result.iterations, result.value, result.x);
   result.x = stopping.best();
+  result.value = stopping.best_objective();
 }
 }  // namespace
 
@@ -382,13 +386,14 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
     Eigen::VectorXd g(theta0.size());
     rep.initial_value = objective.evaluate(theta0, g);
     rep.buffer_bytes = objective.buffer_bytes();
+    // W in closed form (profile_scales) for the checks and the final model alike; -1 = use the unpacked W.
+    const double profile_prior = opt.profile_scales ? 1.0 / (opt.scale_prior_width * opt.scale_prior_width) : -1.0;
     model_at = [&](const Eigen::VectorXd& theta) {
       GpdmModel at = model;
       Eigen::VectorXd w;
       objective.unpack(theta, at.X, at.mapping, at.dynamics, w);
       for (Eigen::Index j = 0; j < da; ++j) at.scales[at.active_dims[static_cast<size_t>(j)]] = w[j];
-      const double kappa = opt.scale_prior_width;
-      prepare_dense_mean(at, Ya, opt.profile_scales ? 1.0 / (kappa * kappa) : -1.0);
+      prepare_dense_support(at, Ya, profile_prior, false);
       return at;
     };
     if (cancelled_in_warm_start) {
@@ -403,18 +408,14 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
     }
     Eigen::VectorXd w;
     objective.unpack(result.x, model.X, model.mapping, model.dynamics, w);
-    if (opt.profile_scales) {
-      objective.evaluate(result.x, g);
-      w = objective.scales();
-    }
     model.scales.setOnes();
     for (Eigen::Index j = 0; j < da; ++j) model.scales[model.active_dims[static_cast<size_t>(j)]] = w[j];
     progress.update(0.97, "preparing predictions");
-    model.prepare_dense(Y);
+    prepare_dense_support(model, Ya, profile_prior, true);
   }
   rep.iterations = result.iterations;
   rep.evaluations = result.evaluations;
-  rep.final_value = result.value;  // replaced by the returned check's value under early stopping
+  rep.final_value = result.value;  // the returned check's value under early stopping
   rep.converged = result.converged;
   rep.cancelled = result.cancelled;
   rep.stop_reason = result.stop_reason;
@@ -424,11 +425,8 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
         << config.validation_patience << " checks";
     rep.stop_reason = why.str();
   }
-  if (stopping.active() && !result.cancelled) {
+  if (stopping.active() && !result.cancelled)
     rep.stop_reason += "; returned iteration " + std::to_string(rep.best_validation_iteration) + " (best held-out)";
-    for (const ValidationCheck& c : rep.validation)
-      if (c.iteration == rep.best_validation_iteration) rep.final_value = c.objective;
-  }
   rep.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   if (report) *report = std::move(rep);
   if (!result.cancelled) progress.update(1.0, "done");
@@ -436,19 +434,7 @@ GpdmModel GpdmModel::train(const Eigen::MatrixXd& Y, const std::vector<int>& seq
 }
 
 void GpdmModel::prepare_dense(const Eigen::MatrixXd& Y) {
-  const Eigen::MatrixXd Ya = active_columns(Y.rowwise() - mean.transpose(), active_dims);
-  Eigen::VectorXd w(Ya.cols());
-  for (Eigen::Index j = 0; j < Ya.cols(); ++j) w[j] = scales[active_dims[static_cast<size_t>(j)]];
-  Eigen::MatrixXd K = train_kernel(mapping, X);
-  if (!cholesky_lower(K)) throw std::runtime_error("gpdm: trained K_Y is not positive definite");
-  support = X;
-  alpha = Ya * w.asDiagonal();
-  cholesky_solve(K, alpha);
-  if (!inverse_from_cholesky(K)) throw std::runtime_error("gpdm: K_Y inverse failed");
-  symmetrize_from_lower(K);
-  variance_matrix = std::move(K);
-  inducing.resize(0, X.cols());
-  fitted = predict_mean(X);
+  prepare_dense_support(*this, active_columns(Y.rowwise() - mean.transpose(), active_dims), -1.0, true);
 }
 
 void GpdmModel::prepare_sparse(const Eigen::MatrixXd& Y) {

@@ -93,7 +93,7 @@ double dense_gp_term(const Kernel& k, const Eigen::MatrixXd& Xs, const Eigen::Ma
   if (profile_w) {
     for (Eigen::Index j = 0; j < c; ++j) {
       const double a = T.col(j).dot(b.A.col(j));
-      const double w = std::sqrt(static_cast<double>(n) / (std::max(a, 0.0) + profile_prior));
+      const double w = profiled_scale(n, a, profile_prior);
       (*profile_w)[j] = w;
       b.A.col(j) *= w;
       quad += w * w * a;

@@ -21,6 +21,8 @@
 // triangles. Memory: four N x N buffers (K and distances for each GP), allocated once.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include <Eigen/Core>
@@ -53,6 +55,12 @@ struct GpdmObjectiveOptions {
   // Keep every dynamics hyperparameter at its packed value (gradients reported as 0).
   bool fix_dynamics_kernel = false;
 };
+
+// The closed-form scale of one pose dimension y (profile_scales): the w minimising the mapping term for
+// fixed X and kernel, w^2 = n / (y^T K_Y^-1 y + prior) with prior = 1/kappa^2.
+inline double profiled_scale(Eigen::Index n, double y_Kinv_y, double prior) {
+  return std::sqrt(static_cast<double>(n) / (std::max(y_Kinv_y, 0.0) + prior));
+}
 
 // Index ranges of the blocks in theta.
 struct GpdmLayout {
