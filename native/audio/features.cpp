@@ -10,6 +10,7 @@
 
 #include "audio/dsp.h"
 #include "audio/spectral.h"
+#include "common/error.h"
 
 namespace coverbal::audio {
 
@@ -315,14 +316,24 @@ FeatureTrack compute_features(SampleSource& source, const FeatureConfig& c, cons
 FeatureTrack compute_features_file(const std::string& path, const FeatureConfig& config, const Progress& progress) {
   check_config(config);
   auto source = open_file_source(path, config.analysis_rate);
+  if (source->info().source_frames <= 0) throw InputError(path, "audio holds no samples");
   return compute_features(*source, config, progress);
 }
 
 FeatureTrack compute_features_samples(const float* samples, size_t n, int channels, double rate,
-                                      const FeatureConfig& config, const Progress& progress) {
+                                      const FeatureConfig& config, const Progress& progress, const std::string& source) {
   check_config(config);
-  auto source = memory_source(samples, n, channels, rate, config.analysis_rate);
-  return compute_features(*source, config, progress);
+  if (n == 0) throw InputError(source, "audio holds no samples");
+  if (channels >= 1) {
+    const size_t total = n * static_cast<size_t>(channels);
+    for (size_t i = 0; i < total; ++i)
+      if (!std::isfinite(samples[i]))
+        throw InputError(source, "sample " + std::to_string(i / static_cast<size_t>(channels)) +
+                                     (channels > 1 ? " (channel " + std::to_string(i % static_cast<size_t>(channels)) + ")" : "") +
+                                     " is " + (std::isnan(samples[i]) ? "NaN" : "infinite") + "; audio must be finite");
+  }
+  auto mem = memory_source(samples, n, channels, rate, config.analysis_rate);
+  return compute_features(*mem, config, progress);
 }
 
 FeatureStats compute_stats(const std::vector<const FeatureTrack*>& tracks) {

@@ -95,10 +95,13 @@ struct FeatureTrack {
   long voiced_cycles = 0;        // glottal cycles that contributed to NAQ
 };
 
+// Any file libsndfile reads. Throws InputError naming the file when it cannot be read or holds no samples.
 FeatureTrack compute_features_file(const std::string& path, const FeatureConfig& config, const Progress& progress = {});
-// samples: interleaved [n][channels] at `rate` Hz (n = frames per channel).
+// samples: interleaved [n][channels] at `rate` Hz (n = frames per channel). Throws InputError naming `source`
+// when n is 0 or a sample is NaN or infinite, std::invalid_argument for channels < 1 or a bad rate.
 FeatureTrack compute_features_samples(const float* samples, size_t n, int channels, double rate,
-                                      const FeatureConfig& config, const Progress& progress = {});
+                                      const FeatureConfig& config, const Progress& progress = {},
+                                      const std::string& source = "samples");
 FeatureTrack compute_features(SampleSource& source, const FeatureConfig& config, const Progress& progress = {});
 
 // Statistics over several tracks (e.g. all of a speaker's takes) and z-scoring with them.

@@ -179,18 +179,36 @@ TEST(AudioDecode, MemorySourceChecksArguments) {
   EXPECT_THROW(memory_source(nullptr, 50, 1, 16000, 16000), std::invalid_argument);
   auto empty = memory_source(nullptr, 0, 1, 16000, 16000);
   EXPECT_TRUE(read_all(*empty).empty());
-  const FeatureTrack t = compute_features_samples(nullptr, 0, 1, 44100, FeatureConfig{});
-  EXPECT_EQ(t.values.rows(), 0);
+  // One verdict for audio without samples, in memory as in files: refused, naming the source.
+  try {
+    compute_features_samples(nullptr, 0, 1, 44100, FeatureConfig{}, {}, "take.wav (decoded)");
+    FAIL() << "empty audio was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("take.wav (decoded): audio holds no samples"), std::string::npos) << e.what();
+  }
 }
 
-TEST(AudioDecode, NonFiniteAndClippedSamplesStayFinite) {
+TEST(AudioDecode, ClippedSamplesStayFiniteAndNonFiniteSamplesAreRefused) {
   std::vector<float> x(32000);
   for (size_t i = 0; i < x.size(); ++i) x[i] = std::sin(2 * M_PI * 150.0 * static_cast<double>(i) / 16000) > 0 ? 1.0f : -1.0f;
-  x[1000] = std::nanf("");
-  x[2000] = INFINITY;
   const FeatureTrack t = compute_features_samples(x.data(), x.size(), 1, 16000, FeatureConfig{});
   EXPECT_TRUE(t.values.allFinite());
   EXPECT_EQ(t.values.rows(), 30);
+  // NaN or infinity is damaged audio, not sound: refused with the sample's index rather than turned into
+  // ordinary-looking features.
+  x[1000] = std::nanf("");
+  try {
+    compute_features_samples(x.data(), x.size(), 1, 16000, FeatureConfig{});
+    FAIL() << "NaN samples were accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("sample 1000 is NaN"), std::string::npos) << e.what();
+  }
+  x[1000] = 0;
+  x[2001] = INFINITY;
+  std::vector<float> stereo(2 * x.size());
+  for (size_t i = 0; i < x.size(); ++i) stereo[2 * i] = stereo[2 * i + 1] = x[i];
+  stereo[2 * 2001] = 0;  // the left channel is fine, the right one is not
+  EXPECT_THROW(compute_features_samples(stereo.data(), x.size(), 2, 16000, FeatureConfig{}), InputError);
 }
 
 TEST(AudioDecode, InterleavedChannelsAreAveraged) {
