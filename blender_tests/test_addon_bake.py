@@ -575,10 +575,11 @@ class GestureTrack(BakeTestCase):
         edited[0:3] = 1
         np.testing.assert_array_equal(annotations.read_gesture_track(self.scene, "Speech", 1, len(labels)), edited)
         # A label the model does not know is refused by Resynthesize's pipeline, not passed on.
-        from coverbal.core import pipeline, timing
+        from coverbal.core import models, pipeline, timing
         t = timing.StripTiming(1.0, 1, 1 + len(labels), 24.0, 0.0)
         with self.assertRaisesRegex(pipeline.SourceError, "label 2"):
-            pipeline.resynthesize_for_strip(pipeline.GenerationRequest("Speech", "", t), labels)
+            pipeline.resynthesize_for_strip(pipeline.GenerationRequest("Speech", "", t, models.resolve_model_path("")),
+                                            labels)
 
 
 if __name__ == "__main__":

@@ -70,8 +70,8 @@ class BoneMaps(unittest.TestCase):
              "p_l_scap", "b_l_arm", "b_l_arm_twist", "b_l_forearm", "b_l_wrist_twist", "b_l_wrist"]
 
     def test_presets_are_complete(self):
-        for preset, mapping in bonemap.PRESETS.items():
-            unmapped = bonemap.DELIBERATELY_UNMAPPED.get(preset, set())
+        for preset in bonemap.RIG_PRESETS:
+            mapping, unmapped = preset.bones, preset.unmapped
             self.assertFalse(set(mapping) & unmapped, preset)
             self.assertEqual(set(mapping) | unmapped, set(bonemap.TRAINING_JOINTS), preset)
 
@@ -82,7 +82,7 @@ class BoneMaps(unittest.TestCase):
         self.assertEqual(mapping["LeftForeArm"], "b_l_forearm")
 
     def test_mixamo_with_other_namespace(self):
-        names = [n.replace("mixamorig:", "mixamorig7:") for n in bonemap.PRESETS["MIXAMO"].values()]
+        names = [n.replace("mixamorig:", "mixamorig7:") for n in bonemap.PRESETS["MIXAMO"].bones.values()]
         mapping, preset = bonemap.auto_map(names + ["mixamorig7:Neck"])
         self.assertEqual(preset, "MIXAMO")
         self.assertEqual(mapping["Spine3"], "mixamorig7:Spine2")
@@ -102,15 +102,15 @@ class BoneMaps(unittest.TestCase):
         self.assertEqual(mapping["LeftShoulder"], "clavicle_l")
 
     def test_rigify_generated_rig_detected(self):
-        controls = list(bonemap.PRESETS["RIGIFY"].values())
+        controls = list(bonemap.PRESETS["RIGIFY"].bones.values())
         others = ["root", "hips", "chest", "spine_fk", "spine_fk.001", "tweak_spine.003", "neck", "head",
                   "upper_arm_parent.L", "upper_arm_ik.L", "hand_ik.L", "MCH-upper_arm_parent.L"]
-        others += ["%s-%s" % (prefix, b) for prefix in ("ORG", "DEF") for b in bonemap.PRESETS["RIGIFY_METARIG"].values()]
+        others += ["%s-%s" % (prefix, b) for prefix in ("ORG", "DEF") for b in bonemap.PRESETS["RIGIFY_METARIG"].bones.values()]
         mapping, preset = bonemap.auto_map(others + controls)
         self.assertEqual(preset, "RIGIFY")
-        self.assertEqual(mapping, bonemap.PRESETS["RIGIFY"])  # Spine2 not filled in by the heuristics
+        self.assertEqual(mapping, bonemap.PRESETS["RIGIFY"].bones)  # Spine2 not filled in by the heuristics
         # The metarig itself (it has shoulder.L/.R too) keeps its own preset.
-        _, preset = bonemap.auto_map(list(bonemap.PRESETS["RIGIFY_METARIG"].values()) + ["spine.004", "thigh.L"])
+        _, preset = bonemap.auto_map(list(bonemap.PRESETS["RIGIFY_METARIG"].bones.values()) + ["spine.004", "thigh.L"])
         self.assertEqual(preset, "RIGIFY_METARIG")
 
     def test_rigify_fk_switches(self):

@@ -35,15 +35,30 @@ add_library(coverbal_core INTERFACE)
 target_link_libraries(coverbal_core INTERFACE coverbal_model coverbal_synth coverbal_gp coverbal_crf
                       coverbal_audio coverbal_motion coverbal_optim coverbal_common)
 
+# The coverbal tool: a library of commands (objects, so every command's static registration is linked) and a
+# thin main. The plot scripts of scripts/plots/ are embedded at build time (cli/plot.h).
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
-add_executable(coverbal ${cli_srcs})
-target_link_libraries(coverbal PRIVATE coverbal_core)
+list(REMOVE_ITEM cli_srcs ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
+set(plots_dir ${PROJECT_SOURCE_DIR}/scripts/plots)
+file(READ ${plots_dir}/features.py COVERBAL_FEATURES_PLOT)
+file(READ ${plots_dir}/manifold.py COVERBAL_MANIFOLD_PLOT)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${plots_dir}/features.py ${plots_dir}/manifold.py)
+configure_file(cli/embedded_plots.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/embedded_plots.h @ONLY)
+add_library(coverbal_cli OBJECT ${cli_srcs})
+target_include_directories(coverbal_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(coverbal_cli PUBLIC coverbal_core)
+add_executable(coverbal cli/main.cpp)
+target_link_libraries(coverbal PRIVATE coverbal_cli)
 
 if(COVERBAL_BUILD_PYTHON)
   set(PYBIND11_FINDPYTHON ON)
   set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python that Blender embeds (Debian: system 3.11)")
   find_package(Python 3 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
-  pybind11_add_module(_coverbal python/bindings.cpp)
+  file(GLOB python_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/*.cpp)
+  pybind11_add_module(_coverbal ${python_srcs})
   target_link_libraries(_coverbal PRIVATE coverbal_core)
+  # The type stub travels with the module (editors and type checkers look beside it).
+  add_custom_command(TARGET _coverbal POST_BUILD COMMAND ${CMAKE_COMMAND} -E copy_if_different
+                     ${CMAKE_CURRENT_SOURCE_DIR}/python/_coverbal.pyi $<TARGET_FILE_DIR:_coverbal>/_coverbal.pyi)
 endif()

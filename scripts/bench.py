@@ -1,4 +1,4 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Performance benchmarks, each printed beside a baseline measured in the same run (the machine is shared,
 so only same-run ratios are comparable between runs):
@@ -15,9 +15,10 @@ so only same-run ratios are comparable between runs):
    Blender's own BVH importer would be the natural baseline but fails in Debian's Blender 3.4 with Python 3.11
    (io_anim_bvh opens the file with mode 'rU').
 
-Usage: /usr/bin/python3 scripts/bench.py [--model out/eval/model_001_Neutral_0.cvb] [--skip train,gp,blender]
-Module: COVERBAL_MODULE_DIR (default /work/main/build/native); bench binary: <module dir>/bench/. Outputs go
-to out/bench/ (temporary excerpts of the shared data are deleted afterwards; ZEGGS is CC BY-NC-ND).
+Usage: python3 scripts/bench.py [--model out/eval/model_001_Neutral_0.cvb] [--skip train,gp,blender]
+Module: as scripts/repo.py finds it (--build DIR, COVERBAL_MODULE_DIR, or build/native of this checkout); bench
+binary: <module dir>/bench/. Outputs go to out/bench/ (temporary excerpts of the shared data are deleted
+afterwards; ZEGGS is CC BY-NC-ND).
 """
 import argparse
 import json
@@ -30,10 +31,13 @@ import wave
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
+import repo
 
-from eval import baselines as B  # noqa: E402
+ROOT = repo.ROOT
+
+
+def gpdm_config(cb, inducing, iterations):
+    return cb.GpdmConfig(latent_dim=9, inducing_points=inducing, lbfgs=cb.LbfgsParams(max_iterations=iterations))
 
 
 def timed(fn, *a, **kw):
@@ -74,7 +78,7 @@ def bench_training(cb, bvh, wav, out_dir, lengths, inducing, iterations):
     rows = []
     for s in lengths:
         b, w = write_excerpt(cb, bvh, wav, s, out_dir)
-        m, t = timed(cb.train_model, [(b, w)], latent_dim=9, fps=15.0, inducing_points=inducing, iterations=iterations)
+        m, t = timed(cb.train_model, [(b, w)], gpdm=gpdm_config(cb, inducing, iterations))
         tm = json.loads(m.provenance_json).get("timings", {})
         rows.append((s, t, tm.get("gpdm_seconds", float("nan")), tm.get("gpdm_iterations", -1),
                      tm.get("predictor_seconds", float("nan")), tm.get("crf_seconds", float("nan"))))
@@ -165,7 +169,7 @@ print("BENCH_RESULT", t_raw, t_bake, r)
 '''
 
 
-def bench_blender(cb, model, wav, out_dir, seconds):
+def bench_blender(cb, model, wav, out_dir, seconds, build):
     print("\n== 4. bake time in Blender (%.0f s generated take at 30 fps)" % seconds)
     blender = shutil.which("blender")
     if blender is None:
@@ -179,8 +183,7 @@ def bench_blender(cb, model, wav, out_dir, seconds):
     script = os.path.join(out_dir, "bake_bench_blender.py")
     with open(script, "w") as f:
         f.write(BLENDER_SCRIPT)
-    env = dict(os.environ, COVERBAL_ADDON_DIR=os.path.join(ROOT, "addon"), BENCH_BVH=bvh,
-               COVERBAL_MODULE_DIR=os.environ.get("COVERBAL_MODULE_DIR", "/work/main/build/native"))
+    env = dict(os.environ, COVERBAL_ADDON_DIR=repo.ADDON, BENCH_BVH=bvh, COVERBAL_MODULE_DIR=repo.module_dir(build))
     r = subprocess.run([blender, "--background", "--factory-startup", "--python-exit-code", "1", "--python", script],
                        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     line = next((l for l in r.stdout.splitlines() if l.startswith("BENCH_RESULT")), None)
@@ -199,8 +202,8 @@ def bench_blender(cb, model, wav, out_dir, seconds):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    data_default = os.path.join(os.environ.get("COVERBAL_SHARED_DATA", os.path.join(os.path.dirname(ROOT), "shared", "data")), "zeggs")
-    ap.add_argument("--data", default=data_default)
+    ap.add_argument("--data", default=repo.shared_data("zeggs"))
+    ap.add_argument("--build", help="CMake build folder holding native/_coverbal*.so (default: see scripts/repo.py)")
     ap.add_argument("--model", default=os.path.join(ROOT, "out", "eval", "model_001_Neutral_0.cvb"),
                     help="model for generation and baking (trained on a 60 s excerpt if missing)")
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "bench"))
@@ -220,15 +223,15 @@ def main():
             print("bench: skipped, shared data not found: %s" % f, file=sys.stderr)
             return 0
     os.makedirs(args.out, exist_ok=True)
-    cb = B.load_coverbal()
-    module_dir = os.environ.get("COVERBAL_MODULE_DIR", "/work/main/build/native")
+    cb = repo.load_native(args.build)
+    module_dir = repo.module_dir(args.build)
     print("load average at start: %.2f %.2f %.2f; %d CPUs" % (*os.getloadavg(), os.cpu_count()))
     if os.path.exists(args.model):
         model = cb.load_model(args.model)
     else:
         print("(no model at %s: training one on a 60 s excerpt)" % args.model)
         b, w = write_excerpt(cb, bvh, wav_train, 60.0, args.out)
-        model = cb.train_model([(b, w)], latent_dim=9, fps=15.0, inducing_points=args.inducing, iterations=args.iterations)
+        model = cb.train_model([(b, w)], gpdm=gpdm_config(cb, args.inducing, args.iterations))
         os.remove(b)
         os.remove(w)
     results = {}
@@ -240,7 +243,7 @@ def main():
     if "gp" not in skip:
         results["gp"] = bench_gp(module_dir, args.gp_max_n)
     if "blender" not in skip:
-        results["blender"] = bench_blender(cb, model, wav_test, args.out, args.bake_seconds)
+        results["blender"] = bench_blender(cb, model, wav_test, args.out, args.bake_seconds, args.build)
     print("\nload average at end: %.2f %.2f %.2f" % os.getloadavg())
     with open(os.path.join(args.out, "bench.json"), "w") as f:
         json.dump(results, f, indent=1)

@@ -1,4 +1,4 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Transitions by GP interpolation in latent space vs a linear blend of poses (Chiu & Marsella 2014, sec. 3.1/3.3).
 
@@ -21,12 +21,11 @@ white noise, hyperparameters by scikit-learn's marginal likelihood on a subsampl
 and backward on (x[t+2], x[t+1]). It tests the transition algorithm and the pose-space comparison, not the GPDM's
 own latent space.
 
-Usage: /usr/bin/python3 scripts/compare_transitions.py [--build build-synth] [--plot out/transition.png]
+Usage: python3 scripts/compare_transitions.py [--build BUILD] [--plot out/transition.png]
 ZEGGS data is CC BY-NC-ND: this script reads it from ../shared/data and writes only statistics and a plot.
 """
 import argparse
 import os
-import sys
 import time
 
 import warnings
@@ -34,14 +33,8 @@ import warnings
 import numpy as np
 from scipy.stats import ks_2samp
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def load_module(build):
-    path = os.path.join(ROOT, build, "native") if not os.path.isabs(build) else os.path.join(build, "native")
-    sys.path.insert(0, path)
-    import _coverbal  # noqa: E402
-    return _coverbal
+import repo
+from eval import metrics as M
 
 
 class PcaLatent:
@@ -114,32 +107,17 @@ def triples(X, direction):
 
 
 def acceleration(Y, fps):
-    return np.linalg.norm(Y[2:] - 2 * Y[1:-1] + Y[:-2], axis=1) * fps ** 2  # value at frames 1..F-2
+    return M.path_derivative_norms(Y, fps, 2)  # entry i at frame i + 1
 
 
 def jerk(Y, fps):
-    return np.linalg.norm(Y[3:] - 3 * Y[2:-1] + 3 * Y[1:-2] - Y[:-3], axis=1) * fps ** 3  # frames 1..F-3 (t-1..t+2)
-
-
-def nearest_distance(P, Ref, chunk=512):
-    out = np.empty(len(P))
-    r2 = (Ref ** 2).sum(1)
-    for i in range(0, len(P), chunk):
-        p = P[i:i + chunk]
-        d2 = (p ** 2).sum(1)[:, None] + r2[None, :] - 2 * p @ Ref.T
-        out[i:i + chunk] = np.sqrt(np.maximum(d2.min(1), 0))
-    return out
-
-
-def percentile_rank(values, reference):
-    ref = np.sort(reference)
-    return 100.0 * np.searchsorted(ref, values, side="right") / len(ref)
+    return M.path_derivative_norms(Y, fps, 3)  # entry i spans frames i .. i + 3
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--build", default="build-synth", help="build directory holding native/_coverbal*.so")
-    ap.add_argument("--data", default=os.path.join(os.path.dirname(ROOT), "shared", "data"))
+    ap.add_argument("--build", help="CMake build folder holding native/_coverbal*.so (default: see scripts/repo.py)")
+    ap.add_argument("--data", default=repo.shared_data())
     ap.add_argument("--train", default="zeggs/001_Neutral_0.bvh", help="take the model and segments come from")
     ap.add_argument("--test", default="zeggs/003_Neutral_2.bvh", help="take whose labels drive synthesis (ground truth)")
     ap.add_argument("--fps", type=float, default=15.0, help="model frame rate")
@@ -152,11 +130,11 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--quantile", type=float, default=None,
                     help="transition_threshold_quantile (default: SynthesisConfig's)")
-    ap.add_argument("--plot", default=os.path.join(ROOT, "out", "compare_transitions.png"))
+    ap.add_argument("--plot", default=os.path.join(repo.ROOT, "out", "compare_transitions.png"))
     ap.add_argument("--joint", default="RightArm", help="joint whose angle is plotted")
     args = ap.parse_args()
 
-    c = load_module(args.build)
+    c = repo.load_native(args.build)
     rng = np.random.default_rng(args.seed)
     t0 = time.time()
     takes = {}
@@ -183,12 +161,12 @@ def main():
     else:
         t1 = time.time()
         model, report = c.train_gpdm(Ytr, [len(Ytr)], latent_dim=args.latent_dim, inducing_points=args.inducing,
-                                     max_iterations=args.iterations)
+                                     lbfgs=c.LbfgsParams(max_iterations=args.iterations))
         latent = GpdmLatent(model)
         X = np.asarray(model.X)
         fwd_p = c.train_latent_predictor(X, [len(X)], backward=False)
         bwd_p = c.train_latent_predictor(X, [len(X)], backward=True)
-        fwd, bwd = fwd_p.predict, bwd_p.predict
+        fwd, bwd = fwd_p, bwd_p
         print(f"latent: GPDM Q={args.latent_dim}, {args.inducing} inducing points, {report['iterations']} iterations "
               f"({report['stop_reason']}), {time.time() - t1:.0f} s with the two latent predictors")
     quantile = args.quantile if args.quantile is not None else c.SynthesisConfig().transition_threshold_quantile
@@ -211,8 +189,8 @@ def main():
     Wte = wrists(Yte)
     gt_wacc, gt_wjerk = acceleration(Wte, fps), jerk(Wte, fps)
     gt_recon = latent.decode(latent.encode(Yte))
-    nd_real = nearest_distance(Yte, Ytr)
-    nd_recon = nearest_distance(gt_recon, Ytr)
+    nd_real = M.nearest_distances(Yte, Ytr)
+    nd_recon = M.nearest_distances(gt_recon, Ytr)
     print("\nacceleration in rad/s^2, jerk in rad/s^3 (pose-vector norm at 15 fps). pct: percentile rank of the median"
           " within the ground-truth mocap's distribution (50 = typical). KS: Kolmogorov-Smirnov distance to that"
           " distribution (0 = same). join: at the known points next to the generated frames (where a blend starts/stops)."
@@ -221,8 +199,7 @@ def main():
     plotted = None
     for title, distance_weight in (("selection as configured (close starts preferred)", None),
                                    ("harder joins: latent distance ignored in selection", 0.0)):
-        config = c.SynthesisConfig()
-        config.seed = args.seed
+        config = c.SynthesisConfig(seed=args.seed)
         if args.quantile is not None:
             config.transition_threshold_quantile = args.quantile
         if distance_weight is not None:
@@ -270,12 +247,12 @@ def main():
             ks_a = ks_2samp(a, ref[0]).statistic
             ks_j = ks_2samp(j, ref[1]).statistic
             near = f" {np.median(nd):8.3f} {np.percentile(nd, 95):6.3f}" if nd is not None else ""
-            print(f"{name:32s} {np.median(a):8.1f} {np.percentile(a, 95):7.1f} {percentile_rank(np.median(a), ref[0]):4.0f}"
+            print(f"{name:32s} {np.median(a):8.1f} {np.percentile(a, 95):7.1f} {M.percentile_rank(np.median(a), ref[0]):4.0f}"
                   f" {ks_a:5.2f} {np.median(aj):7.1f} {np.median(j):9.0f} {np.percentile(j, 95):8.0f}"
-                  f" {percentile_rank(np.median(j), ref[1]):4.0f} {ks_j:5.2f} {np.median(jj):8.0f}" + near)
+                  f" {M.percentile_rank(np.median(j), ref[1]):4.0f} {ks_j:5.2f} {np.median(jj):8.0f}" + near)
 
         for name, Y in (("GP interpolation (latent)", Ygp), ("linear blend (pose space)", Ylin)):
-            row(name, acceleration(Y, fps), jerk(Y, fps), evaluated, joins, nearest_distance(Y[window], Ytr))
+            row(name, acceleration(Y, fps), jerk(Y, fps), evaluated, joins, M.nearest_distances(Y[window], Ytr))
         all_frames = np.arange(1, len(Yte) - 2)
         row("ground-truth mocap (all frames)", gt_acc, gt_jerk, all_frames, None, nd_real)
         row("ground truth, encoded+decoded", acceleration(gt_recon, fps), jerk(gt_recon, fps), all_frames, None,

@@ -1,4 +1,4 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Reproduces Chiu & Marsella (2014), Figure 7: gesture / non-gesture prediction from speech features.
 
@@ -24,23 +24,17 @@ import argparse
 import itertools
 import json
 import os
-import sys
 import time
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+import repo
+
 TAKES = ("001_Neutral_0", "003_Neutral_2")
 FPS = 15.0
 LABELS = ["non-gesture", "gesture"]
 ORDER = ["crf", "crf (1-SE)", "crf-no-chain", "crf-no-chain (1-SE)", "svm-rbf", "svm-rbf (1-SE)", "random-forest",
          "random-forest (1-SE)", "majority", "speaking", "speaking-lagged"]
-
-
-def import_coverbal(build):
-    sys.path.insert(0, os.path.join(build, "native"))
-    import _coverbal  # noqa: E402
-    return _coverbal
 
 
 def load_take(cb, data_dir, take):
@@ -86,12 +80,18 @@ def blocked_folds(n, folds):
 
 
 # ---- models ---------------------------------------------------------------------------------------------
+def crf_config(cb, params):
+    """CrfTrainConfig from a grid point {context, lag, bins, l2, transitions}."""
+    config = cb.CrfTrainConfig(l2=params["l2"], transitions=params.get("transitions", True),
+                               observation=cb.ObservationConfig(context=params["context"], lag=params["lag"],
+                                                                bins=params["bins"]))
+    config.lbfgs.max_iterations = 300
+    return config
+
+
 def crf_fit(cb, xs, ys, params):
-    options = dict(params)
-    options.setdefault("max_iterations", 300)
-    model, info = cb.crf_train([np.ascontiguousarray(x) for x in xs], [np.ascontiguousarray(y) for y in ys],
-                               LABELS, options)
-    return model, info
+    return cb.crf_train([np.ascontiguousarray(x) for x in xs], [np.ascontiguousarray(y) for y in ys], LABELS,
+                        crf_config(cb, params))
 
 
 def crf_predict(model, x):
@@ -299,13 +299,13 @@ def markdown(all_results):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--build", default=os.path.join(ROOT, "build"), help="build dir holding native/_coverbal*.so")
-    ap.add_argument("--data", default=os.path.join(ROOT, "..", "shared", "data", "zeggs"))
-    ap.add_argument("--out", default=os.path.join(ROOT, "out", "crf_experiment"))
+    ap.add_argument("--build", help="CMake build folder holding native/_coverbal*.so (default: see scripts/repo.py)")
+    ap.add_argument("--data", default=repo.shared_data("zeggs"))
+    ap.add_argument("--out", default=os.path.join(repo.ROOT, "out", "crf_experiment"))
     ap.add_argument("--folds", type=int, default=4, help="blocked CV folds inside the training take")
     ap.add_argument("--quick", action="store_true", help="small grids (smoke test)")
     args = ap.parse_args()
-    cb = import_coverbal(args.build)
+    cb = repo.load_native(args.build)
     os.makedirs(args.out, exist_ok=True)
     log = lambda s: print(s, flush=True)  # noqa: E731
 

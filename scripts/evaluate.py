@@ -1,4 +1,4 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Objective evaluation on held-out takes: trains on one take, tests on another (default both ways between the
 aligned ZEGGS takes 001_Neutral_0 and 003_Neutral_2), runs every system on the test take's speech, computes the
@@ -8,9 +8,10 @@ Systems: ground truth (the held-out mocap), our full pipeline, random segment se
 linear-blend transitions, direct mapping (ridge regression speech -> poses). See scripts/eval/baselines.py and
 docs/evaluation.md for exactly what each one does.
 
-Usage: /usr/bin/python3 scripts/evaluate.py [--out out/eval] [--iterations 150] [--inducing 200] [--reuse-models]
+Usage: python3 scripts/evaluate.py [--out out/eval] [--iterations 150] [--inducing 200] [--reuse-models]
                                            [--early-stopping N]
-Module: COVERBAL_MODULE_DIR (default /work/main/build/native). Data: COVERBAL_SHARED_DATA (default ../shared/data).
+Module and data: as scripts/repo.py finds them (COVERBAL_MODULE_DIR / build/native of this checkout,
+COVERBAL_SHARED_DATA / ../shared/data).
 ZEGGS data is CC BY-NC-ND: this script only reads it; outputs are statistics and plots in out/ (gitignored).
 """
 import argparse
@@ -22,8 +23,9 @@ import time
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
+import repo  # noqa: E402  (scripts/repo.py: this checkout's paths and the _coverbal loader)
+
+ROOT = repo.ROOT
 
 from eval import metrics as M  # noqa: E402
 from eval import baselines as B  # noqa: E402
@@ -65,8 +67,9 @@ def run_direction(cb, args, train, test, log):
         log(f"[{train}->{test}] training on {train} (Q=9, 15 fps, sparse M={args.inducing}, {args.iterations} iterations"
             + (f", early stopping on {args.early_stopping} poses)" if args.early_stopping else ")"))
         lines = []
-        model = cb.train_model([(tr_bvh, tr_wav)], latent_dim=9, fps=15.0, inducing_points=args.inducing,
-                               iterations=args.iterations, log=lines.append, early_stopping_poses=args.early_stopping)
+        model = cb.train_model([(tr_bvh, tr_wav)], log=lines.append, gpdm_validation_poses=args.early_stopping,
+                               gpdm=cb.GpdmConfig(latent_dim=9, inducing_points=args.inducing,
+                                                  lbfgs=cb.LbfgsParams(max_iterations=args.iterations)))
         model.save(model_path)
         with open(os.path.join(args.out, f"train_{train}.log"), "w") as f:
             f.write("\n".join(lines) + "\n")
@@ -76,7 +79,7 @@ def run_direction(cb, args, train, test, log):
     for key in ("gpdm_seconds", "gpdm_iterations", "gpdm_best_iteration"):
         if key in trained:
             timings[key] = trained[key]
-    parts = B.PipelineParts(cb, model_path)
+    parts = B.PipelineParts(model)
     joints = list(model.pose_joints)
     fps = args.fps
 
@@ -358,8 +361,7 @@ def write_report(out, results, settings):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--data", default=os.path.join(os.environ.get("COVERBAL_SHARED_DATA",
-                                                                  os.path.join(os.path.dirname(ROOT), "shared", "data")), "zeggs"))
+    ap.add_argument("--data", default=repo.shared_data("zeggs"))
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "eval"))
     ap.add_argument("--pairs", default="001_Neutral_0:003_Neutral_2,003_Neutral_2:001_Neutral_0",
                     help="train:test take pairs, comma separated")
@@ -378,7 +380,7 @@ def main():
                 print(f"evaluate: skipped, shared data not found: {os.path.join(args.data, f)}", file=sys.stderr)
                 return 0
     os.makedirs(args.out, exist_ok=True)
-    cb = B.load_coverbal()
+    cb = repo.load_native()
     t_start = time.time()
 
     def log(s):

@@ -1,4 +1,4 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Does the motion follow the voice? Loudness - wrist speed correlation of generated motion on speech the model
 never saw, for every annotation scheme and with/without beat timing, next to the real take and mismatched audio.
@@ -22,8 +22,9 @@ Metrics (definitions in docs/evaluation.md, "Timing"):
 Hyperparameters of the schemes (activity thresholds: the motion-only take) and of beat timing were not tuned
 on these test takes.
 
-Usage: /usr/bin/python3 scripts/evaluate_timing.py [--out out/timing] [--seeds 3] [--reuse-models]
-Module: COVERBAL_MODULE_DIR (default <repo>/build/native). Data: COVERBAL_SHARED_DATA (default ../shared/data).
+Usage: python3 scripts/evaluate_timing.py [--out out/timing] [--seeds 3] [--reuse-models]
+Module and data: as scripts/repo.py finds them (COVERBAL_MODULE_DIR / build/native of this checkout,
+COVERBAL_SHARED_DATA / ../shared/data).
 """
 import argparse
 import json
@@ -33,9 +34,9 @@ import time
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
-os.environ.setdefault("COVERBAL_MODULE_DIR", os.path.join(ROOT, "build", "native"))
+import repo  # noqa: E402  (scripts/repo.py: this checkout's paths and the _coverbal loader)
+
+ROOT = repo.ROOT
 
 from eval import metrics as M  # noqa: E402
 from eval import baselines as B  # noqa: E402
@@ -47,7 +48,6 @@ OUT_FPS = 30.0       # generated motion, beat alignment
 MAX_LAG = 5          # frames, motion behind speech
 WRISTS = ["LeftHand", "RightHand"]
 BEAT_JOINTS = ["RightHand", "LeftHand", "RightForeArm", "LeftForeArm"]
-SCHEMES = ["wrist-height", "activity"]
 DIRECTIONS = [("001_Neutral_0", "003_Neutral_2"), ("003_Neutral_2", "001_Neutral_0")]
 
 
@@ -109,8 +109,10 @@ def train_or_reuse(cb, args, train, scheme, log):
     else:
         d = args.data
         t0 = time.time()
-        model = cb.train_model([(os.path.join(d, train + ".bvh"), os.path.join(d, train + ".wav"))], latent_dim=9,
-                               fps=15.0, inducing_points=args.inducing, iterations=args.iterations, annotation=scheme)
+        model = cb.train_model([(os.path.join(d, train + ".bvh"), os.path.join(d, train + ".wav"))],
+                               annotation=cb.AnnotationConfig(scheme=scheme),
+                               gpdm=cb.GpdmConfig(latent_dim=9, inducing_points=args.inducing,
+                                                  lbfgs=cb.LbfgsParams(max_iterations=args.iterations)))
         model.save(path)
         log(f"trained {scheme} on {train} in {time.time() - t0:.0f} s")
     return cb.load_model(path)
@@ -120,8 +122,9 @@ def run_direction(cb, args, train, test, log):
     d = args.data
     te_bvh, te_wav, tr_wav = (os.path.join(d, test + ".bvh"), os.path.join(d, test + ".wav"),
                               os.path.join(d, train + ".wav"))
-    models = {s: train_or_reuse(cb, args, train, s, log) for s in SCHEMES}
-    ref = models["wrist-height"]
+    schemes = [name for name, _, _ in cb.annotation_schemes()]  # the paper's first
+    models = {s: train_or_reuse(cb, args, train, s, log) for s in schemes}
+    ref = models[schemes[0]]
     joints = list(ref.pose_joints)
     gt = canonical(cb, cb.resample(cb.read_bvh(te_bvh), OUT_FPS), ref.skeleton, joints, OUT_FPS)
     T = int(gt.frames * RATE / OUT_FPS)
@@ -179,7 +182,7 @@ def run_direction(cb, args, train, test, log):
 
     samples, rate = read_audio_mono(te_wav)
     samples = np.ascontiguousarray(samples, dtype=np.float32)
-    for scheme in SCHEMES:
+    for scheme in schemes:
         model = models[scheme]
         true_labels = np.asarray(cb.annotate(cb.resample(gt, model.fps), scheme=scheme)["labels"])
         for beat_timing in (False, True):
@@ -199,8 +202,7 @@ def run_direction(cb, args, train, test, log):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--data", default=os.path.join(os.environ.get("COVERBAL_SHARED_DATA",
-                                                                  os.path.join(ROOT, "..", "shared", "data")), "zeggs"))
+    ap.add_argument("--data", default=repo.shared_data("zeggs"))
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "timing"))
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--iterations", type=int, default=150)
@@ -210,7 +212,7 @@ def main():
     if not os.path.isdir(args.data):
         sys.exit(f"evaluate_timing: no ZEGGS data in {args.data}")
     os.makedirs(args.out, exist_ok=True)
-    cb = B.load_coverbal()
+    cb = repo.load_native()
     t0 = time.time()
     results = {}
     for train, test in DIRECTIONS:

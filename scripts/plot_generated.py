@@ -8,16 +8,15 @@ Runs the same pipeline as `coverbal generate` through the Python module and plot
 """
 import argparse
 import os
-import sys
 
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-sys.path.insert(0, os.environ.get("COVERBAL_MODULE_DIR",
-                                  os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "build", "native")))
-import _coverbal  # noqa: E402
+import repo  # noqa: E402
+
+_coverbal = repo.load_native()
 
 
 def main():

@@ -19,10 +19,12 @@ import time
 
 import bpy
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-os.environ.setdefault("COVERBAL_MODULE_DIR", os.path.join(ROOT, "build", "native"))  # the add-on looks here too
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import repo  # noqa: E402
+
+os.environ.setdefault("COVERBAL_MODULE_DIR", repo.module_dir())  # the add-on looks here too
 sys.path.insert(0, os.environ["COVERBAL_MODULE_DIR"])
-sys.path.insert(0, os.environ.get("COVERBAL_ADDON_DIR", os.path.join(ROOT, "addon")))
+sys.path.insert(0, os.environ.get("COVERBAL_ADDON_DIR", repo.ADDON))
 import coverbal  # noqa: E402
 
 

@@ -2,7 +2,7 @@
 # Runs every test: installs missing Debian packages, builds (Release + ASan/UBSan), then
 #   1. C++ unit tests (GoogleTest via CTest) under AddressSanitizer/UndefinedBehaviorSanitizer,
 #   2. the same unit tests in the Release build,
-#   3. Python tests of the _coverbal module (pytest),
+#   3. Python tests of the _coverbal module and of scripts/ (pytest, in build/venv-tools: scripts/tools_venv.sh),
 #   4. Blender tests, each file in its own `blender --background` (fails on any Python traceback).
 # Usage: scripts/test.sh            (CI and newcomers)
 #        COVERBAL_SKIP_ASAN=1 scripts/test.sh    (faster local loop)
@@ -38,10 +38,12 @@ module_dir="$root/build/native"
 export COVERBAL_MODULE_DIR="$module_dir"
 export COVERBAL_SHARED_DATA="${COVERBAL_SHARED_DATA:-$(cd "$root/.." && pwd)/shared/data}"
 py_tests() {
-  PYTHONPATH="$module_dir:$root/addon${PYTHONPATH:+:$PYTHONPATH}" /usr/bin/python3 -m pytest -q -p no:cacheprovider \
-    "$root/native/python/tests"
+  local python
+  python="$("$root/scripts/tools_venv.sh" "$root/build")" || return 1
+  PYTHONPATH="$module_dir:$root/addon${PYTHONPATH:+:$PYTHONPATH}" "$python" -m pytest -q -p no:cacheprovider \
+    "$root/native/python/tests" "$root/scripts/tests"
 }
-stage "Python module tests" py_tests
+stage "Python tests (module, stub, scripts)" py_tests
 stage "Blender tests" /usr/bin/python3 "$root/blender_tests/run.py"
 
 echo

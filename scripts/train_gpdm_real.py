@@ -1,19 +1,19 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Full-size GPDM training runs on the real ZEGGS takes (figures for docs/gpdm.md and the issue report).
 
 Reads the takes from ../shared/data/zeggs (never copied into the repository), resamples to --fps, turns
 each frame into a pose vector (joint exp maps, root heading removed) and trains a dense or sparse GPDM.
 Prints one JSON object with timing, memory, reconstruction error and latent step statistics; optionally
-saves the model arrays (+ gesture labels) as an .npz for scripts/plot_manifold.py.
+saves the model arrays (+ gesture labels) as an .npz (`coverbal manifold` draws a model file's latent space).
 
-  /usr/bin/python3 scripts/train_gpdm_real.py --frames 3000                      # dense, 15 fps
-  /usr/bin/python3 scripts/train_gpdm_real.py --frames 3000 --dynamics-weight 0  # GPLVM comparison
-  /usr/bin/python3 scripts/train_gpdm_real.py --frames 3000 --inducing 200       # sparse on the same frames
-  /usr/bin/python3 scripts/train_gpdm_real.py --frames 20000 --fps 60 --inducing 200   # scale test
-  /usr/bin/python3 scripts/train_gpdm_real.py --frames 3000 --max-iterations 5000 --relative-decrease 1e-5 \
+  python3 scripts/train_gpdm_real.py --frames 3000                      # dense, 15 fps
+  python3 scripts/train_gpdm_real.py --frames 3000 --dynamics-weight 0  # GPLVM comparison
+  python3 scripts/train_gpdm_real.py --frames 3000 --inducing 200       # sparse on the same frames
+  python3 scripts/train_gpdm_real.py --frames 20000 --fps 60 --inducing 200   # scale test
+  python3 scripts/train_gpdm_real.py --frames 3000 --max-iterations 5000 --relative-decrease 1e-5 \
       --window 10 --max-seconds 600 --profile-scales 1 --snr 1000    # convergence runs (docs/gpdm.md)
-  /usr/bin/python3 scripts/train_gpdm_real.py --frames 3000 --max-iterations 5000 --max-seconds 600 \
+  python3 scripts/train_gpdm_real.py --frames 3000 --max-iterations 5000 --max-seconds 600 \
       --validation other-take                                         # held-out early stopping
 
 Validation poses for early stopping never overlap the reported held-out frames: `other-take` spreads them
@@ -29,15 +29,9 @@ import time
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
+import repo
+
 TAKES = ["001_Neutral_0.bvh", "003_Neutral_2.bvh", "002_Neutral_1_motion_only.bvh"]
-
-
-def import_core(build):
-    sys.path.insert(0, os.path.join(ROOT, build, "native"))
-    import _coverbal  # noqa: E402
-    return _coverbal
 
 
 def load_takes(core, data_dir, fps, frames, holdout):
@@ -85,8 +79,8 @@ def validation_poses(core, data_dir, fps, lengths, kind, count):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--data", default=os.path.join(ROOT, "..", "shared", "data", "zeggs"))
-    ap.add_argument("--build", default="build-gp", help="build directory holding native/_coverbal*.so")
+    ap.add_argument("--data", default=repo.shared_data("zeggs"))
+    ap.add_argument("--build", help="CMake build folder holding native/_coverbal*.so (default: see scripts/repo.py)")
     ap.add_argument("--fps", type=float, default=15.0)
     ap.add_argument("--frames", type=int, default=3000)
     ap.add_argument("--latent-dim", type=int, default=9)
@@ -123,7 +117,7 @@ def main():
     ap.add_argument("--min-improvement", type=float, default=None, help="relative gain that counts")
     args = ap.parse_args()
 
-    core = import_core(args.build)
+    core = repo.load_native(args.build)
     t0 = time.time()
     Y, lengths, labels, held = load_takes(core, args.data, args.fps, args.frames, args.holdout)
     valid = None
@@ -139,25 +133,26 @@ def main():
                   f"{d['seconds']:.1f} s", file=sys.stderr, flush=True)
         return args.max_seconds is None or time.time() - t_train < args.max_seconds
 
-    extra = {}  # train_gpdm keyword -> value, for the options given (the C++ defaults otherwise)
-    for key, value, convert in (
-            ("min_dimension_sd", args.min_sd, float), ("relative_decrease", args.relative_decrease, float),
-            ("relative_decrease_window", args.window, int), ("lbfgs_history", args.history, int),
-            ("warm_start_stride", args.warm_start_stride, int), ("warm_start_iterations", args.warm_start_iterations, int),
-            ("profile_scales", args.profile_scales, bool), ("mapping_snr", args.snr, float),
-            ("fix_dynamics_kernel", args.fix_dynamics, bool), ("fix_latent_scale", args.fix_latent_scale, bool),
-            ("validation_interval", args.validation_interval, int), ("validation_patience", args.patience, int),
-            ("validation_min_improvement", args.min_improvement, float)):
+    # GpdmConfig: the options given, the C++ defaults otherwise.
+    config = core.GpdmConfig(latent_dim=args.latent_dim, dynamics_weight=args.dynamics_weight, balanced=args.balanced,
+                             inducing_points=args.inducing, blas_threads=args.threads)
+    config.lbfgs.max_iterations = args.max_iterations
+    for holder, key, value, convert in (
+            (config, "min_dimension_sd", args.min_sd, float), (config.lbfgs, "relative_decrease", args.relative_decrease, float),
+            (config.lbfgs, "past", args.window, int), (config.lbfgs, "history", args.history, int),
+            (config, "warm_start_stride", args.warm_start_stride, int),
+            (config, "warm_start_iterations", args.warm_start_iterations, int),
+            (config, "profile_scales", args.profile_scales, bool), (config, "mapping_snr", args.snr, float),
+            (config, "fix_dynamics_kernel", args.fix_dynamics, bool), (config, "fix_latent_scale", args.fix_latent_scale, bool),
+            (config.validation, "interval", args.validation_interval, int),
+            (config.validation.rule, "patience", args.patience, int),
+            (config.validation.rule, "min_improvement", args.min_improvement, float)):
         if value is not None:
-            extra[key] = convert(value)
-    options = dict(extra)
+            setattr(holder, key, convert(value))
+    options = {"config": repr(config)}
     if valid is not None:
-        extra["validation_poses"] = valid
         options["validation"] = f"{args.validation} ({valid.shape[0]} poses)"
-    model, report = core.train_gpdm(Y, lengths, latent_dim=args.latent_dim, dynamics_weight=args.dynamics_weight,
-                                    balanced=args.balanced, inducing_points=args.inducing,
-                                    max_iterations=args.max_iterations, blas_threads=args.threads,
-                                    on_iteration=on_iteration, **extra)
+    model, report = core.train_gpdm(Y, lengths, config, validation_poses=valid, on_iteration=on_iteration)
     X = np.asarray(model.X)
     rms = float(np.sqrt(np.mean((np.asarray(model.fitted) - Y) ** 2)))
     rms_per_dim_sd = float(np.sqrt(np.mean(((np.asarray(model.fitted) - Y) / (Y.std(0) + 1e-12)) ** 2)))

@@ -8,7 +8,7 @@ f0 and voicing are compared frame by frame (10 ms) with Praat's autocorrelation 
   voicing agreement: fraction of frames with the same voiced/unvoiced decision.
 Targets (issue 3): GPE < 5 %, voicing agreement > 90 %. Exit status 1 if a target is missed.
 
-usage: /usr/bin/python3 scripts/validate_features.py [--build BUILD_DIR] [--shared DATA_DIR] [files...]
+usage: python3 scripts/validate_features.py [--build BUILD_DIR] [--shared DATA_DIR] [files...]
 """
 import argparse
 import os
@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+import repo
 
 PRAAT_SCRIPT = r"""
 form Pitch track
@@ -85,12 +85,11 @@ def compare(ours_t, ours_f0, praat_t, praat_f0):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--build", default=os.path.join(ROOT, "build"), help="build dir holding native/_coverbal*.so")
-    ap.add_argument("--shared", default=os.path.join(os.path.dirname(ROOT), "shared", "data"))
+    ap.add_argument("--build", help="CMake build folder holding native/_coverbal*.so (default: see scripts/repo.py)")
+    ap.add_argument("--shared", default=repo.shared_data())
     ap.add_argument("files", nargs="*")
     args = ap.parse_args()
-    sys.path.insert(0, os.path.join(args.build, "native"))
-    import _coverbal
+    _coverbal = repo.load_native(args.build)
 
     files = args.files or [os.path.join(args.shared, p) for p in
                            ("speech/jfk.flac", "zeggs/001_Neutral_0.wav", "zeggs/003_Neutral_2.wav")]

@@ -1,48 +1,42 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// coverbal annotate TAKE.bvh: the paper's automatic gesture annotation, as per-frame labels and segments.
-#include <cmath>
+// coverbal annotate TAKE.bvh: the automatic annotation of a take (motion/annotation.h) and its segments.
+#include <algorithm>
+#include <cstdarg>
 #include <cstdio>
-#include <iostream>
+#include <ostream>
 #include <sstream>
 
 #include "cli/args.h"
 #include "cli/command.h"
 #include "common/atomic_file.h"
+#include "model/training.h"
 #include "motion/annotation.h"
 #include "motion/bvh.h"
-#include "motion/kinematics.h"
 
 namespace coverbal::cli {
 namespace {
 
-int run(const std::vector<std::string>& argv) {
-  const std::vector<OptionSpec> specs = {
-      {"fps", 0, true, false, "annotation frame rate (default 15, the paper's)", "FPS"},
-      {"threshold", 0, true, false, "wrist lift threshold, fraction of arm length (default 0.25)", "X"},
-      {"scheme", 0, true, false, "wrist-height (the paper's gesture/non-gesture, default) or activity", "SCHEME"},
-      {"left-wrist", 0, true, false, "left wrist joint name (default: found by name)", "NAME"},
-      {"right-wrist", 0, true, false, "right wrist joint name (default: found by name)", "NAME"},
-      {"output", 'o', true, false, "write segments as CSV (label,start,length,start_s,duration_s)", "FILE"},
-      {"frames", 0, true, false, "write per-frame labels and wrist lifts as CSV", "FILE"},
-  };
-  Args args(argv, specs);
-  if (args.help()) {
-    std::cout << "usage: coverbal annotate TAKE.bvh [--fps 15] [--scheme wrist-height|activity] [-o segments.csv]\n\n"
-                 "Labels every frame gesture/non-gesture by wrist height (Chiu & Marsella 2014), or rest / low /\n"
-                 "high activity by wrist speed, and prints the segment statistics.\n\n"
-              << Args::describe(specs);
-    return kOk;
-  }
+std::string printf_line(const char* format, ...) __attribute__((format(printf, 1, 2)));
+std::string printf_line(const char* format, ...) {
+  char buf[512];
+  va_list ap;
+  va_start(ap, format);
+  std::vsnprintf(buf, sizeof buf, format, ap);
+  va_end(ap);
+  return buf;
+}
+
+int run(const Args& args, Io& io) {
   if (args.positionals().size() != 1) throw UsageError("expected one BVH file");
   const std::string path = args.positionals()[0];
-  const double fps = args.get_double("fps", 15.0);
+  const double fps = args.get_double("fps", model::TrainOptions{}.fps);
   if (!(fps > 0)) throw UsageError("--fps must be positive");
   motion::AnnotationConfig config;
   config.threshold = args.get_double("threshold", config.threshold);
   config.left_wrist = args.get("left-wrist");
   config.right_wrist = args.get("right-wrist");
   try {
-    config.scheme = motion::parse_annotation_scheme(args.get("scheme", "wrist-height"));
+    if (args.has("scheme")) config.scheme = motion::parse_annotation_scheme(args.get("scheme"));
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
@@ -54,21 +48,22 @@ int run(const std::vector<std::string>& argv) {
 
   std::vector<int> counts(K, 0), frames(K, 0), shortest(K, 1 << 30), longest(K, 0);
   for (const auto& s : a.segments) {
-    counts[static_cast<size_t>(s.label)]++;
-    frames[static_cast<size_t>(s.label)] += s.length;
-    shortest[static_cast<size_t>(s.label)] = std::min(shortest[static_cast<size_t>(s.label)], s.length);
-    longest[static_cast<size_t>(s.label)] = std::max(longest[static_cast<size_t>(s.label)], s.length);
+    const auto l = static_cast<size_t>(s.label);
+    counts[l]++;
+    frames[l] += s.length;
+    shortest[l] = std::min(shortest[l], s.length);
+    longest[l] = std::max(longest[l], s.length);
   }
-  std::printf("%s: %d frames at %.4g fps, %s, threshold %.3g\n", path.c_str(), m.frames(), fps,
-              motion::annotation_scheme_name(config.scheme), config.threshold);
+  io.out << printf_line("%s: %d frames at %.4g fps, %s, threshold %.3g\n", path.c_str(), m.frames(), fps,
+                        motion::annotation_scheme_name(config.scheme), config.threshold);
   for (size_t l = 0; l < K; ++l) {
     if (counts[l] == 0) {
-      std::printf("  %-14s 0 segments\n", names[l].c_str());
+      io.out << printf_line("  %-14s 0 segments\n", names[l].c_str());
       continue;
     }
-    std::printf("  %-14s %3d segments, %5.1f%% of frames, %.3f s to %.3f s (mean %.2f s)\n", names[l].c_str(), counts[l],
-                100.0 * frames[l] / std::max(1, m.frames()), shortest[l] / fps, longest[l] / fps,
-                frames[l] / fps / counts[l]);
+    io.out << printf_line("  %-14s %3d segments, %5.1f%% of frames, %.3f s to %.3f s (mean %.2f s)\n", names[l].c_str(),
+                          counts[l], 100.0 * frames[l] / std::max(1, m.frames()), shortest[l] / fps, longest[l] / fps,
+                          frames[l] / fps / counts[l]);
   }
   if (args.has("output")) {
     std::ostringstream os;
@@ -88,7 +83,25 @@ int run(const std::vector<std::string>& argv) {
   return kOk;
 }
 
-const CommandRegistration reg({"annotate", "label a BVH take gesture/non-gesture by wrist height", run});
+const CommandRegistration reg({
+    "annotate",
+    "label a BVH take by its annotation scheme (the paper's wrist height by default)",
+    "TAKE.bvh [--fps 15] [--scheme " + motion::annotation_scheme_names("|") + "] [-o segments.csv] [--frames labels.csv]",
+    "Labels every frame gesture/non-gesture by wrist height (Chiu & Marsella 2014), or by another annotation\n"
+    "scheme, and prints the segment statistics. --frames writes a label track `coverbal generate --labels-in`\n"
+    "reads.",
+    {
+        {"fps", 0, true, false, "annotation frame rate (default 15, the paper's)", "FPS"},
+        {"threshold", 0, true, false, "wrist lift threshold, fraction of arm length (default 0.25)", "X"},
+        {"scheme", 0, true, false, "annotation scheme: " + motion::annotation_scheme_names() + " (default " +
+                                       motion::annotation_schemes().front().name + ")", "SCHEME"},
+        {"left-wrist", 0, true, false, "left wrist joint name (default: found by name)", "NAME"},
+        {"right-wrist", 0, true, false, "right wrist joint name (default: found by name)", "NAME"},
+        {"output", 'o', true, false, "write segments as CSV (label,start,length,start_s,duration_s)", "FILE"},
+        {"frames", 0, true, false, "write per-frame labels and wrist lifts as CSV", "FILE"},
+    },
+    &run,
+});
 
 }  // namespace
 }  // namespace coverbal::cli

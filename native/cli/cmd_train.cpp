@@ -1,54 +1,31 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // coverbal train: learn a model (CRF speech->annotation, GPDM annotation->motion) from mocap + speech takes.
-#include <iostream>
+#include <ostream>
 #include <sstream>
 #include <string>
 
 #include "cli/args.h"
 #include "cli/command.h"
 #include "cli/progress_display.h"
-#include "model/coverbal_model.h"
+#include "model/training.h"
 #include "motion/annotation.h"
-#include "motion/bvh.h"
 
 namespace coverbal::cli {
 namespace {
 
-int run(const std::vector<std::string>& argv) {
-  const std::vector<OptionSpec> specs = {
-      {"take", 0, true, true, "aligned motion and speech, BVH:AUDIO", "A.bvh:A.wav"},
-      {"motion-only", 0, true, true, "motion without speech (trains the motion model only)", "C.bvh"},
-      {"keep-motion-from", 0, true, false, "reuse this model's motion half; train only the speech model", "MODEL"},
-      {"keep-speech-from", 0, true, false, "reuse this model's speech half; train only the motion model", "MODEL"},
-      {"latent-dim", 0, true, false, "GPDM latent dimension Q (default 9, the paper's)", "Q"},
-      {"fps", 0, true, false, "model frame rate (default 15, the paper's)", "FPS"},
-      {"inducing", 0, true, false, "sparse GPDM with M inducing points (default: dense up to 2500 frames, else 300)", "M"},
-      {"iterations", 0, true, false, "GPDM L-BFGS iterations (default 300)", "N"},
-      {"early-stopping", 0, true, false, "GPDM held-out early stopping on up to N poses between training frames "
-                                         "(checked every 10 iterations, stops after 5 checks without a 0.1 % gain; "
-                                         "default 0 = off)", "N"},
-      {"threshold", 0, true, false, "annotation wrist-lift threshold (default 0.25)", "X"},
-      {"annotation", 0, true, false, "labels: wrist-height (the paper's gesture/non-gesture, default) or activity "
-                                     "(rest / low / high wrist speed)", "SCHEME"},
-      {"activity-thresholds", 0, true, false, "activity scheme: ascending wrist-speed level boundaries in arm "
-                                              "lengths/s (default 0.2,0.75: 3 labels)", "A,B,..."},
-      {"crf-context", 0, true, false, "CRF context window +-w frames", "W"},
-      {"crf-lag", 0, true, false, "CRF lag in frames (labels look at features this much earlier)", "L"},
-      {"crf-l2", 0, true, false, "CRF L2 weight", "X"},
-      {"crf-input", 0, true, false, "CRF input: relative+speaking (default), values+speaking, values, normalized+speaking, normalized", "KIND"},
-      {"progress", 0, true, false, "auto (bar on a terminal), text, json (JSON lines on stderr), none", "MODE"},
-      {"output", 'o', true, false, "model file to write (written atomically)", "MODEL"},
-  };
-  Args args(argv, specs);
-  if (args.help()) {
-    std::cout << "usage: coverbal train --take A.bvh:A.wav [--take ...] [--motion-only C.bvh] [--latent-dim 9]\n"
-                 "                      [--fps 15] -o MODEL\n\n"
-                 "Trains both mappings of Chiu & Marsella (2014): a CRF from speech features to gesture labels,\n"
-                 "and a GPDM of the motion with its latent predictors and segment table. Ctrl-C stops cleanly\n"
-                 "and writes nothing.\n\n"
-              << Args::describe(specs);
-    return kOk;
+std::vector<double> number_list(const std::string& text) {
+  std::vector<double> out;
+  std::stringstream list(text);
+  for (std::string item; std::getline(list, item, ',');) {
+    size_t used = 0;
+    const double v = std::stod(item, &used);
+    if (used != item.size()) throw std::invalid_argument("'" + item + "' is not a number");
+    out.push_back(v);
   }
+  return out;
+}
+
+int run(const Args& args, Io& io) {
   if (!args.positionals().empty()) throw UsageError("unexpected argument '" + args.positionals()[0] + "'");
   if (!args.has("output")) throw UsageError("-o MODEL is required");
   std::vector<model::TakeSpec> takes;
@@ -62,24 +39,17 @@ int run(const std::vector<std::string>& argv) {
   if (takes.empty()) throw UsageError("give at least one --take or --motion-only");
 
   model::TrainOptions opt;
-  opt.fps = args.get_double("fps", 15.0);
-  opt.gpdm.latent_dim = static_cast<int>(args.get_int("latent-dim", 9));
-  opt.gpdm.max_iterations = static_cast<int>(args.get_int("iterations", opt.gpdm.max_iterations));
+  opt.fps = args.get_double("fps", opt.fps);
+  opt.gpdm.latent_dim = static_cast<int>(args.get_int("latent-dim", opt.gpdm.latent_dim));
+  opt.gpdm.lbfgs.max_iterations = static_cast<int>(args.get_int("iterations", opt.gpdm.lbfgs.max_iterations));
+  opt.gpdm.inducing_points = static_cast<int>(args.get_int("inducing", opt.gpdm.inducing_points));
+  if (args.has("inducing") && opt.gpdm.inducing_points < 0) throw UsageError("--inducing expects M >= 0 (0: dense)");
   opt.gpdm_validation_poses = static_cast<int>(args.get_int("early-stopping", 0));
   if (opt.gpdm_validation_poses < 0) throw UsageError("--early-stopping expects a pose count >= 0");
   opt.annotation.threshold = args.get_double("threshold", opt.annotation.threshold);
   try {
-    opt.annotation.scheme = motion::parse_annotation_scheme(args.get("annotation", "wrist-height"));
-    if (args.has("activity-thresholds")) {
-      opt.annotation.activity.speed_thresholds.clear();
-      std::stringstream list(args.get("activity-thresholds"));
-      for (std::string item; std::getline(list, item, ',');) {
-        size_t used = 0;
-        const double v = std::stod(item, &used);
-        if (used != item.size()) throw std::invalid_argument("'" + item + "' is not a number");
-        opt.annotation.activity.speed_thresholds.push_back(v);
-      }
-    }
+    if (args.has("annotation")) opt.annotation.scheme = motion::parse_annotation_scheme(args.get("annotation"));
+    if (args.has("activity-thresholds")) opt.annotation.activity.speed_thresholds = number_list(args.get("activity-thresholds"));
     opt.annotation.check();
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("--annotation/--activity-thresholds: ") + e.what());
@@ -88,7 +58,9 @@ int run(const std::vector<std::string>& argv) {
   opt.crf.observation.lag = static_cast<int>(args.get_int("crf-lag", opt.crf.observation.lag));
   opt.crf.l2 = args.get_double("crf-l2", opt.crf.l2);
   try {
-    opt.crf_input = model::parse_crf_input(args.get("crf-input", model::crf_input_name(opt.crf_input)));
+    if (args.has("crf-input")) opt.crf_input = model::parse_crf_input(args.get("crf-input"));
+    opt.gpdm.check();
+    opt.crf.check();
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
@@ -101,27 +73,56 @@ int run(const std::vector<std::string>& argv) {
     keep_speech = model::CoverbalModel::load(args.get("keep-speech-from"));
     opt.keep_speech_from = &keep_speech;
   }
-  ProgressDisplay display(parse_progress_mode(args.get("progress", "auto")));
-  if (args.has("inducing")) {
-    opt.gpdm.inducing_points = static_cast<int>(args.get_int("inducing", 0));
-  } else {
-    // Dense up to 2500 frames (minutes of training); beyond, the sparse model keeps time and memory bounded.
-    long frames = 0;
-    for (const auto& t : takes) frames += static_cast<long>(motion::read_bvh(t.bvh).duration() * opt.fps);
-    opt.gpdm.inducing_points = frames > 2500 ? 300 : 0;
-    display.log("gpdm: " + std::to_string(frames) + " frames -> " +
-                (opt.gpdm.inducing_points ? "sparse, 300 inducing points" : std::string("dense")));
-  }
-  opt.gpdm.check();
+  ProgressDisplay display(progress_mode(args), io);
   const model::CoverbalModel m =
       model::train_model(takes, opt, [&](const std::string& line) { display.log(line); }, display.sink());
   display.finish();
   m.save(args.get("output"));
-  std::cout << "wrote " << args.get("output") << "\n";
+  io.out << "wrote " << args.get("output") << "\n";
   return kOk;
 }
 
-const CommandRegistration reg({"train", "train a model from BVH + speech takes", run});
+std::string inducing_help() {
+  using gp::GpdmConfig;
+  return "sparse GPDM with M inducing points, 0 = dense (default: dense up to " +
+         std::to_string(GpdmConfig::kDenseFrameLimit) + " frames, else " +
+         std::to_string(GpdmConfig::kSparseInducingPoints) + ")";
+}
+
+const CommandRegistration reg({
+    "train",
+    "train a model from BVH + speech takes",
+    "--take A.bvh:A.wav [--take ...] [--motion-only C.bvh] [--latent-dim 9] [--fps 15] -o MODEL",
+    "Trains both mappings of Chiu & Marsella (2014): a CRF from speech features to gesture labels, and a\n"
+    "GPDM of the motion with its latent predictors and segment table. Ctrl-C stops cleanly and writes\n"
+    "nothing.",
+    {
+        {"take", 0, true, true, "aligned motion and speech, BVH:AUDIO", "A.bvh:A.wav"},
+        {"motion-only", 0, true, true, "motion without speech (trains the motion model only)", "C.bvh"},
+        {"keep-motion-from", 0, true, false, "reuse this model's motion half; train only the speech model", "MODEL"},
+        {"keep-speech-from", 0, true, false, "reuse this model's speech half; train only the motion model", "MODEL"},
+        {"latent-dim", 0, true, false, "GPDM latent dimension Q (default 9, the paper's)", "Q"},
+        {"fps", 0, true, false, "model frame rate (default 15, the paper's)", "FPS"},
+        {"inducing", 0, true, false, inducing_help(), "M"},
+        {"iterations", 0, true, false, "GPDM L-BFGS iterations (default 300)", "N"},
+        {"early-stopping", 0, true, false,
+         "GPDM held-out early stopping on up to N poses between training frames (e.g. " +
+             std::to_string(model::kDefaultEarlyStoppingPoses) +
+             "; checked every 10 iterations, stops after 5 checks without a 0.1 % gain; default 0 = off)", "N"},
+        {"threshold", 0, true, false, "annotation wrist-lift threshold (default 0.25)", "X"},
+        {"annotation", 0, true, false, "annotation scheme: " + motion::annotation_scheme_names() + " (default " +
+                                           motion::annotation_schemes().front().name + ")", "SCHEME"},
+        {"activity-thresholds", 0, true, false, "activity scheme: ascending wrist-speed level boundaries in arm "
+                                                "lengths/s (default 0.2,0.75: 3 labels)", "A,B,..."},
+        {"crf-context", 0, true, false, "CRF context window +-w frames", "W"},
+        {"crf-lag", 0, true, false, "CRF lag in frames (labels look at features this much earlier)", "L"},
+        {"crf-l2", 0, true, false, "CRF L2 weight", "X"},
+        {"crf-input", 0, true, false, "CRF input: " + model::crf_input_names() + " (the first is the default)", "KIND"},
+        progress_option(),
+        {"output", 'o', true, false, "model file to write (written atomically)", "MODEL"},
+    },
+    &run,
+});
 
 }  // namespace
 }  // namespace coverbal::cli

@@ -1,16 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "cli/progress_display.h"
 
-#include <unistd.h>
-
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
-
-#include <nlohmann/json.hpp>
-
-#include "cli/args.h"
+#include <ostream>
 
 namespace coverbal::cli {
 namespace {
@@ -27,11 +22,18 @@ ProgressMode parse_progress_mode(const std::string& s) {
   if (s == "text") return ProgressMode::kText;
   if (s == "json") return ProgressMode::kJson;
   if (s == "none") return ProgressMode::kNone;
-  throw UsageError("--progress must be auto, text, json or none");
+  throw UsageError("--progress must be auto, text, json or none, not '" + s + "'");
 }
 
-ProgressDisplay::ProgressDisplay(ProgressMode mode) : mode_(mode) {
-  if (mode_ == ProgressMode::kAuto) mode_ = ::isatty(STDERR_FILENO) ? ProgressMode::kText : ProgressMode::kNone;
+ProgressMode progress_mode(const Args& args, bool quiet) {
+  if (quiet) return ProgressMode::kNone;
+  return parse_progress_mode(args.get("progress", "auto"));
+}
+
+bool ProgressDisplay::interrupted() { return g_interrupted.load(); }
+
+ProgressDisplay::ProgressDisplay(ProgressMode mode, Io& io) : mode_(mode), io_(io) {
+  if (mode_ == ProgressMode::kAuto) mode_ = io_.err_is_terminal ? ProgressMode::kText : ProgressMode::kNone;
   g_interrupted.store(false);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -50,17 +52,16 @@ Progress ProgressDisplay::sink() {
     const double t = now_s();
     if (permille == last_permille_ && t - last_time_ < 1.0) return true;
     if (mode_ == ProgressMode::kJson) {
-      if (permille != last_permille_) {
-        nlohmann::json j = {{"progress", fraction}, {"stage", stage}};
-        std::fprintf(stderr, "%s\n", j.dump().c_str());
-        std::fflush(stderr);
-      }
+      io_.err << nlohmann::json({{"progress", fraction}, {"stage", stage}}).dump() << "\n" << std::flush;
+      last_time_ = t;
     } else if (mode_ == ProgressMode::kText && t - last_time_ > 0.1) {
       const int width = 30, filled = fraction < 0 ? 0 : static_cast<int>(fraction * width);
       std::string bar(static_cast<size_t>(filled), '#');
       bar.resize(width, '.');
-      std::fprintf(stderr, "\r[%s] %5.1f%% %-40.40s", bar.c_str(), fraction < 0 ? 0.0 : fraction * 100, stage.c_str());
-      std::fflush(stderr);
+      char line[128];
+      std::snprintf(line, sizeof line, "\r[%s] %5.1f%% %-40.40s", bar.c_str(), fraction < 0 ? 0.0 : fraction * 100,
+                    stage.c_str());
+      io_.err << line << std::flush;
       bar_shown_ = true;
       last_time_ = t;
     }
@@ -71,19 +72,24 @@ Progress ProgressDisplay::sink() {
 
 void ProgressDisplay::log(const std::string& line) {
   if (mode_ == ProgressMode::kJson) {
-    std::fprintf(stderr, "%s\n", nlohmann::json({{"log", line}}).dump().c_str());
+    io_.err << nlohmann::json({{"log", line}}).dump() << "\n";
   } else if (mode_ == ProgressMode::kText) {
-    std::fprintf(stderr, "\r%-80s\n", line.c_str());
+    io_.err << '\r' << line << (line.size() < 80 ? std::string(80 - line.size(), ' ') : std::string()) << "\n";
     bar_shown_ = false;
     last_time_ = 0;
   } else {
-    std::fprintf(stderr, "%s\n", line.c_str());
+    io_.err << line << "\n";
   }
-  std::fflush(stderr);
+  io_.err.flush();
+}
+
+void ProgressDisplay::json(const nlohmann::json& record) {
+  if (mode_ != ProgressMode::kJson) return;
+  io_.err << record.dump() << "\n" << std::flush;
 }
 
 void ProgressDisplay::finish() {
-  if (bar_shown_) std::fprintf(stderr, "\n");
+  if (bar_shown_) io_.err << "\n" << std::flush;
   bar_shown_ = false;
 }
 

@@ -18,7 +18,7 @@ void TrainConfig::check() const {
   if (!(l2 >= 0) || !std::isfinite(l2)) throw std::invalid_argument("crf train: l2 must be finite and >= 0");
   if (!(holdout_fraction >= 0 && holdout_fraction < 1))
     throw std::invalid_argument("crf train: holdout_fraction must be in [0, 1)");
-  if (patience < 1) throw std::invalid_argument("crf train: patience must be >= 1");
+  stopping.check();
 }
 
 TrainResult train_crf(const std::vector<Eigen::MatrixXd>& features, const std::vector<std::vector<int>>& labels,
@@ -83,10 +83,8 @@ TrainResult train_crf(const std::vector<Eigen::MatrixXd>& features, const std::v
   }
 
   const Eigen::VectorXd x0 = Eigen::VectorXd::Zero(objective.dimension());
-  Eigen::VectorXd best_x = x0;
-  double best_heldout = heldout ? heldout->mean_negative_log_likelihood(x0) : 0.0;
-  int since_best = 0;
-  bool early_stopped = false;
+  optim::EarlyStopping stopping(config.stopping);
+  if (heldout) stopping.record(0, heldout->mean_negative_log_likelihood(x0), x0);
 
   auto on_iteration = [&](const optim::IterationLog& it) {
     TrainingLogEntry e;
@@ -97,19 +95,9 @@ TrainResult train_crf(const std::vector<Eigen::MatrixXd>& features, const std::v
     e.seconds = it.seconds;
     e.heldout_loss = std::numeric_limits<double>::quiet_NaN();
     bool keep_going = true;
-    // The line search ends on the point it accepts, so last_x() is this iteration's point; check anyway.
-    const bool have_point = objective.last_value() == it.value;
-    if (heldout && have_point) {
-      e.heldout_loss = heldout->mean_negative_log_likelihood(objective.last_x());
-      if (e.heldout_loss < best_heldout) {
-        best_heldout = e.heldout_loss;
-        best_x = objective.last_x();
-        result.best_iteration = it.iteration;
-        since_best = 0;
-      } else if (++since_best >= config.patience) {
-        keep_going = false;
-        early_stopped = true;
-      }
+    if (heldout && it.point) {
+      e.heldout_loss = heldout->mean_negative_log_likelihood(*it.point);
+      keep_going = stopping.record(it.iteration, e.heldout_loss, *it.point);
     }
     result.log.push_back(e);
     if (on_log) on_log(e);
@@ -120,12 +108,14 @@ TrainResult train_crf(const std::vector<Eigen::MatrixXd>& features, const std::v
       optim::minimize_lbfgs(objective, x0, config.lbfgs, on_iteration, progress.sub(0.02, 1.0));
   result.cancelled = opt.cancelled;
   result.converged = opt.converged;
-  result.stop_reason = early_stopped ? "early stopping: held-out loss did not improve for " +
-                                           std::to_string(config.patience) + " iterations"
-                                     : opt.stop_reason;
-  if (!heldout) {
-    best_x = opt.x;
-    result.best_iteration = opt.iterations;
+  result.stop_reason = stopping.stopped() ? "early stopping: held-out loss did not improve for " +
+                                                std::to_string(config.stopping.patience) + " iterations"
+                                          : opt.stop_reason;
+  Eigen::VectorXd best_x = opt.x;
+  result.best_iteration = opt.iterations;
+  if (heldout && stopping.has_best()) {
+    best_x = stopping.best_point();
+    result.best_iteration = stopping.best_iteration();
   }
   objective.unpack(best_x, result.model);
   result.model.check();

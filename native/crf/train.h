@@ -12,6 +12,7 @@
 #include "common/progress.h"
 #include "crf/model.h"
 #include "crf/observation.h"
+#include "learn/optim/early_stopping.h"
 #include "learn/optim/lbfgs.h"
 
 namespace coverbal::crf {
@@ -22,7 +23,9 @@ struct TrainConfig {
   double l2 = 1e-3;               // L2 weight on theta (the loss is a per-frame mean, see objective.h)
   bool transitions = true;        // false: no label chain (per-frame logistic regression baseline)
   double holdout_fraction = 0.0;  // last fraction of every sequence held out for early stopping; 0 = none
-  int patience = 10;              // stop after this many iterations without a held-out improvement
+  // With a held-out part: its per-frame NLL is scored every iteration; stop after `patience` iterations
+  // without a new best (optim::EarlyStopping), and return the best iteration's weights.
+  optim::EarlyStoppingRule stopping{10, 0.0};
   optim::LbfgsParams lbfgs = default_lbfgs();
 
   static optim::LbfgsParams default_lbfgs() {

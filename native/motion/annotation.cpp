@@ -62,18 +62,32 @@ int depth_of(const Skeleton& sk, int j) {
 
 }  // namespace
 
+const std::vector<AnnotationSchemeInfo>& annotation_schemes() {
+  static const std::vector<AnnotationSchemeInfo> all = {
+      {AnnotationScheme::kWristHeight, "wrist-height", "Gesture / Rest",
+       "The paper's labels: gesture while a wrist is raised above the threshold, else non-gesture"},
+      {AnnotationScheme::kActivity, "activity", "Activity Levels",
+       "Rest / low / high activity by wrist speed (one strip per level in the sequencer)"},
+  };
+  return all;
+}
+
 const char* annotation_scheme_name(AnnotationScheme scheme) {
-  switch (scheme) {
-    case AnnotationScheme::kWristHeight: return "wrist-height";
-    case AnnotationScheme::kActivity: return "activity";
-  }
+  for (const auto& s : annotation_schemes())
+    if (s.scheme == scheme) return s.name;
   return "?";
 }
 
+std::string annotation_scheme_names(const char* separator) {
+  std::string out;
+  for (const auto& s : annotation_schemes()) out += (out.empty() ? "" : separator) + std::string(s.name);
+  return out;
+}
+
 AnnotationScheme parse_annotation_scheme(const std::string& name) {
-  for (AnnotationScheme s : {AnnotationScheme::kWristHeight, AnnotationScheme::kActivity})
-    if (name == annotation_scheme_name(s)) return s;
-  throw std::invalid_argument("unknown annotation scheme '" + name + "' (wrist-height, activity)");
+  for (const auto& s : annotation_schemes())
+    if (name == s.name) return s.scheme;
+  throw std::invalid_argument("unknown annotation scheme '" + name + "' (" + annotation_scheme_names() + ")");
 }
 
 void AnnotationConfig::check() const {

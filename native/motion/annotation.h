@@ -37,8 +37,18 @@ enum class AnnotationScheme {
   kWristHeight,  // the paper's: gesture iff a wrist is raised (K = 2)
   kActivity,     // levels of wrist speed (K = speed_thresholds + 1)
 };
+
+// The schemes, listed once: the CLI's help, the Python module and the add-on's menu read this list.
+struct AnnotationSchemeInfo {
+  AnnotationScheme scheme;
+  const char* name;         // on the command line, in model files and in Python: "wrist-height"
+  const char* title;        // short, for menus: "Gesture / Rest"
+  const char* description;  // one sentence
+};
+const std::vector<AnnotationSchemeInfo>& annotation_schemes();  // the default scheme first
 const char* annotation_scheme_name(AnnotationScheme scheme);          // "wrist-height", "activity"
 AnnotationScheme parse_annotation_scheme(const std::string& name);    // throws std::invalid_argument
+std::string annotation_scheme_names(const char* separator = ", ");    // "wrist-height, activity"
 
 struct ActivityConfig {
   // Level boundaries in arm lengths per second, strictly ascending. The defaults are the tertiles (0.21, 0.74)

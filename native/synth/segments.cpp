@@ -76,4 +76,13 @@ LatentStepStatistics latent_step_statistics(const SegmentTable& table, double qu
   return stats;
 }
 
+Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> segment_rows(const SegmentTable& table) {
+  Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> s(static_cast<Eigen::Index>(table.segments.size()), 4);
+  for (std::size_t i = 0; i < table.segments.size(); ++i) {
+    const MotionSegment& g = table.segments[i];
+    s.row(static_cast<Eigen::Index>(i)) << g.label, g.sequence, g.start, g.length;
+  }
+  return s;
+}
+
 }  // namespace coverbal::synth

@@ -40,6 +40,9 @@ struct LatentStepStatistics {
   double latent_variance = 0;      // mean over the segment frames of |x - mean|^2 (scale of the latent space)
 };
 
+// The segments as rows (label, sequence, start, length): [S][4] (the Python form of a table).
+Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> segment_rows(const SegmentTable& table);
+
 // quantile in [0, 1]. A table whose segments are all 1 frame long has count = 0 and zero step statistics.
 LatentStepStatistics latent_step_statistics(const SegmentTable& table, double quantile);
 

@@ -1,5 +1,6 @@
 # One GoogleTest executable per component: test_<concern>_<component>.cpp links coverbal_<concern>
-# (test_optim_* -> coverbal_optim, test_model_* -> coverbal_model, ...), so a component builds and tests alone.
+# (test_optim_* -> coverbal_optim, test_model_* -> coverbal_model, test_cli_* -> the tool's commands, ...), so a
+# component builds and tests alone.
 include(GoogleTest)
 get_filename_component(shared_data "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
 file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
@@ -12,6 +13,7 @@ foreach(src ${test_srcs})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE coverbal_${concern} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE COVERBAL_SHARED_DATA_DIR="${shared_data}"
-                             COVERBAL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+                             COVERBAL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                             COVERBAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "COVERBAL_SHARED_DATA=${shared_data}")
 endforeach()

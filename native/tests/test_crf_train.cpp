@@ -106,7 +106,7 @@ TEST(CrfTrain, EarlyStoppingKeepsBestHeldOutWeights) {
   config.observation.bins = 6;  // many features for little data: the held-out loss turns up
   config.l2 = 0;
   config.holdout_fraction = 0.3;
-  config.patience = 3;
+  config.stopping.patience = 3;
   const TrainResult r = train_crf(train.x, train.y, {"off", "on"}, config);
   ASSERT_FALSE(r.log.empty());
   EXPECT_GT(r.heldout_frames, 0);
@@ -123,7 +123,7 @@ TEST(CrfTrain, EarlyStoppingKeepsBestHeldOutWeights) {
   EXPECT_EQ(r.best_iteration, best_iteration);
   // with this many features and no L2 the held-out loss turns up long before convergence
   ASSERT_EQ(r.stop_reason.rfind("early stopping", 0), 0u) << r.stop_reason;
-  EXPECT_EQ(static_cast<int>(r.log.size()), best_iteration + config.patience);
+  EXPECT_EQ(static_cast<int>(r.log.size()), best_iteration + config.stopping.patience);
   EXPECT_LT(r.log.back().loss, r.log[static_cast<size_t>(best_iteration - 1)].loss);  // training loss still falling
 }
 

@@ -12,6 +12,8 @@
 #include <gtest/gtest.h>
 
 #include "learn/gp/gpdm.h"
+#include "learn/gp/gpdm_train.h"
+#include "learn/gp/pca.h"
 
 using namespace coverbal;
 using namespace coverbal::gp;
@@ -63,7 +65,7 @@ double rms(const Eigen::MatrixXd& a) { return std::sqrt(a.squaredNorm() / static
 GpdmConfig small_config() {
   GpdmConfig c;
   c.latent_dim = 3;
-  c.max_iterations = 150;
+  c.lbfgs.max_iterations = 150;
   c.blas_threads = 1;
   return c;
 }
@@ -89,9 +91,9 @@ TEST(GpdmModel, ReconstructsBelowNoiseAndDynamicsSmoothsTheLatentPath) {
   const Synthetic s = make_synthetic(90, 70, 1);
   GpdmTrainingReport with_report, without_report;
   GpdmConfig config = small_config();
-  const GpdmModel with = GpdmModel::train(s.noisy, s.lengths, config, {}, {}, &with_report);
+  const GpdmModel with = train_gpdm(s.noisy, s.lengths, config, {}, {}, &with_report);
   config.dynamics_weight = 0;
-  const GpdmModel without = GpdmModel::train(s.noisy, s.lengths, config, {}, {}, &without_report);
+  const GpdmModel without = train_gpdm(s.noisy, s.lengths, config, {}, {}, &without_report);
 
   const double err_with = rms(with.fitted - s.clean), err_without = rms(without.fitted - s.clean);
   std::cout << "reconstruction rms vs clean: GPDM " << err_with << ", GPLVM " << err_without << " (noise "
@@ -114,8 +116,8 @@ TEST(GpdmModel, ReconstructsBelowNoiseAndDynamicsSmoothsTheLatentPath) {
 TEST(GpdmModel, VarianceMatchesDirectFormulaAndProjectionRecoversTrainingPoints) {
   const Synthetic s = make_synthetic(50, 40, 2);
   GpdmConfig config = small_config();
-  config.max_iterations = 60;
-  const GpdmModel m = GpdmModel::train(s.noisy, s.lengths, config);
+  config.lbfgs.max_iterations = 60;
+  const GpdmModel m = train_gpdm(s.noisy, s.lengths, config);
   // direct: s2(x) = k(x,x) + 1/beta3 - k^T K^-1 k, per dimension / w_d^2
   const Eigen::MatrixXd K = train_kernel(m.mapping, m.X);
   Eigen::MatrixXd xs = m.X.topRows(3);
@@ -164,8 +166,8 @@ TEST(GpdmModel, VarianceMatchesDirectFormulaAndProjectionRecoversTrainingPoints)
 TEST(GpdmModel, ArraysRoundTripGivesIdenticalPredictions) {
   const Synthetic s = make_synthetic(30, 30, 3);
   GpdmConfig config = small_config();
-  config.max_iterations = 20;
-  const GpdmModel m = GpdmModel::train(s.noisy, s.lengths, config);
+  config.lbfgs.max_iterations = 20;
+  const GpdmModel m = train_gpdm(s.noisy, s.lengths, config);
   const GpdmModel r = GpdmModel::from_arrays(m.arrays());
   const Eigen::MatrixXd xs = m.X.topRows(5) * 1.1;
   EXPECT_EQ((m.predict_mean(xs) - r.predict_mean(xs)).cwiseAbs().maxCoeff(), 0.0);
@@ -179,8 +181,8 @@ TEST(GpdmModel, ConstantDimensionsArePassedThrough) {
   Synthetic s = make_synthetic(30, 30, 5);
   s.noisy.col(4).setConstant(2.5);
   GpdmConfig config = small_config();
-  config.max_iterations = 20;
-  const GpdmModel m = GpdmModel::train(s.noisy, s.lengths, config);
+  config.lbfgs.max_iterations = 20;
+  const GpdmModel m = train_gpdm(s.noisy, s.lengths, config);
   EXPECT_EQ(m.active_dims.size(), 29u);
   const Eigen::MatrixXd mean = m.predict_mean(m.X.topRows(4));
   EXPECT_TRUE((mean.col(4).array() == 2.5).all());
@@ -191,13 +193,13 @@ TEST(GpdmModel, NearStaticDimensionsBelowThresholdAreNotModelled) {
   Synthetic s = make_synthetic(30, 30, 9);
   s.noisy.col(7) = (1.0 + 1e-3 * s.noisy.col(7).array()).matrix();  // sd ~ 1e-3
   GpdmConfig config = small_config();
-  config.max_iterations = 10;
+  config.lbfgs.max_iterations = 10;
   config.min_dimension_sd = 0.01;
-  const GpdmModel m = GpdmModel::train(s.noisy, s.lengths, config);
+  const GpdmModel m = train_gpdm(s.noisy, s.lengths, config);
   EXPECT_EQ(m.active_dims.size(), 29u);
   EXPECT_NEAR(m.predict_mean(m.X.topRows(1))(0, 7), s.noisy.col(7).mean(), 1e-12);
   config.min_dimension_sd = 0;
-  EXPECT_EQ(GpdmModel::train(s.noisy, s.lengths, config).active_dims.size(), 30u);
+  EXPECT_EQ(train_gpdm(s.noisy, s.lengths, config).active_dims.size(), 30u);
 }
 
 TEST(GpdmModel, CancelReturnsBestPointSoFar) {
@@ -205,7 +207,7 @@ TEST(GpdmModel, CancelReturnsBestPointSoFar) {
   int calls = 0;
   Progress progress([&](double, const std::string& stage) { return !(stage == "optimising" && ++calls >= 3); });
   GpdmTrainingReport report;
-  const GpdmModel m = GpdmModel::train(s.noisy, s.lengths, small_config(), {}, progress, &report);
+  const GpdmModel m = train_gpdm(s.noisy, s.lengths, small_config(), {}, progress, &report);
   EXPECT_TRUE(report.cancelled);
   EXPECT_EQ(report.iterations, 3);
   EXPECT_LT(report.final_value, report.initial_value);
@@ -220,7 +222,7 @@ TEST(GpdmModel, WarmStartAndProfiledScalesReconstructBelowNoise) {
   config.warm_start_stride = 3;
   config.profile_scales = true;
   GpdmTrainingReport report;
-  const GpdmModel m = GpdmModel::train(s.noisy, s.lengths, config, {}, {}, &report);
+  const GpdmModel m = train_gpdm(s.noisy, s.lengths, config, {}, {}, &report);
   std::cout << "warm start: " << report.warm_start_frames << " frames, " << report.warm_start_iterations
             << " + " << report.iterations << " iterations; reconstruction rms " << rms(m.fitted - s.clean) << "\n";
   EXPECT_EQ(report.warm_start_frames, 31 + 24);  // 0, 3, ..., 87, 89 and 0, 3, ..., 69
@@ -237,7 +239,7 @@ TEST(GpdmModel, SparseModelReconstructsBelowNoise) {
   GpdmConfig config = small_config();
   config.inducing_points = 25;
   GpdmTrainingReport report;
-  const GpdmModel m = GpdmModel::train(s.noisy, s.lengths, config, {}, {}, &report);
+  const GpdmModel m = train_gpdm(s.noisy, s.lengths, config, {}, {}, &report);
   std::cout << "sparse (M=25) reconstruction rms " << rms(m.fitted - s.clean) << " in " << report.seconds
             << " s, " << report.iterations << " iterations\n";
   EXPECT_EQ(m.inducing.rows(), 25);
@@ -283,18 +285,18 @@ void expect_best_check_returned(const GpdmModel& m, const GpdmTrainingReport& r,
   for (const ValidationCheck& v : r.validation) best = std::min(best, v.rms);
   EXPECT_EQ(r.best_validation_rms, best);
   // The returned model is the one of the best check: its held-out error is that check's, to rounding.
-  EXPECT_NEAR(m.reconstruction_rms(held_out, c.validation_projection_iterations, 1), best, 1e-9 * best);
+  EXPECT_NEAR(m.reconstruction_rms(held_out, c.validation.projection_iterations, 1), best, 1e-9 * best);
 }
 }  // namespace
 
 TEST(GpdmModel, EarlyStoppingReturnsTheBestHeldOutCheck) {
   const Split d = split_even_odd(make_synthetic(180, 140, 11));
   GpdmConfig c = small_config();
-  c.max_iterations = 400;
-  c.validation_interval = 5;
-  c.validation_patience = 3;
+  c.lbfgs.max_iterations = 400;
+  c.validation.interval = 5;
+  c.validation.rule.patience = 3;
   GpdmTrainingReport r;
-  const GpdmModel m = GpdmModel::train(d.train, d.lengths, c, {}, {}, &r, d.held_out);
+  const GpdmModel m = train_gpdm(d.train, d.lengths, c, {}, {}, &r, d.held_out);
   std::cout << "early stopping: " << r.iterations << " iterations, " << r.validation.size() << " checks, best "
             << r.best_validation_rms << " at " << r.best_validation_iteration << " (start "
             << r.validation.front().rms << "); " << r.stop_reason << "\n";
@@ -304,34 +306,34 @@ TEST(GpdmModel, EarlyStoppingReturnsTheBestHeldOutCheck) {
   EXPECT_LT(r.best_validation_rms, 0.05);  // below the training noise
   // Training on to the iteration cap without the held-out checks ends worse on the held-out poses.
   GpdmTrainingReport full_report;
-  const GpdmModel full = GpdmModel::train(d.train, d.lengths, c, {}, {}, &full_report);
-  const double full_rms = full.reconstruction_rms(d.held_out, c.validation_projection_iterations, 1);
+  const GpdmModel full = train_gpdm(d.train, d.lengths, c, {}, {}, &full_report);
+  const double full_rms = full.reconstruction_rms(d.held_out, c.validation.projection_iterations, 1);
   std::cout << "without early stopping: " << full_report.iterations << " iterations, held-out " << full_rms << "\n";
   EXPECT_TRUE(r.early_stopped);
   EXPECT_LT(r.best_validation_rms, 0.9 * full_rms);
-  EXPECT_LT(r.iterations, c.max_iterations);
+  EXPECT_LT(r.iterations, c.lbfgs.max_iterations);
   // The patience rule, replayed: exactly `patience` checks after the last one that beat the bar.
   double bar_best = std::numeric_limits<double>::infinity();
   size_t last_beating = 0;
   for (size_t i = 0; i < r.validation.size(); ++i) {
-    if (r.validation[i].rms < bar_best * (1 - c.validation_min_improvement)) {
+    if (r.validation[i].rms < bar_best * (1 - c.validation.rule.min_improvement)) {
       bar_best = r.validation[i].rms;
       last_beating = i;
     } else {
       bar_best = std::min(bar_best, r.validation[i].rms);
     }
   }
-  EXPECT_EQ(r.validation.size() - 1 - last_beating, static_cast<size_t>(c.validation_patience));
+  EXPECT_EQ(r.validation.size() - 1 - last_beating, static_cast<size_t>(c.validation.rule.patience));
 }
 
 TEST(GpdmModel, EarlyStoppingPatienceStopsTraining) {
   const Split d = split_even_odd(make_synthetic(90, 70, 12));
   GpdmConfig c = small_config();
-  c.validation_interval = 4;
-  c.validation_patience = 2;
-  c.validation_min_improvement = 0.9;  // demands a 10x gain per check: only the first check can pass
+  c.validation.interval = 4;
+  c.validation.rule.patience = 2;
+  c.validation.rule.min_improvement = 0.9;  // demands a 10x gain per check: only the first check can pass
   GpdmTrainingReport r;
-  const GpdmModel m = GpdmModel::train(d.train, d.lengths, c, {}, {}, &r, d.held_out);
+  const GpdmModel m = train_gpdm(d.train, d.lengths, c, {}, {}, &r, d.held_out);
   EXPECT_TRUE(r.early_stopped);
   EXPECT_FALSE(r.converged);
   EXPECT_EQ(r.iterations, 8);  // checks at 0 (best), 4 and 8 (no 10x gain): two without improvement
@@ -343,19 +345,19 @@ TEST(GpdmModel, EarlyStoppingPatienceStopsTraining) {
   GpdmConfig cp = c;
   cp.profile_scales = true;
   GpdmTrainingReport rp;
-  const GpdmModel mp = GpdmModel::train(d.train, d.lengths, cp, {}, {}, &rp, d.held_out);
+  const GpdmModel mp = train_gpdm(d.train, d.lengths, cp, {}, {}, &rp, d.held_out);
   EXPECT_TRUE(rp.early_stopped);
   expect_best_check_returned(mp, rp, d.held_out, cp);
 
   // The sparse model stops the same way and returns its best check too.
   c.inducing_points = 20;
   GpdmTrainingReport rs;
-  const GpdmModel ms = GpdmModel::train(d.train, d.lengths, c, {}, {}, &rs, d.held_out);
+  const GpdmModel ms = train_gpdm(d.train, d.lengths, c, {}, {}, &rs, d.held_out);
   EXPECT_TRUE(rs.early_stopped);
   expect_best_check_returned(ms, rs, d.held_out, c);
 
   // Held-out poses of another width are refused.
-  EXPECT_THROW(GpdmModel::train(d.train, d.lengths, c, {}, {}, &rs, d.held_out.leftCols(5)), std::invalid_argument);
+  EXPECT_THROW(train_gpdm(d.train, d.lengths, c, {}, {}, &rs, d.held_out.leftCols(5)), std::invalid_argument);
 }
 
 // Whatever ends the run (here the caller's callback, at a check iteration and between two), the last point is
@@ -363,11 +365,11 @@ TEST(GpdmModel, EarlyStoppingPatienceStopsTraining) {
 TEST(GpdmModel, EarlyStoppingChecksTheLastPointWhenTheCallerStops) {
   const Split d = split_even_odd(make_synthetic(90, 70, 13));
   GpdmConfig c = small_config();
-  c.validation_interval = 5;
-  c.validation_patience = 100;
+  c.validation.interval = 5;
+  c.validation.rule.patience = 100;
   for (int stop_at : {10, 12}) {
     GpdmTrainingReport r;
-    const GpdmModel m = GpdmModel::train(d.train, d.lengths, c, [&](const optim::IterationLog& l) {
+    const GpdmModel m = train_gpdm(d.train, d.lengths, c, [&](const optim::IterationLog& l) {
       return l.iteration < stop_at;
     }, {}, &r, d.held_out);
     EXPECT_EQ(r.iterations, stop_at);
@@ -379,9 +381,9 @@ TEST(GpdmModel, EarlyStoppingChecksTheLastPointWhenTheCallerStops) {
     expect_best_check_returned(m, r, d.held_out, c);
   }
   c.warm_start_stride = 3;
-  c.max_iterations = 12;
+  c.lbfgs.max_iterations = 12;
   GpdmTrainingReport w;
-  const GpdmModel mw = GpdmModel::train(d.train, d.lengths, c, {}, {}, &w, d.held_out);
+  const GpdmModel mw = train_gpdm(d.train, d.lengths, c, {}, {}, &w, d.held_out);
   EXPECT_GT(w.warm_start_iterations, 0);
   EXPECT_EQ(w.validation.front().iteration, 0);  // the full-data stage's start, after the warm start
   EXPECT_EQ(w.validation.back().iteration, w.iterations);
@@ -390,11 +392,11 @@ TEST(GpdmModel, EarlyStoppingChecksTheLastPointWhenTheCallerStops) {
 
 TEST(GpdmModel, RejectsBadInput) {
   const Synthetic s = make_synthetic(10, 10, 8);
-  EXPECT_THROW(GpdmModel::train(s.noisy, {10, 9}, small_config()), std::invalid_argument);
+  EXPECT_THROW(train_gpdm(s.noisy, {10, 9}, small_config()), std::invalid_argument);
   GpdmConfig c = small_config();
   c.latent_dim = 0;
-  EXPECT_THROW(GpdmModel::train(s.noisy, s.lengths, c), std::invalid_argument);
+  EXPECT_THROW(train_gpdm(s.noisy, s.lengths, c), std::invalid_argument);
   Eigen::MatrixXd bad = s.noisy;
   bad(3, 3) = std::nan("");
-  EXPECT_THROW(GpdmModel::train(bad, s.lengths, small_config()), std::invalid_argument);
+  EXPECT_THROW(train_gpdm(bad, s.lengths, small_config()), std::invalid_argument);
 }

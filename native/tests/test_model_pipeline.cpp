@@ -14,97 +14,24 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "model/coverbal_model.h"
+#include "model/generation.h"
+#include "model/training.h"
 #include "motion/bvh.h"
 #include "motion/kinematics.h"
+#include "synthetic_takes.h"
 #include "test_support.h"
 
 using namespace coverbal;
+using namespace coverbal::testing;
 namespace fs = std::filesystem;
 
 namespace {
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() / ("coverbal_model_test_" + std::to_string(::getpid()) + "_" + std::to_string(std::rand()));
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-};
-
-// Speaking pattern: speech (and gesture) in [2, 4.5) s and [6.5, 9) s of a 10 s take.
-bool speaking_at(double t) { return (t >= 2.0 && t < 4.5) || (t >= 6.5 && t < 9.0); }
-
-void write_wav(const std::string& path, const std::vector<float>& x, int rate) {
-  SF_INFO info{};
-  info.samplerate = rate;
-  info.channels = 1;
-  info.format = SF_FORMAT_WAV | SF_FORMAT_PCM_16;
-  SNDFILE* f = sf_open(path.c_str(), SFM_WRITE, &info);
-  ASSERT_NE(f, nullptr);
-  sf_write_float(f, x.data(), static_cast<sf_count_t>(x.size()));
-  sf_close(f);
-}
-
-// A voiced, pitch-varying harmonic "voice" while speaking, near-silence otherwise.
-std::vector<float> synthetic_speech(double seconds, int rate, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> noise(0.f, 1e-4f);
-  std::vector<float> x(static_cast<size_t>(seconds * rate));
-  double phase = 0;
-  for (size_t i = 0; i < x.size(); ++i) {
-    const double t = static_cast<double>(i) / rate;
-    const double f0 = 140 + 30 * std::sin(2 * M_PI * 0.7 * t);
-    phase += 2 * M_PI * f0 / rate;
-    double v = 0;
-    if (speaking_at(t)) {
-      const double syll = 0.6 + 0.4 * std::sin(2 * M_PI * 4.0 * t);  // syllable-rate loudness
-      for (int h = 1; h <= 12; ++h) v += std::sin(h * phase) / h;
-      v *= 0.15 * syll;
-    }
-    x[i] = static_cast<float>(v) + noise(rng);
-  }
-  return x;
-}
-
-// ZEGGS-like upper body (Y up, cm): the right arm rises while speaking, with a beat; small idle sway.
-motion::Motion synthetic_take(double seconds, double fps, double beat_phase) {
-  const std::string hierarchy =
-      "HIERARCHY\nROOT Hips\n{\n OFFSET 0 100 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
-      " JOINT Spine\n {\n  OFFSET 0 20 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n"
-      "  JOINT RightArm\n  {\n   OFFSET -18 25 0\n   CHANNELS 3 Zrotation Yrotation Xrotation\n"
-      "   JOINT RightForeArm\n   {\n    OFFSET 0 -28 0\n    CHANNELS 3 Zrotation Yrotation Xrotation\n"
-      "    JOINT RightHand\n    {\n     OFFSET 0 -25 0\n     CHANNELS 3 Zrotation Yrotation Xrotation\n"
-      "     End Site\n     {\n      OFFSET 0 -8 0\n     }\n    }\n   }\n  }\n"
-      "  JOINT LeftArm\n  {\n   OFFSET 18 25 0\n   CHANNELS 3 Zrotation Yrotation Xrotation\n"
-      "   JOINT LeftForeArm\n   {\n    OFFSET 0 -28 0\n    CHANNELS 3 Zrotation Yrotation Xrotation\n"
-      "    JOINT LeftHand\n    {\n     OFFSET 0 -25 0\n     CHANNELS 3 Zrotation Yrotation Xrotation\n"
-      "     End Site\n     {\n      OFFSET 0 -8 0\n     }\n    }\n   }\n  }\n }\n}\n";
-  const int frames = static_cast<int>(seconds * fps);
-  std::string text = hierarchy + "MOTION\nFrames: " + std::to_string(frames) + "\nFrame Time: " + std::to_string(1.0 / fps) + "\n";
-  double raise = 0;  // smoothed 0..1
-  for (int f = 0; f < frames; ++f) {
-    const double t = f / fps;
-    // Motion lags speech a little, as in real data.
-    const double target = speaking_at(t - 0.15) ? 1.0 : 0.0;
-    raise += (target - raise) * std::min(1.0, 6.0 / fps);
-    const double beat = raise * 12 * std::sin(2 * M_PI * 2.0 * t + beat_phase);
-    const double shoulder = -(75 * raise + beat);          // about Z: the arm swings out and up
-    const double elbow = -(40 * raise + 0.5 * beat);
-    const double sway = 2 * std::sin(2 * M_PI * 0.3 * t);
-    char row[512];
-    std::snprintf(row, sizeof row, "0 100 0 0 %.4f 0 %.4f 0 0 %.4f 0 0 %.4f 0 0 0 0 0 %.4f 0 0 0 0 0 0 0 0\n", sway, sway * 0.5,
-                  shoulder, elbow, 5 + sway);
-    text += row;
-  }
-  return motion::parse_bvh(text, "synthetic.bvh");
-}
 
 model::TrainOptions tiny_options() {
   model::TrainOptions o;
   o.gpdm.latent_dim = 3;
-  o.gpdm.max_iterations = 40;
+  o.gpdm.lbfgs.max_iterations = 40;
   o.gpdm.blas_threads = 1;
   o.predictors.max_iterations = 30;
   o.crf.lbfgs.max_iterations = 60;
@@ -261,7 +188,7 @@ TEST_F(SyntheticModel, MotionOnlyRetrainKeepsTheSpeechModel) {
 TEST_F(SyntheticModel, GpdmEarlyStoppingOnPosesBetweenFrames) {
   std::vector<model::TakeSpec> motion_only = {{dir_->file("take1.bvh"), ""}};
   model::TrainOptions o = tiny_options();
-  o.gpdm.max_iterations = 300;
+  o.gpdm.lbfgs.max_iterations = 300;
   o.gpdm_validation_poses = 40;
   std::vector<std::string> lines;
   const model::CoverbalModel m = model::train_model(motion_only, o, [&](const std::string& l) { lines.push_back(l); });
@@ -292,7 +219,7 @@ TEST_F(SyntheticModel, GpdmEarlyStoppingNeedsASourceAboveTwiceTheModelRate) {
   EXPECT_TRUE(said);
   const nlohmann::json t = nlohmann::json::parse(m.provenance_json)["timings"];
   EXPECT_FALSE(t.contains("gpdm_early_stopped"));
-  EXPECT_EQ(t["gpdm_iterations"].get<int>(), o.gpdm.max_iterations);
+  EXPECT_EQ(t["gpdm_iterations"].get<int>(), o.gpdm.lbfgs.max_iterations);
 }
 
 TEST_F(SyntheticModel, UnreadableAudioNamesTheFile) {

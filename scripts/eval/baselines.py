@@ -12,63 +12,28 @@ output rate on the training skeleton:
   (the paper's comparison), output smoothed by a Gaussian, both tuned by blocked CV on the training take;
 - ground truth: the held-out take itself.
 
-Needs the _coverbal module (import it via load_coverbal()); the ridge and blends are numpy.
+Needs the _coverbal module (scripts/repo.py loads it); the ridge and blends are numpy.
 """
-import json
-import os
-import struct
-import sys
-
 import numpy as np
 
 
-def load_coverbal():
-    """Imports _coverbal from COVERBAL_MODULE_DIR (default /work/main/build/native)."""
-    path = os.environ.get("COVERBAL_MODULE_DIR", "/work/main/build/native")
-    if path not in sys.path:
-        sys.path.insert(0, path)
-    import _coverbal
-    return _coverbal
-
-
-# ---- model file ------------------------------------------------------------------------------------------
-
-def read_model_arrays(path):
-    """(arrays dict name -> ndarray, metadata dict) of a .cvb file (safetensors layout, docs/model-format.md)."""
-    with open(path, "rb") as f:
-        raw = f.read()
-    n = struct.unpack("<Q", raw[:8])[0]
-    header = json.loads(raw[8:8 + n])
-    data = raw[8 + n:]
-    meta = header.pop("__metadata__", {})
-    arrays = {}
-    for name, e in header.items():
-        b, end = e["data_offsets"]
-        dtype = {"F64": "<f8", "F32": "<f4", "I64": "<i8", "I32": "<i4", "U8": "u1"}[e["dtype"]]
-        arrays[name] = np.frombuffer(data[b:end], dtype=dtype).reshape(e["shape"])
-    return arrays, meta
-
-
 class PipelineParts:
-    """The motion half of a model file as _coverbal objects: GPDM, forward/backward predictors, segments."""
+    """The motion half of a model (a _coverbal.Model) as the pieces synthesis takes: GPDM, forward/backward
+    predictors, the segment table [S][4] and the latent points."""
 
-    def __init__(self, cb, model_path):
-        arrays, _ = read_model_arrays(model_path)
-        f64 = {k: v for k, v in arrays.items() if v.dtype == np.float64}
-        self.gpdm = cb.GpdmModel.from_arrays({k: v for k, v in f64.items() if k.startswith("gpdm.")})
-        self.forward = cb.LatentPredictor.from_arrays({k: v for k, v in f64.items() if k.startswith("forward.")}, "forward.")
-        self.backward = cb.LatentPredictor.from_arrays({k: v for k, v in f64.items() if k.startswith("backward.")}, "backward.")
-        self.segments = np.stack([arrays["segments.label"], arrays["segments.sequence"], arrays["segments.start"],
-                                  arrays["segments.length"]], axis=1).astype(np.int32)
-        self.latent = np.ascontiguousarray(self.gpdm.X)
+    def __init__(self, model):
+        self.gpdm = model.gpdm
+        self.forward = model.forward
+        self.backward = model.backward
+        self.segments = np.asarray(model.segments, dtype=np.int32)
+        self.latent = np.ascontiguousarray(model.latent)
 
 
 def synthesize(cb, parts, labels, seed=0, segments=None):
     """cb.synthesize with the model's predictors (the pipeline's defaults apart from the seed)."""
-    config = cb.SynthesisConfig()
-    config.seed = seed
     seg = parts.segments if segments is None else segments
-    return cb.synthesize(list(map(int, labels)), parts.latent, seg, parts.forward.predict, parts.backward.predict, config)
+    return cb.synthesize(list(map(int, labels)), parts.latent, seg, parts.forward, parts.backward,
+                         cb.SynthesisConfig(seed=seed))
 
 
 def decode(cb, parts, latent, model_fps, out_fps, frames_out):

@@ -36,6 +36,23 @@ def derivative_norms(P, fps, order):
     return np.linalg.norm(d, axis=2)
 
 
+def path_derivative_norms(Y, fps, order):
+    """|d^order y / dt^order| per frame of any path Y [F][D] (e.g. pose vectors), forward finite differences over
+    all coordinates at once: [F - order]; entry i spans frames i .. i + order."""
+    Y = np.asarray(Y, dtype=float)
+    if Y.ndim != 2:
+        raise ValueError(f"path must be [F][D], got shape {Y.shape}")
+    if Y.shape[0] <= order:
+        raise ValueError(f"need more than {order} frames for a derivative of order {order}, got {Y.shape[0]}")
+    return np.linalg.norm(np.diff(Y, n=order, axis=0), axis=1) * float(fps) ** order
+
+
+def percentile_rank(values, reference):
+    """Percentile rank (0..100) of each value within the reference sample: the share of reference values <= it."""
+    ref = np.sort(np.ravel(reference))
+    return 100.0 * np.searchsorted(ref, values, side="right") / len(ref)
+
+
 def joint_speed(P, fps):
     """Speed |dp/dt| [F - 1][J]."""
     return derivative_norms(P, fps, 1)

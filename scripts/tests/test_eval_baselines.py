@@ -4,18 +4,15 @@ smoothing on known signals, transition windows of a hand-made synthesis record, 
 model, that replaying synthesis step by step reproduces _coverbal.generate exactly (the premise of the
 linear-blend and random-selection variants)."""
 import os
-import sys
 
 import numpy as np
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
-
+import repo
 from eval import baselines as B  # noqa: E402
 
-MODEL = os.path.join(ROOT, "addon", "coverbal", "models", "demo.cvb")
-CLIP = os.path.join(ROOT, "assets", "speech", "jfk.flac")
+MODEL = repo.DEMO_MODEL
+CLIP = os.path.join(repo.ASSETS, "speech", "jfk.flac")
 
 
 def test_linear_blend_is_linear_inside_windows_and_untouched_outside():
@@ -81,13 +78,10 @@ def test_shuffled_segment_labels_permutes_only_labels():
     assert sorted(s[:, 0]) == sorted(seg[:, 0])
 
 
-SHARED = os.environ.get("COVERBAL_SHARED_DATA", os.path.join(os.path.dirname(ROOT), "shared", "data"))
-
-
 @pytest.fixture(scope="module")
 def cb():
     try:
-        return B.load_coverbal()
+        return repo.load_native()
     except ImportError as e:
         pytest.skip(f"_coverbal not importable: {e}")
 
@@ -98,8 +92,8 @@ def model_path(cb, tmp_path_factory):
     to a temporary directory only)."""
     if os.path.exists(MODEL):
         return MODEL
-    bvh = os.path.join(SHARED, "zeggs", "001_Neutral_0.bvh")
-    wav = os.path.join(SHARED, "zeggs", "001_Neutral_0.wav")
+    bvh = repo.shared_data("zeggs", "001_Neutral_0.bvh")
+    wav = repo.shared_data("zeggs", "001_Neutral_0.wav")
     if not (os.path.exists(bvh) and os.path.exists(wav)):
         pytest.skip(f"neither the demo model {MODEL} nor shared data {bvh} is available")
     import wave
@@ -111,15 +105,15 @@ def model_path(cb, tmp_path_factory):
     with wave.open(wav, "rb") as w_in, wave.open(str(d / "take.wav"), "wb") as w_out:
         w_out.setparams(w_in.getparams())
         w_out.writeframes(w_in.readframes(int(20.0 * w_in.getframerate())))
-    m = cb.train_model([(str(d / "take.bvh"), str(d / "take.wav"))], latent_dim=4, fps=15.0, inducing_points=40,
-                       iterations=30)
+    m = cb.train_model([(str(d / "take.bvh"), str(d / "take.wav"))],
+                       gpdm=cb.GpdmConfig(latent_dim=4, inducing_points=40, lbfgs=cb.LbfgsParams(max_iterations=30)))
     m.save(str(d / "model.cvb"))
     return str(d / "model.cvb")
 
 
 def test_replayed_synthesis_reproduces_generate(cb, model_path):
     model = cb.load_model(model_path)
-    parts = B.PipelineParts(cb, model_path)
+    parts = B.PipelineParts(model)
     g = cb.generate(model, CLIP, fps=30.0, seed=7)
     syn = B.synthesize(cb, parts, g["labels"], seed=7)
     np.testing.assert_allclose(syn["latent"], g["latent"], atol=1e-12)

@@ -3,14 +3,9 @@
 acceleration of sines and circles, Hellinger distances of identical / disjoint / hand-computed histograms,
 beat alignment of speed minima placed on the onsets, label agreement against hand-counted confusion
 matrices, nearest-neighbour distances against a brute-force loop, click-track onsets."""
-import os
-import sys
 
 import numpy as np
 import pytest
-
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
 
 from eval import metrics as M  # noqa: E402
 from eval import audio as A  # noqa: E402

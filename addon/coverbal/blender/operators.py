@@ -31,7 +31,7 @@ def _poll_armature(cls, context):
     return True
 
 
-def _retarget_options(settings, op):
+def _retarget_options(op):
     return retarget.RetargetOptions(face_forward=op.face_forward, root_motion=op.root_motion)
 
 
@@ -59,7 +59,7 @@ class COVERBAL_OT_auto_bone_map(bpy.types.Operator):
     def execute(self, context):
         obj = _active_armature(context)
         mapping, preset = bake.auto_fill_bone_map(obj)
-        label = bonemap.PRESET_LABELS.get(preset, "name heuristics")
+        label = bonemap.preset_label(preset, "name heuristics")
         self.report({'INFO'} if mapping else {'WARNING'}, "Coverbal: mapped %d of %d joints (%s)" % (len(mapping), len(bonemap.TRAINING_JOINTS),
                                                                           label))
         return {'FINISHED'}
@@ -83,7 +83,7 @@ class COVERBAL_OT_apply_preset(bpy.types.Operator):
         bake.fill_bone_map(obj, mapping, self.preset)
         if not mapping:
             self.report({'WARNING'}, "Coverbal: no bone of preset '%s' exists in %s"
-                        % (bonemap.PRESET_LABELS[self.preset], obj.name))
+                        % (bonemap.preset_label(self.preset), obj.name))
         return {'FINISHED'}
 
 
@@ -181,7 +181,7 @@ class COVERBAL_OT_bake_bvh(_ReportingJob, bpy.types.Operator):
             return {'CANCELLED'}
         fps = timing.scene_fps(scene.render.fps, scene.render.fps_base)
         first = scene.frame_start if self.frame_start == FRAME_START_SCENE else self.frame_start
-        options = _retarget_options(scene.coverbal, self)
+        options = _retarget_options(self)
         max_seconds = self.max_seconds
 
         def work(progress):
@@ -280,7 +280,8 @@ class COVERBAL_OT_unlink_strip(bpy.types.Operator):
 
 
 def strip_request(scene, link):
-    """GenerationRequest for a link, or raises a USER_ERRORS exception saying what is wrong."""
+    """GenerationRequest for a link (its model path resolved: the demo model when empty), or raises a USER_ERRORS
+    exception saying what is wrong."""
     if link.armature is None:
         raise bake.BakeError("link has no armature")
     if link.armature.type != 'ARMATURE':
@@ -299,7 +300,27 @@ def strip_request(scene, link):
     t = timing.StripTiming(float(strip.frame_start), int(strip.frame_final_start), int(strip.frame_final_end),
                            timing.scene_fps(scene.render.fps, scene.render.fps_base),
                            compat.strip_sound_offset(strip))
-    return pipeline.GenerationRequest(strip.name, path, t, bpy.path.abspath(link.model_path) if link.model_path else "")
+    model = models.resolve_model_path(bpy.path.abspath(link.model_path) if link.model_path else "")
+    return pipeline.GenerationRequest(strip.name, path, t, model, seed=int(link.seed),
+                                      beat_timing=bool(link.beat_timing))
+
+
+def scene_retarget_options(scene):
+    """The scene-wide retarget settings (Face Forward, Root Motion) every link's bake uses."""
+    return retarget.RetargetOptions(face_forward=scene.coverbal.face_forward, root_motion=scene.coverbal.root_motion)
+
+
+def _prepare_link(op, context, link):
+    """(request, retarget options, bake mode) for a link, validated on the main thread; None after reporting
+    the problem to the artist."""
+    scene = context.scene
+    try:
+        native.load()
+        request = strip_request(scene, link)
+    except USER_ERRORS as e:
+        op.report({'ERROR'}, "Coverbal: %s" % e)
+        return None
+    return request, scene_retarget_options(scene), scene.coverbal.bake_mode
 
 
 def _check_audio_readable(path):
@@ -327,23 +348,11 @@ def _decode_request_audio(op, request):
 
 def _bake_link(op, context, link, modal=False):
     """Validates, generates and bakes one link; returns the operator result set."""
-    scene = context.scene
-    try:
-        native.load()
-        request = strip_request(scene, link)
-        models.resolve_model_path(request.model_path)
-    except USER_ERRORS as e:
-        op.report({'ERROR'}, "Coverbal: %s" % e)
+    prepared = _prepare_link(op, context, link)
+    if prepared is None or not _decode_request_audio(op, prepared[0]):
         return {'CANCELLED'}
+    request, options, mode = prepared
     obj = link.armature
-    options = retarget.RetargetOptions(face_forward=scene.coverbal.face_forward,
-                                       root_motion=scene.coverbal.root_motion)
-    mode = scene.coverbal.bake_mode
-
-    if not _decode_request_audio(op, request):
-        return {'CANCELLED'}
-    request.seed = int(link.seed)
-    request.beat_timing = bool(link.beat_timing)
 
     def work(progress):
         return pipeline.generate_for_strip(request, progress)
@@ -431,13 +440,10 @@ class COVERBAL_OT_resynthesize(_LinkJob, bpy.types.Operator):
 
     def _run(self, context, link, modal):
         scene = context.scene
-        try:
-            native.load()
-            request = strip_request(scene, link)
-            models.resolve_model_path(request.model_path)
-        except USER_ERRORS as e:
-            self.report({'ERROR'}, "Coverbal: %s" % e)
+        prepared = _prepare_link(self, context, link)
+        if prepared is None:
             return {'CANCELLED'}
+        request, options, mode = prepared
         if not annotations.gesture_strips(scene, request.strip_name) and \
                 bake.find_own_action("strip:" + request.strip_name, link.armature.name) is None:
             self.report({'ERROR'}, "Coverbal: strip '%s' has no gesture track yet; press Bake Gestures first"
@@ -445,15 +451,10 @@ class COVERBAL_OT_resynthesize(_LinkJob, bpy.types.Operator):
             return {'CANCELLED'}
         labels = annotations.read_gesture_track(scene, request.strip_name, request.timing.frame_final_start,
                                                 request.timing.frame_count)
-        request.seed = int(link.seed)
-        request.beat_timing = bool(link.beat_timing)
         # The timing comes from the speech: decode it as Bake Gestures does.
         if request.beat_timing and not _decode_request_audio(self, request):
             return {'CANCELLED'}
         obj = link.armature
-        options = retarget.RetargetOptions(face_forward=scene.coverbal.face_forward,
-                                           root_motion=scene.coverbal.root_motion)
-        mode = scene.coverbal.bake_mode
 
         def work(progress):
             return pipeline.resynthesize_for_strip(request, labels, progress)
@@ -467,6 +468,19 @@ class COVERBAL_OT_resynthesize(_LinkJob, bpy.types.Operator):
             return {'FINISHED'}
 
         return self.run_job(context, work, finish, "resynthesize", modal=modal)
+
+
+_scheme_items = []
+
+
+def _annotation_scheme_items():
+    """The core's annotation schemes (the default first) for the Labels menu; Blender keeps only pointers to
+    these strings, so the list is held here."""
+    if not _scheme_items:
+        ok, _ = native.available()
+        schemes = native.load().annotation_schemes() if ok else [("NONE", "(native module unavailable)", "")]
+        _scheme_items[:] = [(name, title, description) for name, title, description in schemes]
+    return _scheme_items
 
 
 class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
@@ -488,10 +502,7 @@ class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
     use_for_link: BoolProperty(name="Use for Selected Link", default=True,
                                description="Make the selected strip link use the new model")
     annotation: EnumProperty(
-        name="Labels", default='wrist-height',
-        items=[('wrist-height', "Gesture / Rest", "The paper's labels: gesture while a wrist is raised"),
-               ('activity', "Activity Levels", "Rest / low / high activity by wrist speed (shown as one strip "
-                "per level in the sequencer)")],
+        name="Labels", items=lambda self, context: _annotation_scheme_items(),
         description="How the training motion is labelled, i.e. what the speech model learns to predict")
 
     _interactive = False  # set when started from the UI: then training runs as a modal job

@@ -75,7 +75,7 @@ def draw_links(layout, context):
 def draw_bone_map(layout, obj):
     settings = obj.coverbal
     row = layout.row(align=True)
-    row.label(text="Bone Map" + (" (%s)" % bonemap.PRESET_LABELS.get(settings.detected_preset, "")
+    row.label(text="Bone Map" + (" (%s)" % bonemap.preset_label(settings.detected_preset)
                                  if settings.detected_preset else ""))
     row.operator("coverbal.auto_bone_map", text="", icon='AUTO')
     row.operator_menu_enum("coverbal.apply_bone_map_preset", "preset", text="", icon='PRESET')

@@ -13,7 +13,7 @@ BAKE_MODES = [
      "is left alone"),
 ]
 
-PRESET_ITEMS = [(k, v, "Bone names of: " + v) for k, v in bonemap.PRESET_LABELS.items()]
+PRESET_ITEMS = [(p.id, p.label, "Bone names of: " + p.label) for p in bonemap.RIG_PRESETS]
 
 
 def _is_armature(_self, obj):

@@ -74,7 +74,7 @@ class GenerationRequest:
     strip_name: str
     audio_path: str                     # absolute path ('' if the samples come decoded by Blender)
     timing: timing.StripTiming
-    model_path: str = ""               # '' = bundled demo model
+    model_path: str = ""               # resolved by models.resolve_model_path ('' there = bundled demo model)
     samples: Optional[np.ndarray] = None  # [N] float32 mono: the audible part, decoded by Blender's aud
     sample_rate: int = 0
     seed: int = 0                       # variation seed (same seed, same motion)
@@ -92,7 +92,7 @@ def _fit_frames(g, fps, frame_count):
     motion.channels = channels[:frame_count]
     source = source_motion_from_native(motion)
     labels = np.asarray(g["labels"])
-    model_fps = float(g.get("model_fps", 15.0))
+    model_fps = float(g["model_fps"])
     idx = np.minimum((np.arange(frame_count) * model_fps / fps).astype(np.int64), len(labels) - 1)
     source.gesture_labels = labels[idx].astype(np.int8)
     source.label_names = list(g.get("label_names", []))
@@ -102,7 +102,7 @@ def _fit_frames(g, fps, frame_count):
 def generate_for_strip(request: GenerationRequest, progress: Optional[Callable] = None):
     """Speech of one strip -> SourceMotion on the training skeleton at request.timing.fps, one frame per
     key frame (request.timing.key_frames()). Raises models.ModelError or SourceError."""
-    path = models.resolve_model_path(request.model_path)
+    path = request.model_path
     if request.timing.frame_count <= 0:
         raise SourceError("strip '%s' has no audible frames (trimmed to nothing)" % request.strip_name)
     if request.samples is None or len(request.samples) == 0:
@@ -131,7 +131,7 @@ def resynthesize_for_strip(request: GenerationRequest, scene_labels, progress: O
 
     scene_labels: [frame_count] per scene frame of the audible range (0 = non-gesture / rest, 1 = gesture, or a
     level of an activity model)."""
-    path = models.resolve_model_path(request.model_path)
+    path = request.model_path
     n = request.timing.frame_count
     if n <= 0:
         raise SourceError("strip '%s' has no audible frames (trimmed to nothing)" % request.strip_name)

@@ -35,31 +35,23 @@ def find_takes(folder):
     return takes
 
 
-# Held-out poses for GPDM early stopping when it is on (as `coverbal train --early-stopping 300`).
-EARLY_STOPPING_POSES = 300
-
-
 def train(takes, output, latent_dim=9, iterations=300, inducing_points=None, progress=None, log=None,
-          annotation="wrist-height", stop_early=False):
+          annotation=None, stop_early=False):
     """Trains and saves a model to `output` (atomically; nothing is written when cancelled or failing).
 
-    inducing_points None: dense up to 2500 frames at 15 fps, else sparse with 300 (as `coverbal train`).
-    annotation: 'wrist-height' (the paper's gesture / non-gesture labels) or 'activity' (rest / low / high).
+    inducing_points None: the core's size rule (dense up to 2500 frames, else sparse; as `coverbal train`).
+    annotation: one of the core's annotation schemes (native.load().annotation_schemes()); None: the default one.
     stop_early: stop the GPDM once its error on poses between the training frames stops improving
     (`iterations` stays the cap; docs/gpdm.md, "Held-out early stopping")."""
     cb = native.load()
-    if inducing_points is None:
-        frames = 0
-        for bvh, _ in takes:
-            try:
-                frames += int(cb.read_bvh(bvh).duration * 15.0)
-            except ValueError as e:
-                raise TrainingError(str(e)) from e
-        inducing_points = 300 if frames > 2500 else 0
+    gpdm = cb.GpdmConfig(latent_dim=int(latent_dim), lbfgs=cb.LbfgsParams(max_iterations=int(iterations)))
+    if inducing_points is not None:
+        gpdm.inducing_points = int(inducing_points)
     try:
-        model = cb.train_model(takes, latent_dim=int(latent_dim), fps=15.0, inducing_points=int(inducing_points),
-                               iterations=int(iterations), log=log, progress=progress, annotation=annotation,
-                               early_stopping_poses=EARLY_STOPPING_POSES if stop_early else 0)
+        labels = cb.AnnotationConfig() if annotation is None else cb.AnnotationConfig(scheme=annotation)
+        model = cb.train_model(takes, gpdm=gpdm, annotation=labels, log=log,
+                               progress=progress,
+                               gpdm_validation_poses=cb.DEFAULT_EARLY_STOPPING_POSES if stop_early else 0)
     except ValueError as e:  # InputError names the file and the problem
         raise TrainingError(str(e)) from e
     model.save(output)

@@ -14,7 +14,7 @@ namespace coverbal::optim {
 void LbfgsParams::check() const {
   if (history < 1) throw std::invalid_argument("lbfgs: history must be >= 1");
   if (max_iterations < 0) throw std::invalid_argument("lbfgs: max_iterations must be >= 0");
-  if (max_evaluations < 1) throw std::invalid_argument("lbfgs: max_evaluations must be >= 1");
+  if (max_evaluations < 0) throw std::invalid_argument("lbfgs: max_evaluations must be >= 0 (0: 5 per iteration)");
   if (!(gradient_tolerance >= 0)) throw std::invalid_argument("lbfgs: gradient_tolerance must be >= 0");
   if (!(relative_decrease >= 0)) throw std::invalid_argument("lbfgs: relative_decrease must be >= 0");
   if (past < 1) throw std::invalid_argument("lbfgs: past must be >= 1");
@@ -271,7 +271,7 @@ LbfgsResult minimize_lbfgs(Objective& objective, const Eigen::VectorXd& x0, cons
         return result;
       }
     }
-    if (result.evaluations >= params.max_evaluations) {
+    if (result.evaluations >= params.evaluation_limit()) {
       result.stop_reason = "evaluation limit reached";
       return result;
     }

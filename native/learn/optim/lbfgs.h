@@ -6,6 +6,7 @@
 // iteration callback returning false) or a failed line search still returns something usable.
 #pragma once
 
+#include <algorithm>
 #include <functional>
 #include <string>
 
@@ -19,7 +20,8 @@ namespace coverbal::optim {
 struct LbfgsParams {
   int history = 10;               // m: (s, y) pairs kept
   int max_iterations = 200;       // hard cap on iterations
-  int max_evaluations = 2000;     // hard cap on objective evaluations (line-search trials included)
+  int max_evaluations = 2000;     // hard cap on objective evaluations (line-search trials included);
+                                  // 0 = max(10, 5 * max_iterations)
   double gradient_tolerance = 1e-5;  // stop when ||g||_inf <= tol * max(1, ||x||_inf)
   double relative_decrease = 1e-10;  // stop when (f_prev - f) <= tol * max(|f|, |f_prev|, 1) over `past` iterations
   int past = 3;
@@ -30,6 +32,7 @@ struct LbfgsParams {
 
   // Throws std::invalid_argument on nonsensical settings.
   void check() const;
+  int evaluation_limit() const { return max_evaluations > 0 ? max_evaluations : std::max(10, 5 * max_iterations); }
 };
 
 // One line of the per-iteration training log.

@@ -26,8 +26,9 @@ def curve_takes(seed=3):
 
 def test_early_stopping_reports_checks_and_returns_the_best():
     y, lengths, held = curve_takes()
-    model, report = _coverbal.train_gpdm(y, lengths, latent_dim=3, max_iterations=400, blas_threads=1,
-                                         validation_poses=held, validation_interval=5, validation_patience=3)
+    validation = _coverbal.GpdmValidation(interval=5, rule=_coverbal.EarlyStoppingRule(patience=3, min_improvement=1e-3))
+    model, report = _coverbal.train_gpdm(y, lengths, latent_dim=3, lbfgs=_coverbal.LbfgsParams(max_iterations=400),
+                                         blas_threads=1, validation_poses=held, validation=validation)
     checks = report["validation"]
     assert checks[0]["iteration"] == 0
     assert all(c["iteration"] % 5 == 0 for c in checks[:-1])
@@ -43,7 +44,8 @@ def test_early_stopping_reports_checks_and_returns_the_best():
 
 def test_without_validation_poses_nothing_is_checked():
     y, lengths, _ = curve_takes()
-    _, report = _coverbal.train_gpdm(y, lengths, latent_dim=3, max_iterations=20, blas_threads=1)
+    _, report = _coverbal.train_gpdm(y, lengths, latent_dim=3, lbfgs=_coverbal.LbfgsParams(max_iterations=20),
+                                     blas_threads=1)
     assert report["validation"] == [] and report["best_validation_iteration"] == -1
     assert not report["early_stopped"]
 
@@ -51,7 +53,9 @@ def test_without_validation_poses_nothing_is_checked():
 def test_bad_validation_input_is_refused():
     y, lengths, held = curve_takes()
     with pytest.raises(ValueError, match="validation poses"):
-        _coverbal.train_gpdm(y, lengths, latent_dim=3, max_iterations=5, validation_poses=held[:, :7])
-    with pytest.raises(ValueError, match="validation_patience"):
-        _coverbal.train_gpdm(y, lengths, latent_dim=3, max_iterations=5, validation_poses=held,
-                             validation_patience=0)
+        _coverbal.train_gpdm(y, lengths, latent_dim=3, lbfgs=_coverbal.LbfgsParams(max_iterations=5),
+                             validation_poses=held[:, :7])
+    with pytest.raises(ValueError, match="validation.*patience"):
+        _coverbal.train_gpdm(y, lengths, latent_dim=3, lbfgs=_coverbal.LbfgsParams(max_iterations=5),
+                             validation_poses=held,
+                             validation=_coverbal.GpdmValidation(rule=_coverbal.EarlyStoppingRule(patience=0)))

@@ -1,0 +1,82 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Speech in, gestures out, with a trained CoverbalModel:
+//
+//   speech_features        audio (a file, or samples in memory) -> features at the model rate
+//   predict_labels         features -> CRF labels [T] and marginals [T][K]
+//   generate_from_labels   labels (the CRF's or an artist's) -> segments joined in latent space (synth/) ->
+//                          latent path resampled to the output rate -> GP mean poses -> Motion
+//   generate_*             the chain from features, a file or samples
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "audio/features.h"
+#include "common/progress.h"
+#include "crf/model.h"
+#include "model/coverbal_model.h"
+#include "motion/skeleton.h"
+#include "synth/synthesize.h"
+
+namespace coverbal::model {
+
+struct GenerateOptions {
+  double fps = 30;                      // output BVH frame rate (any, e.g. 29.97)
+  synth::SynthesisConfig synthesis;     // seed, selection, transition and beat-timing parameters
+  void check() const;                   // throws std::invalid_argument
+};
+
+struct Generated {
+  motion::Motion motion;                // on the training skeleton at options.fps
+  std::vector<int> labels;              // [T] at the model rate
+  Eigen::MatrixXd marginals;            // [T][K] CRF confidence (empty when labels were given)
+  Eigen::MatrixXd latent;               // [T][Q] at the model rate
+  std::vector<uint8_t> speaking;        // [T] speech activity (empty when labels were given)
+  double duration_s = 0;                // audio duration the output covers
+  synth::SynthesisResult synthesis;
+};
+
+// Speech features at the model's rate (what its CRF was trained on). A file: any format libsndfile reads
+// (InputError naming it when it cannot be read or holds no samples). Samples: interleaved [n][channels] at
+// `rate` Hz, named `source` in errors.
+audio::FeatureTrack speech_features(const CoverbalModel& model, const std::string& path, const Progress& progress = {});
+audio::FeatureTrack speech_features(const CoverbalModel& model, const float* samples, std::size_t n, int channels,
+                                    double rate, const Progress& progress = {}, const std::string& source = "samples");
+
+// Labels of a feature track by the model's CRF: (labels, marginals).
+crf::Prediction predict_labels(const CoverbalModel& model, const audio::FeatureTrack& features);
+
+// From audio features (the whole speech->motion pipeline). The output has round(duration * fps) frames.
+Generated generate_from_features(const CoverbalModel& model, const audio::FeatureTrack& features,
+                                 const GenerateOptions& options, const Progress& progress = {});
+// speech_features then generate_from_features (progress: 40 % features, 60 % the rest).
+Generated generate_from_file(const CoverbalModel& model, const std::string& path, const GenerateOptions& options,
+                             const Progress& progress = {});
+Generated generate_from_samples(const CoverbalModel& model, const float* samples, std::size_t n, int channels,
+                                double rate, const GenerateOptions& options, const Progress& progress = {});
+// From a label track at the model rate (skips the CRF: edited annotations). duration_s <= 0 means
+// labels.size() / model.fps. features: the speech the labels belong to (at the model rate), needed only for
+// beat timing (options.synthesis.beat_timing; std::invalid_argument without it).
+Generated generate_from_labels(const CoverbalModel& model, const std::vector<int>& labels, double duration_s,
+                               const GenerateOptions& options, const Progress& progress = {},
+                               const audio::FeatureTrack* features = nullptr);
+
+// Poses [M][D] in the model's pose layout -> Motion on the training skeleton at fps (uncovered joints and the
+// root translation from the model's base frame).
+motion::Motion motion_from_poses(const CoverbalModel& model, const Eigen::MatrixXd& poses, double fps);
+
+// ---- beat timing (synth/beat_warp.h) ----
+
+// The speech drive [frames]: loudness in dB (FeatureTrack::loudness_db), floored 40 dB below its 95th percentile
+// (silence and breath noise carry no timing), then a centred 0.2 s moving average. Padded with its last value
+// (or truncated) to `frames`.
+Eigen::VectorXd speech_drive(const audio::FeatureTrack& features, long frames);
+// Wrist speed [N] of the model's own reconstruction of every training frame (GP mean of gpdm.X, per take; the
+// annotation's definition, motion/annotation.h): what the synthesis actually plays back.
+Eigen::VectorXd training_wrist_speed(const CoverbalModel& model);
+
+}  // namespace coverbal::model

@@ -1,0 +1,235 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The coverbal tool's commands, run in process through run_command_line (what main() calls) on files the tests
+// write: exit codes, outputs, --progress json, and the README's list of commands and options (so the
+// documentation cannot drift from the parser).
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cli/command.h"
+#include "motion/bvh.h"
+#include "synthetic_takes.h"
+
+using namespace coverbal;
+using namespace coverbal::cli;
+using coverbal::testing::TempDir;
+
+namespace {
+
+struct Outcome {
+  int code = -1;
+  std::string out, err;
+};
+
+Outcome run(const std::vector<std::string>& argv) {
+  std::ostringstream out, err;
+  Io io{out, err, false};
+  Outcome r;
+  r.code = run_command_line(argv, io);
+  r.out = out.str();
+  r.err = err.str();
+  return r;
+}
+
+const std::string kDemoModel = std::string(COVERBAL_SOURCE_DIR) + "/addon/coverbal/models/demo.cvb";
+
+class CliCommands : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    motion::write_bvh(dir_->file("take.bvh"), coverbal::testing::synthetic_take(10.0, 30.0, 0.0));
+    coverbal::testing::write_wav(dir_->file("take.wav"), coverbal::testing::synthetic_speech(10.0, 16000, 5), 16000);
+    coverbal::testing::write_wav(dir_->file("empty.wav"), {}, 16000);
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static TempDir* dir_;
+};
+TempDir* CliCommands::dir_ = nullptr;
+
+}  // namespace
+
+TEST_F(CliCommands, OverviewAndVersion) {
+  const Outcome help = run({"--help"});
+  EXPECT_EQ(help.code, kOk);
+  for (const auto& c : commands()) EXPECT_NE(help.out.find("  " + c.name + " "), std::string::npos) << c.name;
+  EXPECT_EQ(run({}).code, kUsage);
+  EXPECT_EQ(run({"--version"}).out, "coverbal " COVERBAL_VERSION "\n");
+  const Outcome unknown = run({"bake-everything"});
+  EXPECT_EQ(unknown.code, kUsage);
+  EXPECT_NE(unknown.err.find("unknown command 'bake-everything'"), std::string::npos);
+}
+
+TEST_F(CliCommands, EveryCommandHasHelpAndRefusesUnknownOptions) {
+  for (const auto& c : commands()) {
+    const Outcome h = run({c.name, "--help"});
+    EXPECT_EQ(h.code, kOk) << c.name;
+    EXPECT_EQ(h.out.rfind("usage: coverbal " + c.name, 0), 0u) << h.out;
+    for (const auto& o : c.options) EXPECT_NE(h.out.find("--" + o.name), std::string::npos) << c.name << " --" << o.name;
+    const Outcome bad = run({c.name, "--no-such-option"});
+    EXPECT_EQ(bad.code, kUsage) << c.name;
+    EXPECT_NE(bad.err.find("unknown option --no-such-option"), std::string::npos) << bad.err;
+  }
+}
+
+TEST_F(CliCommands, EveryCommandThatReportsProgressTakesTheSameOption) {
+  for (const std::string name : {"train", "generate", "features"}) {
+    const auto it = std::find_if(commands().begin(), commands().end(), [&](const Command& c) { return c.name == name; });
+    ASSERT_NE(it, commands().end()) << name;
+    EXPECT_TRUE(std::any_of(it->options.begin(), it->options.end(), [](const OptionSpec& o) { return o.name == "progress"; }))
+        << name << " has no --progress";
+  }
+  const Outcome bad = run({"features", dir_->file("take.wav"), "--progress", "loud"});
+  EXPECT_EQ(bad.code, kUsage);
+  EXPECT_NE(bad.err.find("--progress must be auto, text, json or none"), std::string::npos) << bad.err;
+}
+
+TEST_F(CliCommands, FeaturesWritesCsvAndJsonProgress) {
+  const Outcome r = run({"features", dir_->file("take.wav"), "--progress", "json"});
+  ASSERT_EQ(r.code, kOk) << r.err;
+  std::istringstream csv(r.out);
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("time_s,f0_hz,energy_db,", 0), 0u) << header;
+  int rows = 0;
+  for (std::string line; std::getline(csv, line) && line[0] != '#';) ++rows;
+  EXPECT_EQ(rows, 150);  // 10 s at 15 fps
+  std::istringstream err(r.err);
+  int progress_lines = 0;
+  double last = -1;
+  for (std::string line; std::getline(err, line);) {
+    const auto j = nlohmann::json::parse(line);
+    if (j.contains("progress")) {
+      ++progress_lines;
+      EXPECT_GE(j["progress"].get<double>(), last);
+      last = j["progress"].get<double>();
+    } else {
+      EXPECT_NE(j.value("log", "").find("features: 150 frames"), std::string::npos) << line;
+    }
+  }
+  EXPECT_GT(progress_lines, 2);
+  const Outcome to_file = run({"features", dir_->file("take.wav"), "-o", dir_->file("f.csv"), "-q"});
+  EXPECT_EQ(to_file.code, kOk);
+  EXPECT_TRUE(to_file.err.empty()) << to_file.err;
+  std::ifstream f(dir_->file("f.csv"));
+  std::string first;
+  std::getline(f, first);
+  EXPECT_EQ(first, header);
+}
+
+TEST_F(CliCommands, AudioWithoutSamplesIsRefusedByEveryCommand) {
+  const Outcome f = run({"features", dir_->file("empty.wav")});
+  EXPECT_EQ(f.code, kFailure);
+  EXPECT_NE(f.err.find(dir_->file("empty.wav") + ": audio holds no samples"), std::string::npos) << f.err;
+  EXPECT_TRUE(f.out.empty());
+  const Outcome g = run({"generate", kDemoModel, dir_->file("empty.wav"), "-o", dir_->file("x.bvh")});
+  EXPECT_EQ(g.code, kFailure);
+  EXPECT_NE(g.err.find(dir_->file("empty.wav") + ": audio holds no samples"), std::string::npos) << g.err;
+  EXPECT_FALSE(std::filesystem::exists(dir_->file("x.bvh")));
+}
+
+TEST_F(CliCommands, AnnotateAndBvhInfo) {
+  const Outcome a = run({"annotate", dir_->file("take.bvh"), "--frames", dir_->file("labels.csv")});
+  ASSERT_EQ(a.code, kOk) << a.err;
+  EXPECT_NE(a.out.find("150 frames at 15 fps, wrist-height"), std::string::npos) << a.out;
+  EXPECT_NE(a.out.find("gesture"), std::string::npos);
+  const Outcome s = run({"annotate", dir_->file("take.bvh"), "--scheme", "speed"});
+  EXPECT_EQ(s.code, kUsage);
+  EXPECT_NE(s.err.find("unknown annotation scheme 'speed'"), std::string::npos) << s.err;
+  const Outcome i = run({"bvh-info", dir_->file("take.bvh")});
+  ASSERT_EQ(i.code, kOk) << i.err;
+  EXPECT_NE(i.out.find("frames: 300"), std::string::npos) << i.out;
+  EXPECT_NE(i.out.find("right wrist: RightHand"), std::string::npos) << i.out;
+  const Outcome missing = run({"bvh-info", dir_->file("nope.bvh")});
+  EXPECT_EQ(missing.code, kFailure);
+  EXPECT_NE(missing.err.find(dir_->file("nope.bvh")), std::string::npos);
+}
+
+TEST_F(CliCommands, GenerateFromSpeechAndFromAnEditedTrack) {
+  const Outcome g = run({"generate", kDemoModel, dir_->file("take.wav"), "-o", dir_->file("g.bvh"), "--fps", "24",
+                     "--labels-out", dir_->file("g.csv")});
+  ASSERT_EQ(g.code, kOk) << g.err;
+  EXPECT_NE(g.out.find("240 frames at 24 fps"), std::string::npos) << g.out;
+  EXPECT_EQ(motion::read_bvh(dir_->file("g.bvh")).frames(), 240);
+  // The annotation's label track drives generation directly.
+  ASSERT_EQ(run({"annotate", dir_->file("take.bvh"), "--frames", dir_->file("track.csv")}).code, kOk);
+  const Outcome e = run({"generate", kDemoModel, dir_->file("take.wav"), "--labels-in", dir_->file("track.csv"), "-o",
+                     dir_->file("e.bvh")});
+  ASSERT_EQ(e.code, kOk) << e.err;
+  const Outcome wrong_length = run({"generate", kDemoModel, dir_->file("take.wav"), "--labels-in", dir_->file("g.csv"),
+                                "--fps", "30", "-o", dir_->file("w.bvh")});
+  EXPECT_EQ(wrong_length.code, kOk) << wrong_length.err;  // g.csv is at the model rate too
+  EXPECT_EQ(run({"generate", kDemoModel, "-o", dir_->file("y.bvh")}).code, kUsage);
+  EXPECT_EQ(run({"generate", kDemoModel, dir_->file("take.wav"), "-o", dir_->file("y.bvh"), "--fps", "0"}).code, kUsage);
+  EXPECT_EQ(run({"generate", kDemoModel, dir_->file("take.wav"), "-o", dir_->file("y.bvh"), "--seed", "-1"}).code, kUsage);
+  const Outcome not_model = run({"generate", dir_->file("take.wav"), dir_->file("take.wav"), "-o", dir_->file("y.bvh")});
+  EXPECT_EQ(not_model.code, kFailure);
+  EXPECT_NE(not_model.err.find(dir_->file("take.wav")), std::string::npos) << not_model.err;
+}
+
+TEST_F(CliCommands, InfoAndManifoldOfTheDemoModel) {
+  const Outcome i = run({"info", kDemoModel});
+  ASSERT_EQ(i.code, kOk) << i.err;
+  EXPECT_NE(i.out.find("labels: non-gesture gesture"), std::string::npos) << i.out;
+  const Outcome j = run({"info", kDemoModel, "--json"});
+  ASSERT_EQ(j.code, kOk);
+  EXPECT_TRUE(nlohmann::json::parse(j.out).contains("files"));
+  const Outcome m = run({"manifold", kDemoModel, "--csv", dir_->file("latent.csv")});
+  ASSERT_EQ(m.code, kOk) << m.err;
+  std::ifstream csv(dir_->file("latent.csv"));
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "pc1,pc2,label,take");
+  EXPECT_EQ(run({"manifold", kDemoModel}).code, kUsage);
+}
+
+TEST_F(CliCommands, TrainWritesAModelTheOtherCommandsRead) {
+  const std::string model = dir_->file("tiny.cvb");
+  const Outcome t = run({"train", "--take", dir_->file("take.bvh") + ":" + dir_->file("take.wav"), "--latent-dim", "2",
+                     "--iterations", "5", "--progress", "json", "-o", model});
+  ASSERT_EQ(t.code, kOk) << t.err;
+  EXPECT_NE(t.err.find("{\"log\":\"gpdm: 150 frames, D = "), std::string::npos) << t.err;
+  EXPECT_NE(t.err.find("dense (by size)"), std::string::npos) << t.err;
+  EXPECT_EQ(run({"info", model}).code, kOk);
+  EXPECT_EQ(run({"generate", model, dir_->file("take.wav"), "-o", dir_->file("t.bvh")}).code, kOk);
+  EXPECT_EQ(run({"train", "-o", model}).code, kUsage);
+  EXPECT_EQ(run({"train", "--take", "a.bvh", "-o", model}).code, kUsage);
+  EXPECT_EQ(run({"train", "--take", "a.bvh:b.wav", "--inducing", "-5", "-o", model}).code, kUsage);
+  const Outcome missing = run({"train", "--take", dir_->file("none.bvh") + ":" + dir_->file("take.wav"), "-o", dir_->file("m.cvb")});
+  EXPECT_EQ(missing.code, kFailure);
+  EXPECT_NE(missing.err.find(dir_->file("none.bvh")), std::string::npos) << missing.err;
+  EXPECT_FALSE(std::filesystem::exists(dir_->file("m.cvb")));
+}
+
+// Every `coverbal NAME ... --option` the README shows exists, and every command is in the README.
+TEST(CliReadme, DocumentedCommandsAndOptionsExist) {
+  std::ifstream in(std::string(COVERBAL_SOURCE_DIR) + "/README.md");
+  ASSERT_TRUE(in) << "README.md not found";
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string readme = text.str();
+  const auto block_start = readme.find("\n```\ncoverbal ");
+  ASSERT_NE(block_start, std::string::npos) << "the README's block of coverbal commands";
+  const std::string block = readme.substr(block_start + 5, readme.find("```", block_start + 5) - block_start - 5);
+  std::set<std::string> documented;
+  std::string current;
+  std::istringstream lines(block);
+  const std::regex command_line(R"(^coverbal ([a-z-]+))"), option(R"(--([a-z][a-z0-9-]*))");
+  for (std::string line; std::getline(lines, line);) {
+    std::smatch m;
+    if (std::regex_search(line, m, command_line)) current = m[1];
+    ASSERT_FALSE(current.empty()) << line;
+    documented.insert(current);
+    const auto it = std::find_if(commands().begin(), commands().end(), [&](const Command& c) { return c.name == current; });
+    ASSERT_NE(it, commands().end()) << "README documents coverbal " << current << ", which does not exist";
+    for (std::sregex_iterator o(line.begin(), line.end(), option), end; o != end; ++o) {
+      const std::string name = (*o)[1];
+      EXPECT_TRUE(std::any_of(it->options.begin(), it->options.end(), [&](const OptionSpec& s) { return s.name == name; }))
+          << "README: coverbal " << current << " --" << name << " is not an option";
+    }
+  }
+  for (const auto& c : commands()) EXPECT_TRUE(documented.count(c.name)) << "coverbal " << c.name << " is not in the README";
+}

@@ -1,0 +1,69 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The label-track CSV (cli/labels_csv.h), the file artists and scripts edit: round trip, the forms an edited
+// file may take (spreadsheet line endings, blank lines, columns moved), and errors naming the file and line.
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "cli/labels_csv.h"
+#include "common/error.h"
+#include "synthetic_takes.h"
+
+using namespace coverbal;
+using namespace coverbal::cli;
+using coverbal::testing::TempDir;
+
+namespace {
+
+std::string write(const TempDir& dir, const std::string& name, const std::string& text) {
+  const std::string path = dir.file(name);
+  std::ofstream(path, std::ios::binary) << text;
+  return path;
+}
+
+void expect_refusal(const std::string& path, const std::string& says) {
+  try {
+    read_labels_csv(path);
+    ADD_FAILURE() << "accepted " << path;
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(path, 0), 0u) << "does not name the file: " << what;
+    EXPECT_NE(what.find(says), std::string::npos) << what;
+  }
+}
+
+}  // namespace
+
+TEST(CliLabels, FormatReadsBackWithConfidences) {
+  TempDir dir;
+  const std::vector<int> labels = {0, 0, 1, 1, 1, 0, 2};
+  Eigen::MatrixXd p(7, 3);
+  p.setConstant(1.0 / 3);
+  const std::string csv = format_labels_csv(labels, 15.0, {"rest", "low", "high"}, p);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "frame,time_s,label,name,p_rest,p_low,p_high");
+  EXPECT_NE(csv.find("\n2,0.133333,1,low,0.3333,0.3333,0.3333\n"), std::string::npos) << csv;
+  EXPECT_EQ(read_labels_csv(write(dir, "a.csv", csv)), labels);
+  // Without marginals there are no p_ columns.
+  const std::string plain = format_labels_csv(labels, 15.0, {"rest", "low", "high"}, Eigen::MatrixXd());
+  EXPECT_EQ(plain.substr(0, plain.find('\n')), "frame,time_s,label,name");
+  EXPECT_EQ(read_labels_csv(write(dir, "b.csv", plain)), labels);
+}
+
+TEST(CliLabels, EditedFilesReadAsEdited) {
+  TempDir dir;
+  // Spreadsheet export: CRLF, columns reordered, padding, a blank line; no frame column at all is fine too.
+  EXPECT_EQ(read_labels_csv(write(dir, "crlf.csv", "label,frame\r\n1 ,0\r\n0,1\r\n\r\n1,2\r\n")), (std::vector<int>{1, 0, 1}));
+  EXPECT_EQ(read_labels_csv(write(dir, "only.csv", "label\n0\n1\n")), (std::vector<int>{0, 1}));
+}
+
+TEST(CliLabels, RefusalsNameFileAndLine) {
+  TempDir dir;
+  expect_refusal(write(dir, "empty.csv", ""), "empty label file");
+  expect_refusal(write(dir, "nolabel.csv", "frame,value\n0,1\n"), ":1: header has no 'label' column");
+  expect_refusal(write(dir, "norows.csv", "frame,label\n"), "no label rows");
+  expect_refusal(write(dir, "text.csv", "frame,label\n0,1\n1,yes\n"), ":3: label 'yes' is not an integer");
+  expect_refusal(write(dir, "trail.csv", "label\n1x\n"), ":2: label '1x' is not an integer");
+  expect_refusal(write(dir, "gap.csv", "frame,label\n0,1\n2,1\n"), ":3: frames must be in order without gaps (expected frame 1)");
+  expect_refusal(write(dir, "short.csv", "frame,name,label\n0,a\n"), ":2: row has no label value");
+  expect_refusal(dir.file("missing.csv"), "");
+}
