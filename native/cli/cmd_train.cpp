@@ -59,6 +59,9 @@ int run(const Args& args, Io& io) {
   opt.crf.l2 = args.get_double("crf-l2", opt.crf.l2);
   try {
     if (args.has("crf-input")) opt.crf_input = model::parse_crf_input(args.get("crf-input"));
+    if (args.has("augment")) opt.augment = audio::AugmentConfig::parse(args.get("augment"));
+    opt.augment.seed = static_cast<uint64_t>(args.get_int("augment-seed", static_cast<long>(opt.augment.seed)));
+    if (args.has("augment-seed") && args.get_int("augment-seed", 0) < 0) throw UsageError("--augment-seed expects N >= 0");
     opt.gpdm.check();
     opt.crf.check();
   } catch (const std::invalid_argument& e) {
@@ -87,6 +90,13 @@ std::string inducing_help() {
   return "sparse GPDM with M inducing points, 0 = dense (default: dense up to " +
          std::to_string(GpdmConfig::kDenseFrameLimit) + " frames, else " +
          std::to_string(GpdmConfig::kSparseInducingPoints) + ")";
+}
+
+std::string augment_help() {
+  return "speech model also trained on degraded copies of every take: 'none', 'standard' (" +
+         audio::AugmentConfig::standard().spec() +
+         ") or a comma list of white:SNR, pink:SNR, brown:SNR, room:RT60, band:LOW-HIGH, telephone, gain:DB, "
+         "speed:FACTOR (default " + model::TrainOptions().augment.spec() + ")";
 }
 
 const CommandRegistration reg({
@@ -118,6 +128,8 @@ const CommandRegistration reg({
         {"crf-lag", 0, true, false, "CRF lag in frames (labels look at features this much earlier)", "L"},
         {"crf-l2", 0, true, false, "CRF L2 weight", "X"},
         {"crf-input", 0, true, false, "CRF input: " + model::crf_input_names() + " (the first is the default)", "KIND"},
+        {"augment", 0, true, false, augment_help(), "SPEC"},
+        {"augment-seed", 0, true, false, "seed of the augmented copies (default 0)", "N"},
         progress_option(),
         {"output", 'o', true, false, "model file to write (written atomically)", "MODEL"},
     },

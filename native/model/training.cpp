@@ -127,6 +127,28 @@ TrainingData read_takes(const std::vector<TakeSpec>& takes, const TrainOptions& 
                                          std::to_string(m.duration()) + " s; takes must be aligned");
       data.crf_inputs.push_back(crf_input_matrix(ft, model.crf_input).topRows(T));
       data.crf_labels.emplace_back(ann.labels.begin(), ann.labels.begin() + T);
+      if (!options.augment.empty()) {
+        const Progress take_progress = progress.sub(static_cast<double>(i) / static_cast<double>(takes.size()),
+                                                    static_cast<double>(i + 1) / static_cast<double>(takes.size()));
+        const auto speech = audio::open_file_source(take.audio, fcfg.analysis_rate);
+        const std::vector<float> clean = audio::read_all(*speech);
+        const auto& copies = options.augment.copies;
+        for (size_t c = 0; c < copies.size(); ++c) {
+          take_progress.update(static_cast<double>(c) / static_cast<double>(copies.size()),
+                               "augmenting " + take.audio + ": " + copies[c].name());
+          const std::vector<float> y = audio::degrade(clean, fcfg.analysis_rate, copies[c],
+                                                      audio::copy_seed(options.augment.seed, i, c));
+          audio::FeatureConfig ccfg = fcfg;
+          ccfg.fps = fcfg.fps * copies[c].time_scale();
+          const audio::FeatureTrack ct = audio::compute_features_samples(y.data(), y.size(), 1, fcfg.analysis_rate, ccfg,
+                                                                         {}, take.audio + " (" + copies[c].name() + ")");
+          const Eigen::Index Tc = std::min<Eigen::Index>(ct.values.rows(), T);
+          data.crf_inputs.push_back(crf_input_matrix(ct, model.crf_input).topRows(Tc));
+          data.crf_labels.emplace_back(ann.labels.begin(), ann.labels.begin() + Tc);
+          ++data.augmented_sequences;
+        }
+        say(log, "augment: " + take.audio + " also seen as " + options.augment.spec());
+      }
       entry["audio"] = take.audio;
       entry["audio_sha256"] = sha256_file(take.audio);
       entry["audio_seconds"] = ft.duration_s;
@@ -231,6 +253,7 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
   options.annotation.check();
   options.gpdm.check();
   options.crf.check();
+  options.augment.check();
 
   CoverbalModel model;
   model.fps = options.fps;
@@ -273,6 +296,7 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
       {"latent_dim", options.gpdm.latent_dim},
       {"inducing_points", fit_motion ? timings.value("gpdm_inducing_points", 0) : options.gpdm.inducing_points},
       {"annotation", annotation_json(model.annotation)},
+      {"augment", fit_speech ? json{{"copies", options.augment.spec()}, {"seed", options.augment.seed}} : json(nullptr)},
       {"motion_from", fit_motion ? json("trained") : json::parse(options.keep_motion_from->provenance_json)},
       {"speech_from", fit_speech ? json("trained") : json::parse(options.keep_speech_from->provenance_json)},
       {"timings", timings}};

@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "audio/augment.h"
 #include "audio/features.h"
 #include "common/progress.h"
 #include "crf/train.h"
@@ -44,6 +45,9 @@ struct TrainOptions {
   audio::FeatureConfig features;         // its fps is overridden by `fps`
   CrfInput crf_input = CrfInput::kRelativeAndSpeaking;
   crf::TrainConfig crf;
+  // Degraded copies of every take's speech the CRF also learns from, each with the take's labels (features
+  // of a speed copy are computed at fps * factor, so its frames stay aligned). Default: none.
+  audio::AugmentConfig augment;
   gp::GpdmConfig gpdm;                   // inducing_points -1 (default): the size rule of gp::GpdmConfig
   // > 0: held-out early stopping of the GPDM (GpdmConfig::validation) on up to this many poses half-way
   // between consecutive training frames (each take resampled at twice the model rate; frames the model
@@ -67,7 +71,8 @@ struct TrainingData {
   std::vector<int> sequence_lengths;      // [S]
   Eigen::MatrixXd held_out_poses;         // [M][D] between training frames (early stopping), may be empty
   std::vector<Eigen::MatrixXd> crf_inputs;  // per take with audio: [T][9 or 10]
-  std::vector<std::vector<int>> crf_labels; // per take with audio: [T]
+  std::vector<std::vector<int>> crf_labels; // per take with audio: [T]; each take's augmented copies follow it
+  int augmented_sequences = 0;              // how many of crf_inputs are degraded copies
   nlohmann::json files = nlohmann::json::array();  // per take: paths, SHA-256, frames, audio seconds
 };
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy
 import pybind11_stubgen.typing_ext
 import typing
-__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PredictorConfig', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
+__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PredictorConfig', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
 class InputError(ValueError):
     pass
 class Cancelled(KeyboardInterrupt):
@@ -448,6 +448,50 @@ class FeatureConfig:
         """
     @use_given_calibration.setter
     def use_given_calibration(self, arg0: bool) -> None:
+        ...
+class AugmentConfig:
+    """
+    Degraded copies of every training take's speech (audio/augment.h, docs/features.md)
+    """
+    __hash__: typing.ClassVar[None] = None
+    @staticmethod
+    def standard() -> AugmentConfig:
+        """
+        the standard set (`coverbal train --augment standard`)
+        """
+    def __copy__(self) -> AugmentConfig:
+        ...
+    def __deepcopy__(self, memo: dict) -> AugmentConfig:
+        ...
+    def __eq__(self, arg0: typing.Any) -> bool:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        Defaults, with any field given by keyword.
+        """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def copies(self) -> list[str]:
+        """
+        the degradations, one name each
+        """
+    @property
+    def seed(self) -> int:
+        """
+        copy c of take i uses a seed derived from (seed, i, c)
+        """
+    @seed.setter
+    def seed(self, arg0: int) -> None:
+        ...
+    @property
+    def spec(self) -> str:
+        """
+        'none', 'standard', or a comma list: white:SNR, pink:SNR, brown:SNR, room:RT60, band:LOW-HIGH, telephone,
+        gain:DB, speed:FACTOR (read back as the explicit list)
+        """
+    @spec.setter
+    def spec(self, arg1: str) -> None:
         ...
 class ObservationConfig:
     """
@@ -1181,6 +1225,14 @@ class TrainOptions:
     def annotation(self, arg0: AnnotationConfig) -> None:
         ...
     @property
+    def augment(self) -> AugmentConfig:
+        """
+        degraded copies of every take's speech the CRF also learns from (AugmentConfig)
+        """
+    @augment.setter
+    def augment(self, arg0: AugmentConfig) -> None:
+        ...
+    @property
     def crf_input(self) -> str:
         """
         what the CRF reads per frame (relative+speaking, values+speaking, values, normalized+speaking, normalized)
@@ -1295,6 +1347,10 @@ class Model:
         """
         the training skeleton with its base pose, as a one-frame Motion
         """
+def active_speech_power(samples: typing.Any, sample_rate: float) -> float:
+    """
+    Mean power of the 20-ms frames within 40 dB of the loudest (the level noise SNRs are set against).
+    """
 def annotate(motion: Motion, config: AnnotationConfig | None = None, **kwargs) -> dict:
     """
     Annotation of every frame: dict(labels, lift [F][2], wrist_speed [F] (arm lengths/s), segments, wrists).
@@ -1347,6 +1403,12 @@ def crf_train(features: list, labels: list, label_names: list[str] = ['non-gestu
     holdout_fraction=, stopping=, transitions=). log(iteration, loss, gradient_norm, heldout_loss, seconds)
     is called per iteration. Returns (CrfModel, info dict with log, stop_reason, best_iteration, converged,
     seconds, training_frames, heldout_frames). progress may return False to cancel (raises Cancelled).
+    """
+def degrade_samples(samples: typing.Any, sample_rate: float, degradation: str, seed: int = 0) -> typing.Annotated[numpy.ndarray, numpy.float32]:
+    """
+    A degraded copy (float32) of mono samples [n], as training augmentation makes it: degradation is one name
+    of AugmentConfig.spec ('pink:15', 'room:0.5', 'telephone', 'speed:1.1', ...). Noise SNRs are measured on
+    active speech; speed copies are round(n / factor) long, the others n.
     """
 def format_bvh(motion: Motion, precision: int = 6) -> str:
     ...
@@ -1424,6 +1486,14 @@ def resample_latent(latent: typing.Annotated[numpy.ndarray, numpy.float64, pybin
     """
     Catmull-Rom resampling of a latent path [T][Q] from fps_in to fps_out; frame_count < 0 means
     round(T * fps_out / fps_in). Output frame j is at time j / fps_out.
+    """
+def reverberation_time(impulse_response: typing.Any, sample_rate: float) -> float:
+    """
+    RT60 in s of an impulse response (Schroeder decay, T20 extrapolated to 60 dB).
+    """
+def room_impulse_response(sample_rate: float, rt60: float, seed: int = 0) -> typing.Annotated[numpy.ndarray, numpy.float32]:
+    """
+    The synthetic room impulse response augmentation convolves with (float32, 1.5 RT60 long).
     """
 def synth_transition(ends: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], length: int, forward: typing.Any, backward: typing.Any) -> dict:
     """

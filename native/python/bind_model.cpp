@@ -61,6 +61,8 @@ void bind_model_settings(py::module_& m) {
           [](TrainOptions& o, const std::string& s) { o.crf_input = model::parse_crf_input(s); },
           "what the CRF reads per frame (relative+speaking, values+speaking, values, normalized+speaking, normalized)")
       .def_readwrite("crf", &TrainOptions::crf)
+      .def_readwrite("augment", &TrainOptions::augment,
+                     "degraded copies of every take's speech the CRF also learns from (AugmentConfig)")
       .def_readwrite("gpdm", &TrainOptions::gpdm)
       .def_readwrite("gpdm_validation_poses", &TrainOptions::gpdm_validation_poses,
                      "> 0: GPDM early stopping on up to this many held-out poses between training frames")

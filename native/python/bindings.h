@@ -10,6 +10,7 @@ namespace coverbal::python {
 void bind_common(pybind11::module_& m);  // errors, optimiser and early-stopping settings
 void bind_motion(pybind11::module_& m);  // BVH, skeletons, FK, pose vectors, annotation
 void bind_audio(pybind11::module_& m);   // speech features
+void bind_augment(pybind11::module_& m); // degraded copies of speech for training (audio/augment.h)
 void bind_crf(pybind11::module_& m);     // the linear-chain CRF
 void bind_gp(pybind11::module_& m);      // GPDM and latent predictors
 void bind_synth(pybind11::module_& m);   // segment selection, GP interpolation, resampling

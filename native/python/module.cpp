@@ -10,6 +10,7 @@ PYBIND11_MODULE(_coverbal, m) {
   bind_common(m);
   bind_motion(m);
   bind_audio(m);
+  bind_augment(m);
   bind_crf(m);
   bind_gp(m);
   bind_synth(m);

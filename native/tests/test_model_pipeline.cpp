@@ -344,3 +344,45 @@ TEST(ModelRealData, TwentySecondExcerptTrainsAndGenerates) {
   for (int f = 0; f < w.frames; ++f) lo = std::min(lo, w.position(f, rh).y()), hi = std::max(hi, w.position(f, rh).y());
   EXPECT_GT(hi - lo, 5.0);  // centimetres: the hand moves
 }
+
+TEST_F(SyntheticModel, AugmentedCopiesJoinTheSpeechTrainingWithTheTakesLabels) {
+  model::TrainOptions o = tiny_options();
+  o.augment = audio::AugmentConfig::parse("white:10,room:0.5,speed:1.1");
+  const std::vector<model::TakeSpec> takes = {{dir_->file("take0.bvh"), dir_->file("take0.wav")},
+                                              {dir_->file("take1.bvh"), dir_->file("take1.wav")}};
+  model::CoverbalModel base;
+  base.fps = o.fps;
+  base.annotation = o.annotation;
+  base.crf_input = o.crf_input;
+  std::vector<std::string> lines;
+  const model::TrainingData data = model::read_takes(takes, o, base, [&](const std::string& l) { lines.push_back(l); });
+  ASSERT_EQ(data.crf_inputs.size(), 8u);  // per take: the clean speech, then its three copies
+  EXPECT_EQ(data.augmented_sequences, 6);
+  for (size_t take = 0; take < 2; ++take) {
+    const Eigen::MatrixXd& clean = data.crf_inputs[4 * take];
+    for (size_t c = 1; c <= 3; ++c) {
+      const Eigen::MatrixXd& copy = data.crf_inputs[4 * take + c];
+      // The same frames (a speed copy's features are taken at fps * factor) with the take's labels...
+      EXPECT_LE(std::abs(copy.rows() - clean.rows()), 1) << take << " " << c;
+      EXPECT_EQ(data.crf_labels[4 * take + c],
+                std::vector<int>(data.crf_labels[4 * take].begin(), data.crf_labels[4 * take].begin() + copy.rows()));
+      // ...and different features.
+      EXPECT_GT((copy - clean.topRows(copy.rows())).cwiseAbs().maxCoeff(), 0.1) << take << " " << c;
+    }
+  }
+  bool said = false;
+  for (const auto& l : lines) said |= l.find("also seen as white:10,room:0.5,speed:1.1") != std::string::npos;
+  EXPECT_TRUE(said);
+  // Deterministic for a seed, different for another.
+  const model::TrainingData again = model::read_takes(takes, o, base);
+  EXPECT_TRUE(again.crf_inputs[1].isApprox(data.crf_inputs[1]));
+  o.augment.seed = 5;
+  const model::TrainingData other = model::read_takes(takes, o, base);
+  EXPECT_FALSE(other.crf_inputs[1].isApprox(data.crf_inputs[1]));
+  // The model records what it heard.
+  o.crf.lbfgs.max_iterations = 5;
+  const model::CoverbalModel m = model::train_model(takes, o);
+  const nlohmann::json prov = nlohmann::json::parse(m.provenance_json);
+  EXPECT_EQ(prov["augment"]["copies"], "white:10,room:0.5,speed:1.1");
+  EXPECT_EQ(prov["augment"]["seed"], 5);
+}
