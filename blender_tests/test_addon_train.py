@@ -125,6 +125,20 @@ class TrainModel(unittest.TestCase):
             self.assertIn(s[annotations.LABEL_TAG], (1, 2))
         self.assertEqual(bpy.ops.coverbal.resynthesize(), {'FINISHED'})
 
+    def test_speech_augmentation_choice_reaches_the_model(self):
+        import json
+        import _coverbal
+        fixtures.training_armature()
+        standard = _coverbal.AugmentConfig.standard().spec
+        for choice, expected in (("DEFAULT", _coverbal.TrainOptions().augment.spec), (standard, standard),
+                                 ("none", "none")):
+            out = os.path.join(self.tmp, "augment_%d.cvb" % len(choice))
+            result = bpy.ops.coverbal.train_model(directory=self.takes, output=out, latent_dim=3, iterations=5,
+                                                  augment=choice, use_for_link=False)
+            self.assertEqual(result, {'FINISHED'})
+            prov = json.loads(_coverbal.load_model(out).provenance_json)
+            self.assertEqual(prov["augment"]["copies"], expected, choice)
+
     def test_stop_early_ends_before_the_iteration_limit(self):
         import json
         import _coverbal

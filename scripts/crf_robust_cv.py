@@ -1,18 +1,20 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Chooses the speech model's CRF regularisation (l2) by cross-validation inside the training take, scoring each
-candidate on held-out blocks of that take in clean and degraded copies (scripts/eval/degrade.py), so the setting
-that survives other recording conditions is found without ever looking at the test take.
+"""Chooses the speech model's CRF regularisation (l2) and training augmentation by cross-validation inside the
+training take, scoring each candidate on held-out blocks of that take in clean and degraded copies
+(scripts/eval/degrade.py: its own noise, rooms and pitch shifter, not the core's augmentation), so the setting that
+survives other recording conditions is found without ever looking at the test take.
 
 For each training take: the take is cut into --folds contiguous blocks (BVH and WAV, written to a temporary
-folder); for each candidate l2 and each fold, the speech half is trained on the other blocks through the same
+folder); for each candidate (l2, augmentation) and each fold, the speech half is trained on the other blocks through the same
 train_model code path as `coverbal train` (motion kept from a base model), and the held-out block's speech, clean
 and through each condition of --conditions, is labelled by generate_samples; the score is the balanced accuracy
 against the block's own wrist-height annotation, averaged over folds and conditions. Prints a table per take
-and the chosen l2 (best mean; also the one-standard-error choice: the largest l2 within one SE of the best).
+and the choice: the best mean (l2 and augmentation), and the one-standard-error choice (the largest l2 within one
+SE of the best, with the best's augmentation).
 
 usage: scripts/crf_robust_cv.py [--takes 001_Neutral_0,003_Neutral_2] [--folds 4] [--l2 1e-3,1e-2,3e-2,1e-1,3e-1]
-                                [--out out/crf_robust_cv]
+                                [--augment "none;standard"] [--out out/crf_robust_cv]
 """
 import argparse
 import json
@@ -68,7 +70,11 @@ def cut_blocks(cb, data, take, folds, tmp):
     return blocks
 
 
-def cv_take(cb, data, take, folds, l2s, log):
+def candidate_key(l2, augment):
+    return "l2 %g, augment %s" % (l2, augment)
+
+
+def cv_take(cb, data, take, folds, l2s, augments, log):
     tmp = tempfile.mkdtemp(prefix="coverbal_crf_cv_")
     try:
         blocks = cut_blocks(cb, data, take, folds, tmp)
@@ -78,32 +84,51 @@ def cv_take(cb, data, take, folds, l2s, log):
         base = cb.train_model([(blocks[0][0], "")], gpdm=cb.GpdmConfig(latent_dim=9, inducing_points=50,
                                                                        lbfgs=cb.LbfgsParams(max_iterations=5)))
         scores = {}
-        for l2 in l2s:
-            per_fold = []
-            for k in range(folds):
-                opts = cb.TrainOptions()
-                crf = opts.crf
-                crf.l2 = l2
-                opts.crf = crf
-                train = [(b[0], b[1]) for j, b in enumerate(blocks) if j != k]
-                model = cb.train_model(train, options=opts, keep_motion_from=base)
-                fold = {}
-                for name, y in degraded[k]:
-                    labels = np.asarray(cb.generate_samples(model, np.ascontiguousarray(y, np.float32), float(blocks[k][3]),
-                                                            fps=15.0)["labels"])
-                    n = min(len(labels), len(truths[k]))
-                    fold[name] = balanced_accuracy(truths[k][:n], labels[:n])
-                per_fold.append(fold)
-            mean_per_fold = [np.mean(list(f.values())) for f in per_fold]
-            scores[l2] = {"mean": float(np.mean(mean_per_fold)),
-                          "se": float(np.std(mean_per_fold, ddof=1) / np.sqrt(folds)),
-                          "clean": float(np.mean([f["clean"] for f in per_fold])),
-                          "conditions": {name: float(np.mean([f[name] for f in per_fold])) for name, _ in CV_CONDITIONS}}
-            log("%s l2 %-6g CV balanced accuracy %.3f +- %.3f (clean %.3f)" % (
-                take, l2, scores[l2]["mean"], scores[l2]["se"], scores[l2]["clean"]))
-        best = max(l2s, key=lambda v: scores[v]["mean"])
-        one_se = max(v for v in l2s if scores[v]["mean"] >= scores[best]["mean"] - scores[best]["se"])
-        return {"scores": scores, "best": best, "one_se": one_se}
+        for augment in augments:
+            for l2 in l2s:
+                per_fold, agreements, shifts = [], [], []
+                for k in range(folds):
+                    opts = cb.TrainOptions(augment=cb.AugmentConfig(spec=augment))
+                    crf = opts.crf
+                    crf.l2 = l2
+                    opts.crf = crf
+                    train = [(b[0], b[1]) for j, b in enumerate(blocks) if j != k]
+                    model = cb.train_model(train, options=opts, keep_motion_from=base)
+                    fold, agree, shift, clean = {}, {}, {}, None
+                    for name, y in degraded[k]:
+                        labels = np.asarray(cb.generate_samples(model, np.ascontiguousarray(y, np.float32),
+                                                                float(blocks[k][3]), fps=15.0)["labels"])
+                        n = min(len(labels), len(truths[k]))
+                        fold[name] = balanced_accuracy(truths[k][:n], labels[:n])
+                        if clean is None:
+                            clean = labels
+                        m = min(len(labels), len(clean))
+                        agree[name] = float(np.mean(labels[:m] == clean[:m]))
+                        shift[name] = float(abs(np.mean(labels[:m] > 0) - np.mean(clean[:m] > 0)))
+                    per_fold.append(fold)
+                    agreements.append(agree)
+                    shifts.append(shift)
+                mean_per_fold = [np.mean(list(f.values())) for f in per_fold]
+                key = candidate_key(l2, augment)
+                scores[key] = {"l2": l2, "augment": augment, "mean": float(np.mean(mean_per_fold)),
+                               "se": float(np.std(mean_per_fold, ddof=1) / np.sqrt(folds)),
+                               "clean": float(np.mean([f["clean"] for f in per_fold])),
+                               "conditions": {name: float(np.mean([f[name] for f in per_fold]))
+                                              for name, _ in CV_CONDITIONS},
+                               # label agreement with the clean run of the same block, and the gesture share's
+                               # change (the issue's robustness measures), worst condition over the fold mean
+                               "worst_agreement": float(min(np.mean([a[name] for a in agreements])
+                                                            for name, _ in CV_CONDITIONS[1:])),
+                               "worst_share_shift": float(max(np.mean([d[name] for d in shifts])
+                                                              for name, _ in CV_CONDITIONS[1:]))}
+                log("%s %-32s CV balanced accuracy %.3f +- %.3f (clean %.3f), worst agreement %.3f, worst share "
+                    "shift %.3f" % (take, key, scores[key]["mean"], scores[key]["se"], scores[key]["clean"],
+                                    scores[key]["worst_agreement"], scores[key]["worst_share_shift"]))
+        best = max(scores.values(), key=lambda c: c["mean"])
+        within = [c for c in scores.values() if c["augment"] == best["augment"] and c["mean"] >= best["mean"] - best["se"]]
+        one_se = max(within, key=lambda c: c["l2"])
+        pick = lambda c: {"l2": c["l2"], "augment": c["augment"]}
+        return {"scores": scores, "best": pick(best), "one_se": pick(one_se)}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -114,6 +139,8 @@ def main(argv=None):
     ap.add_argument("--takes", default="001_Neutral_0,003_Neutral_2")
     ap.add_argument("--folds", type=int, default=4)
     ap.add_argument("--l2", default="1e-3,1e-2,3e-2,1e-1,3e-1")
+    ap.add_argument("--augment", default="none",
+                    help="';'-separated augmentation candidates (AugmentConfig specs, e.g. 'none;standard')")
     ap.add_argument("--out", default=os.path.join(repo.ROOT, "out", "crf_robust_cv"))
     args = ap.parse_args(argv)
     takes = args.takes.split(",")
@@ -126,11 +153,12 @@ def main(argv=None):
     cb = repo.load_native()
     l2s = [float(v) for v in args.l2.split(",")]
     os.makedirs(args.out, exist_ok=True)
-    results = {t: cv_take(cb, args.data, t, args.folds, l2s, lambda s: print(s, flush=True)) for t in takes}
+    augments = [a.strip() for a in args.augment.split(";") if a.strip()]
+    results = {t: cv_take(cb, args.data, t, args.folds, l2s, augments, lambda s: print(s, flush=True)) for t in takes}
     with open(os.path.join(args.out, "results.json"), "w") as fh:
         json.dump(results, fh, indent=1, default=str)
     for t, r in results.items():
-        print("%s: best l2 %g, one-SE l2 %g" % (t, r["best"], r["one_se"]))
+        print("%s: best %s; one-SE %s" % (t, candidate_key(**r["best"]), candidate_key(**r["one_se"])))
     return 0
 
 

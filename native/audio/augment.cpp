@@ -227,7 +227,7 @@ void Degradation::check() const {
 }
 
 AugmentConfig AugmentConfig::standard() {
-  return parse("white:25,white:15,pink:20,pink:10,brown:15,room:0.4,room:0.7,telephone,speed:0.9,speed:1.1");
+  return parse("white:22,white:12,pink:18,pink:8,brown:15,room:0.4,room:0.65,telephone,speed:0.9,speed:1.1");
 }
 
 AugmentConfig AugmentConfig::parse(const std::string& spec_in) {

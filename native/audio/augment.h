@@ -47,7 +47,8 @@ struct AugmentConfig {
   uint64_t seed = 0;                // copy c of take i uses a seed derived from (seed, i, c)
 
   // The standard set (`--augment standard`): noise of three colours at two levels, two rooms, the telephone
-  // band and two speeds. Levels differ from those scripts/evaluate_robustness.py reports.
+  // band and two speeds. The levels differ from those scripts/crf_robust_cv.py chooses settings on and from those
+  // scripts/evaluate_robustness.py reports, so neither scores a condition the training heard exactly.
   static AugmentConfig standard();
   // "none", "standard", or a comma-separated list of Degradation names (whitespace ignored).
   static AugmentConfig parse(const std::string& spec);  // throws std::invalid_argument quoting the bad item

@@ -31,6 +31,12 @@ int run(const Args& args, Io& io) {
             << (m.gpdm.inducing.rows() ? "sparse (" + std::to_string(m.gpdm.inducing.rows()) + " inducing points)" : std::string("dense"))
             << ", " << m.segments.segments.size() << " segments\n"
             << "speech model: " << (m.has_speech_model ? "CRF (" + std::to_string(m.crf.state_weights.rows()) + " state features)" : std::string("none (motion only)")) << "\n"
+            << "speech augmentation: "
+            << (prov.contains("augment") && prov["augment"].is_object()
+                    ? prov["augment"].value("copies", std::string("none")) + " (seed " +
+                          std::to_string(prov["augment"].value("seed", 0ull)) + ")"
+                    : std::string(m.has_speech_model ? "none recorded" : "-"))
+            << "\n"
             << "trained: " << prov.value("date", "?") << " by " << prov.value("tool", "?") << "\n";
   if (prov.contains("files"))
     for (const auto& f : prov["files"]) {

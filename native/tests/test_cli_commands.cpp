@@ -215,6 +215,24 @@ TEST_F(CliCommands, TrainWritesAModelTheOtherCommandsRead) {
   EXPECT_FALSE(std::filesystem::exists(dir_->file("m.cvb")));
 }
 
+TEST_F(CliCommands, TrainAugmentsTheSpeechModelAndRefusesBadSpecs) {
+  const std::string model = dir_->file("augmented.cvb");
+  const std::string take = dir_->file("take.bvh") + ":" + dir_->file("take.wav");
+  const Outcome t = run({"train", "--take", take, "--latent-dim", "2", "--iterations", "5", "--augment",
+                         "pink:10,speed:0.9", "--augment-seed", "3", "--progress", "json", "-o", model});
+  ASSERT_EQ(t.code, kOk) << t.err;
+  EXPECT_NE(t.err.find("also seen as pink:10,speed:0.9"), std::string::npos) << t.err;
+  const Outcome info = run({"info", model});
+  EXPECT_NE(info.out.find("pink:10,speed:0.9"), std::string::npos) << info.out;
+  for (const char* bad : {"pink", "room:99", "hum:1", "white:20,,pink:10"}) {
+    const Outcome o = run({"train", "--take", take, "--augment", bad, "-o", dir_->file("bad.cvb")});
+    EXPECT_EQ(o.code, kUsage) << bad;
+    EXPECT_NE(o.err.find("augment"), std::string::npos) << o.err;
+  }
+  EXPECT_EQ(run({"train", "--take", take, "--augment-seed", "-1", "-o", dir_->file("bad.cvb")}).code, kUsage);
+  EXPECT_FALSE(std::filesystem::exists(dir_->file("bad.cvb")));
+}
+
 // Every `coverbal NAME ... --option` the README shows exists, and every command is in the README.
 TEST(CliReadme, DocumentedCommandsAndOptionsExist) {
   std::ifstream in(std::string(COVERBAL_SOURCE_DIR) + "/README.md");

@@ -754,6 +754,7 @@ class COVERBAL_OT_add_gesture_span(bpy.types.Operator):
 
 
 _scheme_items = []
+_augment_choice_items = []
 
 
 def _annotation_scheme_items():
@@ -764,6 +765,15 @@ def _annotation_scheme_items():
         schemes = native.load().annotation_schemes() if ok else [("NONE", "(native module unavailable)", "")]
         _scheme_items[:] = [(name, title, description) for name, title, description in schemes]
     return _scheme_items
+
+
+def _augment_items():
+    """The core's augmentation choices (its default first) for the Speech Augmentation menu, held like the schemes."""
+    if not _augment_choice_items:
+        ok, _ = native.available()
+        choices = training.augment_choices() if ok else [("DEFAULT", "Default", "")]
+        _augment_choice_items[:] = [(spec, title, text) for spec, title, text in choices]
+    return _augment_choice_items
 
 
 class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
@@ -787,6 +797,10 @@ class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
     annotation: EnumProperty(
         name="Labels", items=lambda self, context: _annotation_scheme_items(),
         description="How the training motion is labelled, i.e. what the speech model learns to predict")
+    augment: EnumProperty(
+        name="Speech Augmentation", items=lambda self, context: _augment_items(),
+        description="Also train the speech model on degraded copies of the takes' speech (noise, rooms, telephone, "
+        "speed), so it holds up on recordings made elsewhere")
 
     _interactive = False  # set when started from the UI: then training runs as a modal job
 
@@ -811,14 +825,14 @@ class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
         except USER_ERRORS as e:
             self.report({'ERROR'}, "Coverbal: %s" % e)
             return {'CANCELLED'}
-        latent_dim, iterations, annotation, stop_early = (self.latent_dim, self.iterations, self.annotation,
-                                                          self.stop_early)
+        latent_dim, iterations, annotation, stop_early, augment = (self.latent_dim, self.iterations, self.annotation,
+                                                                   self.stop_early, self.augment)
         scene = context.scene
         link_index = scene.coverbal.link_index if self.use_for_link else -1
 
         def work(progress):
             return training.train(takes, output, latent_dim, iterations, progress=progress, annotation=annotation,
-                                  stop_early=stop_early)
+                                  stop_early=stop_early, augment=augment)
 
         def finish(ctx, path):
             links = ctx.scene.coverbal.links

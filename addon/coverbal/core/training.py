@@ -35,21 +35,39 @@ def find_takes(folder):
     return takes
 
 
+def augment_choices():
+    """[(spec, title, description)] for the Train Model menu: the core's default first, then the standard set and
+    none (each spec is what TrainOptions.augment takes)."""
+    cb = native.load()
+    default = cb.TrainOptions().augment.spec
+    standard = cb.AugmentConfig.standard().spec
+    describe = {standard: ("Standard", "Also learn from copies of every take's speech through noise, rooms, a "
+                                       "telephone band and speed changes: " + standard),
+                "none": ("None", "Learn from the takes as recorded only")}
+    choices = [("DEFAULT", "Default (%s)" % describe.get(default, (default, ""))[0],
+                "The core's default: " + (default if default != standard else "the standard set"))]
+    choices += [(spec, title, text) for spec, (title, text) in describe.items()]
+    return choices
+
+
 def train(takes, output, latent_dim=9, iterations=300, inducing_points=None, progress=None, log=None,
-          annotation=None, stop_early=False):
+          annotation=None, stop_early=False, augment=None):
     """Trains and saves a model to `output` (atomically; nothing is written when cancelled or failing).
 
     inducing_points None: the core's size rule (dense up to 2500 frames, else sparse; as `coverbal train`).
     annotation: one of the core's annotation schemes (native.load().annotation_schemes()); None: the default one.
     stop_early: stop the GPDM once its error on poses between the training frames stops improving
-    (`iterations` stays the cap; docs/gpdm.md, "Held-out early stopping")."""
+    (`iterations` stays the cap; docs/gpdm.md, "Held-out early stopping").
+    augment: degraded copies of the speech the speech model also learns from, as an AugmentConfig spec
+    ('standard', 'none', 'pink:15,room:0.5', ...); None or 'DEFAULT': the core's default (docs/features.md)."""
     cb = native.load()
     gpdm = cb.GpdmConfig(latent_dim=int(latent_dim), lbfgs=cb.LbfgsParams(max_iterations=int(iterations)))
     if inducing_points is not None:
         gpdm.inducing_points = int(inducing_points)
     try:
         labels = cb.AnnotationConfig() if annotation is None else cb.AnnotationConfig(scheme=annotation)
-        model = cb.train_model(takes, gpdm=gpdm, annotation=labels, log=log,
+        extra = {} if augment in (None, "DEFAULT") else {"augment": cb.AugmentConfig(spec=augment)}
+        model = cb.train_model(takes, gpdm=gpdm, annotation=labels, log=log, **extra,
                                progress=progress,
                                gpdm_validation_poses=cb.DEFAULT_EARLY_STOPPING_POSES if stop_early else 0)
     except ValueError as e:  # InputError names the file and the problem
