@@ -14,7 +14,8 @@ and the choice: the best mean (l2 and augmentation), and the one-standard-error 
 SE of the best, with the best's augmentation).
 
 usage: scripts/crf_robust_cv.py [--takes 001_Neutral_0,003_Neutral_2] [--folds 4] [--l2 1e-3,1e-2,3e-2,1e-1,3e-1]
-                                [--augment "none;standard"] [--out out/crf_robust_cv]
+                                [--augment "none;standard"] [--variants "crf.observation.bins=4;..."]
+                                [--out out/crf_robust_cv]
 """
 import argparse
 import json
@@ -31,13 +32,19 @@ from eval import degrade
 from eval.metrics import balanced_accuracy
 from eval.audio import read_audio_mono
 
-CV_CONDITIONS = [  # a spread of the evaluated kinds at milder or other levels than the evaluation's
+CV_CONDITIONS = [  # a spread of the evaluated kinds at other levels than the evaluation's (and the augmentation's)
     ("clean", None),
     ("white noise 25 dB", lambda x, r: degrade.add_noise(x, r, 25, "white", 11)),
     ("pink noise 20 dB", lambda x, r: degrade.add_noise(x, r, 20, "pink", 12)),
     ("room RT60 0.5 s", lambda x, r: degrade.reverberate(x, r, 0.5, 13)),
     ("pitch +3 semitones", lambda x, r: degrade.pitch_shift(x, r, 3)),
     ("pitch -3 semitones", lambda x, r: degrade.pitch_shift(x, r, -3)),
+]
+# --harsh adds the lower end of the issue's range (10-30 dB SNR), still at levels nobody reports on.
+HARSH_CONDITIONS = [
+    ("white noise 14 dB", lambda x, r: degrade.add_noise(x, r, 14, "white", 14)),
+    ("pink noise 11 dB", lambda x, r: degrade.add_noise(x, r, 11, "pink", 15)),
+    ("brown noise 9 dB", lambda x, r: degrade.add_noise(x, r, 9, "brown", 16)),
 ]
 
 
@@ -70,11 +77,33 @@ def cut_blocks(cb, data, take, folds, tmp):
     return blocks
 
 
-def candidate_key(l2, augment):
-    return "l2 %g, augment %s" % (l2, augment)
+def candidate_key(l2, augment, variant=None):
+    return "l2 %g, augment %s" % (l2, augment) + ("" if not variant else ", %s" % variant)
 
 
-def cv_take(cb, data, take, folds, l2s, augments, log):
+def apply_variant(opts, variant):
+    """Sets 'path=value,...' assignments on TrainOptions (e.g. 'crf_input=values+speaking,crf.observation.bins=4');
+    values are parsed as int, float or kept as text. Nested settings are copied, changed and set back."""
+    for item in filter(None, (v.strip() for v in (variant or "").split(","))):
+        path, _, text = item.partition("=")
+        value = text
+        for kind in (int, float):
+            try:
+                value = kind(text)
+                break
+            except ValueError:
+                pass
+        names = path.split(".")
+        chain = [opts]
+        for n in names[:-1]:
+            chain.append(getattr(chain[-1], n))
+        setattr(chain[-1], names[-1], value)
+        for parent, n, child in reversed(list(zip(chain[:-1], names[:-1], chain[1:]))):
+            setattr(parent, n, child)
+    return opts
+
+
+def cv_take(cb, data, take, folds, l2s, augments, log, variants=(None,)):
     tmp = tempfile.mkdtemp(prefix="coverbal_crf_cv_")
     try:
         blocks = cut_blocks(cb, data, take, folds, tmp)
@@ -84,11 +113,12 @@ def cv_take(cb, data, take, folds, l2s, augments, log):
         base = cb.train_model([(blocks[0][0], "")], gpdm=cb.GpdmConfig(latent_dim=9, inducing_points=50,
                                                                        lbfgs=cb.LbfgsParams(max_iterations=5)))
         scores = {}
-        for augment in augments:
-            for l2 in l2s:
+        for variant, augment, l2 in [(i, a, v) for i in variants for a in augments for v in l2s]:
+            if True:
                 per_fold, agreements, shifts = [], [], []
                 for k in range(folds):
                     opts = cb.TrainOptions(augment=cb.AugmentConfig(spec=augment))
+                    apply_variant(opts, variant)
                     crf = opts.crf
                     crf.l2 = l2
                     opts.crf = crf
@@ -109,8 +139,8 @@ def cv_take(cb, data, take, folds, l2s, augments, log):
                     agreements.append(agree)
                     shifts.append(shift)
                 mean_per_fold = [np.mean(list(f.values())) for f in per_fold]
-                key = candidate_key(l2, augment)
-                scores[key] = {"l2": l2, "augment": augment, "mean": float(np.mean(mean_per_fold)),
+                key = candidate_key(l2, augment, variant)
+                scores[key] = {"l2": l2, "augment": augment, "variant": variant, "mean": float(np.mean(mean_per_fold)),
                                "se": float(np.std(mean_per_fold, ddof=1) / np.sqrt(folds)),
                                "clean": float(np.mean([f["clean"] for f in per_fold])),
                                "conditions": {name: float(np.mean([f[name] for f in per_fold]))
@@ -125,9 +155,10 @@ def cv_take(cb, data, take, folds, l2s, augments, log):
                     "shift %.3f" % (take, key, scores[key]["mean"], scores[key]["se"], scores[key]["clean"],
                                     scores[key]["worst_agreement"], scores[key]["worst_share_shift"]))
         best = max(scores.values(), key=lambda c: c["mean"])
-        within = [c for c in scores.values() if c["augment"] == best["augment"] and c["mean"] >= best["mean"] - best["se"]]
+        within = [c for c in scores.values() if c["augment"] == best["augment"] and c["variant"] == best["variant"]
+                  and c["mean"] >= best["mean"] - best["se"]]
         one_se = max(within, key=lambda c: c["l2"])
-        pick = lambda c: {"l2": c["l2"], "augment": c["augment"]}
+        pick = lambda c: {"l2": c["l2"], "augment": c["augment"], "variant": c["variant"]}
         return {"scores": scores, "best": pick(best), "one_se": pick(one_se)}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -141,6 +172,9 @@ def main(argv=None):
     ap.add_argument("--l2", default="1e-3,1e-2,3e-2,1e-1,3e-1")
     ap.add_argument("--augment", default="none",
                     help="';'-separated augmentation candidates (AugmentConfig specs, e.g. 'none;standard')")
+    ap.add_argument("--variants", help="';'-separated further candidates, each 'path=value,...' on TrainOptions "
+                                       "(e.g. 'crf.observation.bins=4;crf_input=values+speaking'); default: none")
+    ap.add_argument("--harsh", action="store_true", help="also score the harsher noise levels (HARSH_CONDITIONS)")
     ap.add_argument("--out", default=os.path.join(repo.ROOT, "out", "crf_robust_cv"))
     args = ap.parse_args(argv)
     takes = args.takes.split(",")
@@ -150,11 +184,15 @@ def main(argv=None):
                 print("crf_robust_cv: skipped, shared data not found: %s" % os.path.join(args.data, t + ext),
                       file=sys.stderr)
                 return 0
+    if args.harsh:
+        CV_CONDITIONS.extend(HARSH_CONDITIONS)
     cb = repo.load_native()
     l2s = [float(v) for v in args.l2.split(",")]
     os.makedirs(args.out, exist_ok=True)
     augments = [a.strip() for a in args.augment.split(";") if a.strip()]
-    results = {t: cv_take(cb, args.data, t, args.folds, l2s, augments, lambda s: print(s, flush=True)) for t in takes}
+    variants = [None] if not args.variants else [v.strip() for v in args.variants.split(";")]
+    results = {t: cv_take(cb, args.data, t, args.folds, l2s, augments, lambda s: print(s, flush=True), variants)
+               for t in takes}
     with open(os.path.join(args.out, "results.json"), "w") as fh:
         json.dump(results, fh, indent=1, default=str)
     for t, r in results.items():

@@ -15,7 +15,8 @@ is tuned on the test take). Writes results.json and results.md under --out.
 
 usage: scripts/evaluate_robustness.py [--out out/robustness] [--iterations 150] [--inducing 200]
                                       [--reuse-models] [--gesture-amount X] [--only white,room,...]
-                                      [--no-baselines] [--crf-l2 X|cv [--crf-cv results.json] [--crf-cv-pick best|one_se]]
+                                      [--no-baselines] [--crf-l2 X|cv] [--augment SPEC|cv]
+                                      [--crf-cv results.json] [--crf-cv-pick best|one_se]
 ZEGGS data is CC BY-NC-ND: read only; outputs are statistics in out/ (gitignored).
 """
 import argparse
@@ -23,6 +24,7 @@ import json
 import os
 import sys
 import time
+import zlib
 
 import numpy as np
 
@@ -62,36 +64,55 @@ def baselines(seed=0):
     }
 
 
-def crf_l2_for(args, train):
-    """The CRF l2 for a training take: None (the default), a number, or 'cv': the choice of
-    scripts/crf_robust_cv.py for that take (its results.json, chosen inside the training take only; --crf-cv-pick:
-    the best mean or the one-standard-error rule)."""
-    if args.crf_l2 is None:
-        return None
-    if args.crf_l2 != "cv":
-        return float(args.crf_l2)
+def cv_choice(args, train):
+    """The choice of scripts/crf_robust_cv.py for a training take ({l2, augment}; its results.json, chosen inside
+    the training take only; --crf-cv-pick: the best mean or the one-standard-error rule)."""
     with open(args.crf_cv) as fh:
         cv = json.load(fh)
     if train not in cv:
         raise SystemExit("evaluate_robustness: %s has no cross-validation result for %s (run scripts/crf_robust_cv.py)"
                          % (args.crf_cv, train))
-    return float(cv[train][args.crf_cv_pick])
+    pick = cv[train][args.crf_cv_pick]
+    return pick if isinstance(pick, dict) else {"l2": float(pick), "augment": "none"}  # older results: l2 only
+
+
+def crf_l2_for(args, train):
+    """The CRF l2 for a training take: None (the default), a number, or 'cv' (cv_choice)."""
+    if args.crf_l2 is None:
+        return None
+    if args.crf_l2 != "cv":
+        return float(args.crf_l2)
+    return float(cv_choice(args, train)["l2"])
+
+
+def augment_for(args, train):
+    """The speech augmentation for a training take: None (the core's default), a spec, or 'cv' (cv_choice)."""
+    if args.augment is None:
+        return None
+    if args.augment != "cv":
+        return args.augment
+    return cv_choice(args, train)["augment"]
 
 
 def train_or_load(cb, args, train, log):
     l2 = crf_l2_for(args, train)
-    path = os.path.join(args.out, "model_%s%s.cvb" % (train, "" if l2 is None else "_l2_%g" % l2))
+    augment = augment_for(args, train)
+    tag = ("" if l2 is None else "_l2_%g" % l2) + ("" if augment is None else "_aug_%08x" % (zlib.crc32(augment.encode())))
+    path = os.path.join(args.out, "model_%s%s.cvb" % (train, tag))
     if args.reuse_models and os.path.exists(path):
         log("%s: reusing %s" % (train, path))
     else:
-        log("%s: training (Q = 9, 15 fps, sparse M = %d, %d iterations, CRF l2 %s)"
-            % (train, args.inducing, args.iterations, "default" if l2 is None else "%g" % l2))
+        log("%s: training (Q = 9, 15 fps, sparse M = %d, %d iterations, CRF l2 %s, augmentation %s)"
+            % (train, args.inducing, args.iterations, "default" if l2 is None else "%g" % l2,
+               "default" if augment is None else augment))
         opts = cb.TrainOptions(gpdm=cb.GpdmConfig(latent_dim=9, inducing_points=args.inducing,
                                                   lbfgs=cb.LbfgsParams(max_iterations=args.iterations)))
         if l2 is not None:
             crf = opts.crf
             crf.l2 = l2
             opts.crf = crf
+        if augment is not None:
+            opts.augment = cb.AugmentConfig(spec=augment)
         model = cb.train_model([(os.path.join(args.data, train + ".bvh"), os.path.join(args.data, train + ".wav"))],
                                options=opts)
         model.save(path)
@@ -173,6 +194,8 @@ def main(argv=None):
     ap.add_argument("--no-baselines", action="store_true", help="skip the SVM and random forest")
     ap.add_argument("--crf-l2", help="CRF L2 weight: a number, or 'cv' for the choice of scripts/crf_robust_cv.py "
                                      "on each training take (default: the core's default)")
+    ap.add_argument("--augment", help="speech augmentation: an AugmentConfig spec ('none', 'standard', ...), or 'cv' "
+                                      "for the choice of scripts/crf_robust_cv.py (default: the core's default)")
     ap.add_argument("--crf-cv", default=os.path.join(repo.ROOT, "out", "crf_robust_cv", "results.json"),
                     help="results of scripts/crf_robust_cv.py (for --crf-l2 cv)")
     ap.add_argument("--crf-cv-pick", choices=["best", "one_se"], default="best",
@@ -202,9 +225,12 @@ def main(argv=None):
     crf = "CRF defaults" if args.crf_l2 is None else "CRF l2 " + ", ".join(
         "%g (%s)" % (crf_l2_for(args, t), t[:3]) for t, _ in PAIRS) + (" from cross-validation inside each training take"
                                                                        if args.crf_l2 == "cv" else "") + (" (%s)" % args.crf_cv_pick if args.crf_l2 == "cv" else "")
-    settings = ("Train on one take, test on the other; GPDM Q = 9, sparse M = %d, %d iterations; %s; "
-                "gesture amount %g; seed %d; %.0f s in all." % (args.inducing, args.iterations, crf, args.gesture_amount,
-                                                               args.seed, time.time() - t_start))
+    augment = "speech augmentation: core default (%s)" % cb.TrainOptions().augment.spec if args.augment is None else (
+        "speech augmentation " + "; ".join("%s (%s)" % (augment_for(args, t), t[:3]) for t, _ in PAIRS) +
+        (" from cross-validation inside each training take (%s)" % args.crf_cv_pick if args.augment == "cv" else ""))
+    settings = ("Train on one take, test on the other; GPDM Q = 9, sparse M = %d, %d iterations; %s; %s; "
+                "gesture amount %g; seed %d; %.0f s in all." % (args.inducing, args.iterations, crf, augment,
+                                                               args.gesture_amount, args.seed, time.time() - t_start))
     with open(os.path.join(args.out, "results.json"), "w") as fh:
         json.dump({"settings": settings, "results": results}, fh, indent=1)
     with open(os.path.join(args.out, "results.md"), "w") as fh:

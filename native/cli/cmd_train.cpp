@@ -93,10 +93,10 @@ std::string inducing_help() {
 }
 
 std::string augment_help() {
-  return "speech model also trained on degraded copies of every take: 'none', 'standard' (" +
-         audio::AugmentConfig::standard().spec() +
+  const std::string standard = audio::AugmentConfig::standard().spec(), fallback = model::TrainOptions().augment.spec();
+  return "speech model also trained on degraded copies of every take: 'none', 'standard' (" + standard +
          ") or a comma list of white:SNR, pink:SNR, brown:SNR, room:RT60, band:LOW-HIGH, telephone, gain:DB, "
-         "speed:FACTOR (default " + model::TrainOptions().augment.spec() + ")";
+         "speed:FACTOR (default " + (fallback == standard ? std::string("standard") : fallback) + ")";
 }
 
 const CommandRegistration reg({

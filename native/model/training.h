@@ -46,8 +46,11 @@ struct TrainOptions {
   CrfInput crf_input = CrfInput::kRelativeAndSpeaking;
   crf::TrainConfig crf;
   // Degraded copies of every take's speech the CRF also learns from, each with the take's labels (features
-  // of a speed copy are computed at fps * factor, so its frames stay aligned). Default: none.
-  audio::AugmentConfig augment;
+  // of a speed copy are computed at fps * factor, so its frames stay aligned). Default: the standard set, chosen
+  // by cross-validation inside each ZEGGS training take (scripts/crf_robust_cv.py, docs/features.md "Training on
+  // degraded copies"): better balanced accuracy, agreement with the clean run and share stability on both takes
+  // than none, and as good as a heavier set.
+  audio::AugmentConfig augment = audio::AugmentConfig::standard();
   gp::GpdmConfig gpdm;                   // inducing_points -1 (default): the size rule of gp::GpdmConfig
   // > 0: held-out early stopping of the GPDM (GpdmConfig::validation) on up to this many poses half-way
   // between consecutive training frames (each take resampled at twice the model rate; frames the model

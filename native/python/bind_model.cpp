@@ -59,7 +59,7 @@ void bind_model_settings(py::module_& m) {
       .def_property(
           "crf_input", [](const TrainOptions& o) { return std::string(model::crf_input_name(o.crf_input)); },
           [](TrainOptions& o, const std::string& s) { o.crf_input = model::parse_crf_input(s); },
-          "what the CRF reads per frame (relative+speaking, values+speaking, values, normalized+speaking, normalized)")
+          ("what the CRF reads per frame: " + model::crf_input_names() + " (the first is the default)").c_str())
       .def_readwrite("crf", &TrainOptions::crf)
       .def_readwrite("augment", &TrainOptions::augment,
                      "degraded copies of every take's speech the CRF also learns from (AugmentConfig)")
