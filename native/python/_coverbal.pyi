@@ -1235,7 +1235,7 @@ class TrainOptions:
     @property
     def crf_input(self) -> str:
         """
-        what the CRF reads per frame (relative+speaking, values+speaking, values, normalized+speaking, normalized)
+        what the CRF reads per frame: relative+speaking, values+speaking, values, normalized+speaking, normalized (the first is the default)
         """
     @crf_input.setter
     def crf_input(self, arg1: str) -> None:
