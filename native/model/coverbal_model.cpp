@@ -101,6 +101,13 @@ Eigen::MatrixXd crf_input_matrix(const audio::FeatureTrack& features, CrfInput i
   throw std::invalid_argument("crf_input_matrix: bad input kind");
 }
 
+audio::FeatureConfig legacy_features() {
+  audio::FeatureConfig f;  // the defaults of those versions, where they have changed since:
+  f.activity_range_db = 50;
+  f.gap_fill_s = 0.3;
+  return f;
+}
+
 motion::PoseLayout CoverbalModel::layout() const {
   motion::PoseVectorConfig cfg;
   cfg.joints = pose_joints;
@@ -120,6 +127,7 @@ Container CoverbalModel::to_container() const {
   c.metadata["provenance"] = provenance_json;
   c.metadata["speech.present"] = has_speech_model ? "true" : "false";
   c.metadata["speech.input"] = crf_input_name(crf_input);
+  c.metadata["speech.features"] = feature_config_json(features).dump();
   for (const auto& [k, v] : gpdm.arrays()) c.put(k, v);  // keys are prefixed "gpdm."
   for (const auto& [k, v] : forward.arrays("forward.")) c.put(k, v);
   for (const auto& [k, v] : backward.arrays("backward.")) c.put(k, v);
@@ -176,6 +184,14 @@ CoverbalModel CoverbalModel::from_container(const Container& c) {
     m.crf_input = parse_crf_input(c.meta("speech.input"));
   } catch (const std::invalid_argument& e) {
     throw InputError(src, e.what());
+  }
+  m.features = legacy_features();
+  if (c.metadata.count("speech.features")) {
+    try {
+      m.features = parse_feature_config_json(json::parse(c.meta("speech.features")), m.features);
+    } catch (const json::exception& e) {
+      throw InputError(src, std::string("model speech feature settings are invalid (") + e.what() + ")");
+    }
   }
   try {
     m.gpdm = gp::GpdmModel::from_arrays(prefixed(c, "gpdm."));

@@ -49,6 +49,9 @@ std::string crf_input_names(const char* separator = ", ");  // every kind, the d
 // The CRF's input matrix [T][9 or 10] for a feature track.
 Eigen::MatrixXd crf_input_matrix(const audio::FeatureTrack& features, CrfInput input);
 
+// The feature settings of models written before they were stored in the file (the defaults of those versions).
+audio::FeatureConfig legacy_features();
+
 class CoverbalModel {
  public:
   // ---- motion side ----
@@ -66,6 +69,9 @@ class CoverbalModel {
   // ---- speech side ----
   bool has_speech_model = false;
   CrfInput crf_input = CrfInput::kRelativeAndSpeaking;
+  // How the CRF's speech features were measured (fps aside: the model's own); generation measures new speech the
+  // same way. Stored as metadata "speech.features"; models written before it was stored read legacy_features().
+  audio::FeatureConfig features;
   crf::CrfModel crf;
   // ---- provenance (JSON text: training files and hashes, date, tool version, settings, timings) ----
   std::string provenance_json = "{}";

@@ -41,14 +41,14 @@ void GenerateOptions::check() const {
 }
 
 audio::FeatureTrack speech_features(const CoverbalModel& model, const std::string& path, const Progress& progress) {
-  audio::FeatureConfig fc;
+  audio::FeatureConfig fc = model.features;
   fc.fps = model.fps;
   return audio::compute_features_file(path, fc, progress);
 }
 
 audio::FeatureTrack speech_features(const CoverbalModel& model, const float* samples, std::size_t n, int channels,
                                     double rate, const Progress& progress, const std::string& source) {
-  audio::FeatureConfig fc;
+  audio::FeatureConfig fc = model.features;
   fc.fps = model.fps;
   return audio::compute_features_samples(samples, n, channels, rate, fc, progress, source);
 }

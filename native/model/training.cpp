@@ -275,6 +275,8 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
     model.frame_sequence = k.frame_sequence;
   }
 
+  model.features = options.features;  // replaced by the kept speech half's below, if one is kept
+  model.features.fps = model.fps;
   const TrainingData data = read_takes(takes, options, model, log, progress.sub(0.0, 0.15));
   json timings;
   if (fit_motion) train_motion(data, options, model, timings, log, progress.sub(0.15, 0.9));
@@ -284,6 +286,7 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
     model.crf = options.keep_speech_from->crf;
     model.has_speech_model = options.keep_speech_from->has_speech_model;
     model.crf_input = options.keep_speech_from->crf_input;
+    model.features = options.keep_speech_from->features;
     if (model.has_speech_model && model.crf.label_names != model.label_names)
       throw std::invalid_argument("train: the kept speech model's labels differ from the motion model's labels");
   }

@@ -1296,6 +1296,11 @@ class Model:
     def crf_input(self) -> str:
         ...
     @property
+    def features(self) -> FeatureConfig:
+        """
+        FeatureConfig its speech features were measured with (generation uses it; fps is the model's)
+        """
+    @property
     def forward(self) -> LatentPredictor:
         """
         latent predictor f

@@ -87,6 +87,8 @@ void bind_model(py::module_& m) {
       .def_readonly("has_speech_model", &CoverbalModel::has_speech_model)
       .def_property_readonly("crf_input", [](const CoverbalModel& mo) { return std::string(model::crf_input_name(mo.crf_input)); })
       .def_readonly("crf", &CoverbalModel::crf, "the speech model (only meaningful when has_speech_model)")
+      .def_readonly("features", &CoverbalModel::features,
+                    "FeatureConfig its speech features were measured with (generation uses it; fps is the model's)")
       .def_readonly("provenance_json", &CoverbalModel::provenance_json)
       .def_property_readonly("skeleton", [](const CoverbalModel& mo) { return mo.base; },
                              "the training skeleton with its base pose, as a one-frame Motion")

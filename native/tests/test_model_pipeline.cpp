@@ -386,3 +386,39 @@ TEST_F(SyntheticModel, AugmentedCopiesJoinTheSpeechTrainingWithTheTakesLabels) {
   EXPECT_EQ(prov["augment"]["copies"], "white:10,room:0.5,speed:1.1");
   EXPECT_EQ(prov["augment"]["seed"], 5);
 }
+
+TEST_F(SyntheticModel, TheModelKeepsItsFeatureSettingsAndGenerationUsesThem) {
+  model::CoverbalModel m = *model_;
+  m.features.activity_range_db = 12.5;  // a setting nobody uses, to see it travel
+  m.features.pitch.max_hz = 420;
+  const std::string path = dir_->file("features.cvb");
+  m.save(path);
+  const model::CoverbalModel back = model::CoverbalModel::load(path);
+  EXPECT_EQ(back.features.activity_range_db, 12.5);
+  EXPECT_EQ(back.features.pitch.max_hz, 420);
+  EXPECT_EQ(model::speech_features(back, dir_->file("unseen.wav")).speaking,
+            [&] {
+              audio::FeatureConfig fc = back.features;
+              fc.fps = back.fps;
+              return audio::compute_features_file(dir_->file("unseen.wav"), fc).speaking;
+            }());
+  // A file written before the settings were stored reads the settings of those versions.
+  model::Container c = m.to_container();
+  c.metadata.erase("speech.features");
+  const model::CoverbalModel old = model::CoverbalModel::from_container(c);
+  EXPECT_EQ(old.features.activity_range_db, model::legacy_features().activity_range_db);
+  EXPECT_EQ(old.features.gap_fill_s, model::legacy_features().gap_fill_s);
+  // Settings the file lacks keep those values; a wrong type is refused naming the file.
+  c.metadata["speech.features"] = R"({"hangover_s": 0.2})";
+  EXPECT_EQ(model::CoverbalModel::from_container(c).features.hangover_s, 0.2);
+  EXPECT_EQ(model::CoverbalModel::from_container(c).features.activity_range_db, model::legacy_features().activity_range_db);
+  c.metadata["speech.features"] = R"({"hangover_s": "long"})";
+  EXPECT_THROW(model::CoverbalModel::from_container(c), InputError);
+  // Training records the options' settings; keeping a speech half keeps its settings.
+  model::TrainOptions o = tiny_options();
+  o.features.hangover_s = 0.21;
+  o.keep_speech_from = &back;
+  const model::CoverbalModel kept = model::train_model({{dir_->file("take0.bvh"), ""}}, o);
+  EXPECT_EQ(kept.features.activity_range_db, 12.5);
+  EXPECT_EQ(model_->features.hangover_s, audio::FeatureConfig().hangover_s);
+}
