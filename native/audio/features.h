@@ -49,11 +49,15 @@ struct FeatureConfig {
   // (peak / floor = max / 10th percentile of frame energy in dB) in runs of at least min_voiced_s; gaps up to gap_fill_s between
   // seeds are filled (unvoiced consonants, short pauses) and each region is extended by up to hangover_s on
   // both sides while the energy stays above that threshold.
-  double activity_range_db = 50;
+  // Range 35 dB and gap fill 0.7 s were chosen by cross-validation of the speech model inside each ZEGGS training
+  // take under noise, rooms and pitch shifts (docs/features.md "Speech activity"): a threshold set by the speech's
+  // own level rather than the noise floor's keeps the flag where it was in noise down to about 15 dB SNR. Models
+  // trained before (50 dB, 0.3 s) keep theirs (model::legacy_features).
+  double activity_range_db = 35;
   double activity_snr_db = 10;
   double activity_headroom_db = 25;  // keeps recordings without pauses (floor close to peak) active
   double min_voiced_s = 0.05;
-  double gap_fill_s = 0.3;
+  double gap_fill_s = 0.7;
   double hangover_s = 0.15;
   // Tenseness: score s = (z(peak slope) - z(ln NAQ)) / 2 with the calibration below, memberships
   // m_c = exp(-(s - c)^2 / (2 width^2)) for c = -1 (lax), 0 (modal), +1 (tense), normalised to sum 1.
