@@ -1,9 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The bundled demo model's gesture track on noisy, reverberant, band-limited, coded and pitch-shifted copies of a
-shared take (made here by scripts/eval/degrade.py) agrees with its clean run on at least 85 % of frames, and its
-gesture share moves by at most 0.15. The goal is 0.10; pink noise at 15 dB SNR moves it by 0.102 on this minute,
-so the bound guards what holds today with a margin. The take is one the model was trained on, so this
-guards against regressions; figures on unseen takes are in docs/crf.md."""
+"""The bundled demo model's gesture track on noisy, reverberant, band-limited, coded, pitch-shifted and rescaled copies
+of a shared take (every condition of scripts/eval/degrade.py, made here) agrees with its clean run on at least 93 %
+of frames, and its gesture share moves by at most 0.05 (the issue's goals are 85 % and 0.10; on this minute the
+model reaches 0.98-1.00 and 0.017, so the bounds guard what holds today with a margin). The take is one the model
+was trained on, so this guards against regressions; figures on unseen takes are in docs/crf.md."""
 import os
 
 import numpy as np
@@ -14,10 +14,7 @@ from eval import degrade
 from eval.audio import read_audio_mono
 
 MODEL = os.path.join(repo.ROOT, "addon", "coverbal", "models", "demo.cvb")
-CONDITIONS = [c for c in degrade.CONDITIONS
-              if (c[0], c[1]) in {("white noise", "20 dB SNR"), ("pink noise", "15 dB SNR"), ("room", "RT60 0.8 s"),
-                                  ("telephone", "300-3400 Hz, 8 kHz"), ("mp3", "32 kbit/s"),
-                                  ("pitch", "+5 semitones")}]
+CONDITIONS = degrade.CONDITIONS
 
 
 @pytest.fixture(scope="module")
@@ -41,5 +38,5 @@ def test_labels_hold_in_other_recording_conditions(clean_run, name, level):
     y = apply(x, rate, 0)
     labels = np.asarray(cb.generate_samples(model, np.ascontiguousarray(y, np.float32), rate, fps=15.0)["labels"])
     assert len(labels) == len(clean)
-    assert np.mean(labels == clean) >= 0.85, (name, level, np.mean(labels == clean))
-    assert abs(labels.mean() - clean.mean()) <= 0.15, (name, level, labels.mean(), clean.mean())
+    assert np.mean(labels == clean) >= 0.93, (name, level, np.mean(labels == clean))
+    assert abs(labels.mean() - clean.mean()) <= 0.05, (name, level, labels.mean(), clean.mean())
