@@ -6,8 +6,12 @@ column the correlation with the clean values and the mean shift (in clean standa
 speak in both runs. With --settings, the same for other FeatureConfig settings (e.g. the speech-activity
 detector's), each compared with its own clean run.
 
+With --webrtc, also WebRTC's voice activity detector (the `webrtcvad-wheels` package from PyPI, the VAD of
+WebRTC's audio processing; aggressiveness 0-3, 30-ms frames, a motion frame speaks when most of its 30-ms frames
+do) against its own clean run, next to ours.
+
 usage: scripts/feature_robustness.py [SPEECH ...] [--settings "activity_range_db=50,gap_fill_s=0.3;..."]
-                                     [--only "white noise,room"] [--json OUT.json]
+                                     [--only "white noise,room"] [--webrtc] [--json OUT.json]
 Default speech: assets/speech/jfk.flac. Prints a Markdown table per setting.
 """
 import argparse
@@ -55,6 +59,37 @@ def measure(cb, path, settings, conditions, seed=0):
             "clean_speaking_share": float(S.mean()), "names": names, "rows": rows}
 
 
+def webrtc_flags(vad, samples, rate, frames, fps=15.0):
+    """WebRTC VAD decisions on 30-ms frames of 16-bit PCM at 16 kHz, pooled to `frames` motion frames (majority)."""
+    if rate != 16000:
+        raise SystemExit("feature_robustness: --webrtc needs 16 kHz speech (read_audio_mono resamples to it)")
+    pcm = np.clip(np.round(np.asarray(samples) * 32767), -32768, 32767).astype("<i2")
+    step = 480
+    decisions = np.array([vad.is_speech(pcm[i:i + step].tobytes(), 16000) for i in range(0, len(pcm) - step + 1, step)])
+    centres = (np.arange(len(decisions)) * step + step / 2) / rate
+    out = np.zeros(frames, bool)
+    for k in range(frames):
+        sel = np.abs(centres - k / fps) < 0.5 / fps
+        out[k] = decisions[sel].mean() > 0.5 if sel.any() else False
+    return out
+
+
+def measure_webrtc(path, conditions, modes=(1, 2, 3), seed=0):
+    import webrtcvad
+    x, rate = read_audio_mono(path)
+    frames = int(np.ceil(len(x) / rate * 15.0 - 1e-9))
+    rows = []
+    for mode in modes:
+        vad = webrtcvad.Vad(mode)
+        clean = webrtc_flags(vad, x, rate, frames)
+        agree = {}
+        for name, level, apply in conditions:
+            flags = webrtc_flags(vad, apply(x, rate, seed), rate, frames)
+            agree["%s %s" % (name, level)] = float(np.mean(flags == clean))
+        rows.append({"mode": mode, "clean_share": float(clean.mean()), "agreement": agree})
+    return rows
+
+
 def markdown(result, settings):
     names = result["names"]
     out = ["### %s, settings %s (clean speaking share %.2f)" % (
@@ -73,6 +108,7 @@ def main(argv=None):
     ap.add_argument("--settings", default="", help="';'-separated FeatureConfig settings, 'key=value,...' each "
                                                     "('' = the defaults)")
     ap.add_argument("--only", help="comma-separated condition names of scripts/eval/degrade.py")
+    ap.add_argument("--webrtc", action="store_true", help="also WebRTC's VAD (pip install webrtcvad-wheels)")
     ap.add_argument("--json", help="also write the figures here")
     args = ap.parse_args(argv)
     conditions = degrade.CONDITIONS
@@ -88,6 +124,24 @@ def main(argv=None):
             r["settings"] = settings
             results.append(r)
             print(markdown(r, settings), flush=True)
+    if args.webrtc:
+        try:
+            import webrtcvad  # noqa: F401
+        except ImportError:
+            print("feature_robustness: --webrtc needs the webrtcvad-wheels package (pip install webrtcvad-wheels)",
+                  file=sys.stderr)
+            return 1
+        for path in args.speech:
+            rows = measure_webrtc(path, conditions)
+            results.append({"file": path, "webrtc": rows})
+            names = list(rows[0]["agreement"])
+            print("### WebRTC VAD on %s: agreement with its clean run\n" % os.path.basename(path))
+            print("| aggressiveness (clean share) | " + " | ".join(names) + " |")
+            print("|---|" + "---|" * len(names))
+            for r in rows:
+                print("| %d (%.2f) | " % (r["mode"], r["clean_share"]) +
+                      " | ".join("%.3f" % r["agreement"][n] for n in names) + " |")
+            print(flush=True)
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(results, fh, indent=1)
