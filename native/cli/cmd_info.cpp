@@ -11,6 +11,16 @@
 namespace coverbal::cli {
 namespace {
 
+// What the speech half heard in training, from the provenance (following a kept speech half to its own).
+std::string augmentation_of(const nlohmann::json& prov) {
+  const nlohmann::json* p = &prov;
+  while (p->contains("speech_from") && (*p)["speech_from"].is_object()) p = &(*p)["speech_from"];
+  if (p->contains("augment") && (*p)["augment"].is_object())
+    return (*p)["augment"].value("copies", std::string("none")) + " (seed " +
+           std::to_string((*p)["augment"].value("seed", 0ull)) + ")";
+  return "none recorded (trained before augmentation existed)";
+}
+
 int run(const Args& args, Io& io) {
   if (args.positionals().size() != 1) throw UsageError("expected one model file");
   const std::string path = args.positionals()[0];
@@ -31,12 +41,7 @@ int run(const Args& args, Io& io) {
             << (m.gpdm.inducing.rows() ? "sparse (" + std::to_string(m.gpdm.inducing.rows()) + " inducing points)" : std::string("dense"))
             << ", " << m.segments.segments.size() << " segments\n"
             << "speech model: " << (m.has_speech_model ? "CRF (" + std::to_string(m.crf.state_weights.rows()) + " state features)" : std::string("none (motion only)")) << "\n"
-            << "speech augmentation: "
-            << (prov.contains("augment") && prov["augment"].is_object()
-                    ? prov["augment"].value("copies", std::string("none")) + " (seed " +
-                          std::to_string(prov["augment"].value("seed", 0ull)) + ")"
-                    : std::string(m.has_speech_model ? "none recorded" : "-"))
-            << "\n"
+            << "speech augmentation: " << (m.has_speech_model ? augmentation_of(prov) : std::string("-")) << "\n"
             << "trained: " << prov.value("date", "?") << " by " << prov.value("tool", "?") << "\n";
   if (prov.contains("files"))
     for (const auto& f : prov["files"]) {

@@ -230,6 +230,11 @@ TEST_F(CliCommands, TrainAugmentsTheSpeechModelAndRefusesBadSpecs) {
     EXPECT_NE(o.err.find("augment"), std::string::npos) << o.err;
   }
   EXPECT_EQ(run({"train", "--take", take, "--augment-seed", "-1", "-o", dir_->file("bad.cvb")}).code, kUsage);
+  // A model that keeps this speech half says what that half heard.
+  const std::string kept = dir_->file("kept.cvb");
+  ASSERT_EQ(run({"train", "--motion-only", dir_->file("take.bvh"), "--keep-speech-from", model, "--latent-dim", "2",
+                 "--iterations", "5", "-o", kept}).code, kOk);
+  EXPECT_NE(run({"info", kept}).out.find("speech augmentation: pink:10,speed:0.9 (seed 3)"), std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(dir_->file("bad.cvb")));
 }
 
