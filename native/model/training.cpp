@@ -140,8 +140,10 @@ TrainingData read_takes(const std::vector<TakeSpec>& takes, const TrainOptions& 
                                                       audio::copy_seed(options.augment.seed, i, c));
           audio::FeatureConfig ccfg = fcfg;
           ccfg.fps = fcfg.fps * copies[c].time_scale();
-          const audio::FeatureTrack ct = audio::compute_features_samples(y.data(), y.size(), 1, fcfg.analysis_rate, ccfg,
-                                                                         {}, take.audio + " (" + copies[c].name() + ")");
+          const double cn = static_cast<double>(copies.size());
+          const audio::FeatureTrack ct = audio::compute_features_samples(
+              y.data(), y.size(), 1, fcfg.analysis_rate, ccfg, take_progress.sub(static_cast<double>(c) / cn, (c + 1.0) / cn),
+              take.audio + " (" + copies[c].name() + ")");
           const Eigen::Index Tc = std::min<Eigen::Index>(ct.values.rows(), T);
           data.crf_inputs.push_back(crf_input_matrix(ct, model.crf_input).topRows(Tc));
           data.crf_labels.emplace_back(ann.labels.begin(), ann.labels.begin() + Tc);

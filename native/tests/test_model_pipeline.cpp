@@ -422,3 +422,17 @@ TEST_F(SyntheticModel, TheModelKeepsItsFeatureSettingsAndGenerationUsesThem) {
   EXPECT_EQ(kept.features.activity_range_db, 12.5);
   EXPECT_EQ(model_->features.hangover_s, audio::FeatureConfig().hangover_s);
 }
+
+TEST_F(SyntheticModel, CancellingWhileAugmentingStopsTheTraining) {
+  model::TrainOptions o = tiny_options();
+  o.augment = audio::AugmentConfig::standard();
+  std::vector<std::string> stages;
+  const Progress p([&](double, const std::string& stage) {
+    stages.push_back(stage);
+    return stage.find("augmenting") == std::string::npos || stages.size() < 40;  // let a few updates through
+  });
+  EXPECT_THROW(model::train_model({{dir_->file("take0.bvh"), dir_->file("take0.wav")}}, o, {}, p), Cancelled);
+  bool augmenting = false;
+  for (const auto& s : stages) augmenting |= s.find("augmenting") != std::string::npos;
+  EXPECT_TRUE(augmenting);
+}
