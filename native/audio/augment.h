@@ -14,6 +14,10 @@
 //   speed   x played `factor` times faster (band-limited resampling: tempo and pitch both scale, as a
 //           shorter or longer vocal tract and a faster or slower speaker); round(n / factor) samples. Features
 //           of the copy align with the clean frames when computed at fps * factor (Degradation::time_scale).
+//   codec   x encoded and decoded in memory by libsndfile: MP3 (LAME) and Opus at a constant bit rate, Ogg
+//           Vorbis (variable); the encoder setting is found by bisection on an excerpt of x so the stream has
+//           the asked kbit/s (within the encoder's steps), and the decoded signal is re-aligned (the lag of
+//           the best cross-correlation within 0.3 s) and cut or padded to n samples.
 #pragma once
 
 #include <cstddef>
@@ -24,17 +28,20 @@
 namespace coverbal::audio {
 
 enum class NoiseColour { kWhite, kPink, kBrown };  // flat; -3 dB/octave; -6 dB/octave (above 20 Hz)
+enum class Codec { kMp3, kOgg, kOpus };
 
 struct Degradation {
-  enum class Kind { kNoise, kRoom, kBand, kGain, kSpeed };
+  enum class Kind { kNoise, kRoom, kBand, kGain, kSpeed, kCodec };
   Kind kind = Kind::kNoise;
   NoiseColour colour = NoiseColour::kWhite;  // noise only
-  // noise: SNR in dB; room: RT60 in s; band: lower edge in Hz; gain: dB; speed: factor (> 1 faster)
+  Codec codec = Codec::kMp3;                 // codec only
+  // noise: SNR in dB; room: RT60 in s; band: lower edge in Hz; gain: dB; speed: factor (> 1 faster);
+  // codec: kbit/s
   double value = 20;
   double high_hz = 0;  // band: upper edge in Hz
 
   // Text form, parsed back by parse(): "white:20", "pink:15", "brown:20", "room:0.5", "band:300-3400",
-  // "telephone" (= band:300-3400), "gain:-12", "speed:1.1".
+  // "telephone" (= band:300-3400), "gain:-12", "speed:1.1", "mp3:32", "ogg:48", "opus:24".
   std::string name() const;
   static Degradation parse(const std::string& text);  // throws std::invalid_argument quoting the text
   void check() const;                                 // throws std::invalid_argument on nonsensical values
@@ -70,6 +77,13 @@ double active_speech_power(const float* x, size_t n, double rate);
 std::vector<float> coloured_noise(size_t n, double rate, NoiseColour colour, uint64_t seed);
 // Synthetic room impulse response (see the header comment), 1.5 RT60 long.
 std::vector<float> room_impulse_response(double rate, double rt60, uint64_t seed);
+// A codec round trip (see the header comment) and the bit rate the encoded stream had, in kbit/s. Throws
+// std::runtime_error naming the codec if this libsndfile cannot encode it or fails.
+struct CodecRoundTrip {
+  std::vector<float> samples;  // [n]
+  double kbps = 0;
+};
+CodecRoundTrip codec_round_trip(const std::vector<float>& x, double rate, Codec codec, double kbps);
 // RT60 of an impulse response from Schroeder's backward-integrated energy decay: a least-squares line
 // through the decay between -5 and -25 dB, extrapolated to 60 dB (T20).
 double reverberation_time(const std::vector<float>& h, double rate);

@@ -96,7 +96,7 @@ std::string augment_help() {
   const std::string standard = audio::AugmentConfig::standard().spec(), fallback = model::TrainOptions().augment.spec();
   return "speech model also trained on degraded copies of every take: 'none', 'standard' (" + standard +
          ") or a comma list of white:SNR, pink:SNR, brown:SNR, room:RT60, band:LOW-HIGH, telephone, gain:DB, "
-         "speed:FACTOR (default " + (fallback == standard ? std::string("standard") : fallback) + ")";
+         "speed:FACTOR, mp3:KBPS, ogg:KBPS, opus:KBPS (default " + (fallback == standard ? std::string("standard") : fallback) + ")";
 }
 
 const CommandRegistration reg({

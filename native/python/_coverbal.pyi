@@ -488,7 +488,7 @@ class AugmentConfig:
     def spec(self) -> str:
         """
         'none', 'standard', or a comma list: white:SNR, pink:SNR, brown:SNR, room:RT60, band:LOW-HIGH, telephone,
-        gain:DB, speed:FACTOR (read back as the explicit list)
+        gain:DB, speed:FACTOR, mp3:KBPS, ogg:KBPS, opus:KBPS (read back as the explicit list)
         """
     @spec.setter
     def spec(self, arg1: str) -> None:

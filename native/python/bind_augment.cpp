@@ -33,7 +33,7 @@ void bind_augment(py::module_& m) {
           "spec", [](const AugmentConfig& c) { return c.spec(); },
           [](AugmentConfig& c, const std::string& s) { c.copies = AugmentConfig::parse(s).copies; },
           "'none', 'standard', or a comma list: white:SNR, pink:SNR, brown:SNR, room:RT60, band:LOW-HIGH, telephone,\n"
-          "gain:DB, speed:FACTOR (read back as the explicit list)")
+          "gain:DB, speed:FACTOR, mp3:KBPS, ogg:KBPS, opus:KBPS (read back as the explicit list)")
       .def_readwrite("seed", &AugmentConfig::seed, "copy c of take i uses a seed derived from (seed, i, c)")
       .def_property_readonly("copies", [](const AugmentConfig& c) {
         std::vector<std::string> out;

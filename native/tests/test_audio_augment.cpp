@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <complex>
+#include <iostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -166,6 +167,34 @@ TEST(AudioAugment, SpeedScalesDurationAndPitch) {
   }
 }
 
+TEST(AudioAugment, CodecsHitTheirBitRateAndStayAligned) {
+  const std::vector<float> speech = testing::synthetic_speech(8.0, 16000, 6);
+  for (auto [name, codec] : {std::pair{"mp3", audio::Codec::kMp3}, std::pair{"ogg", audio::Codec::kOgg},
+                             std::pair{"opus", audio::Codec::kOpus}}) {
+    for (double kbps : {codec == audio::Codec::kMp3 ? 24.0 : 32.0, 48.0}) {
+      if (codec != audio::Codec::kMp3 && kbps > 40) continue;  // both ends for one codec, one rate for the others
+      const audio::CodecRoundTrip r = audio::codec_round_trip(speech, kRate, codec, kbps);
+      std::cout << name << " asked " << kbps << " kbit/s, got " << r.kbps << "\n";
+      ASSERT_EQ(r.samples.size(), speech.size()) << name;
+      EXPECT_NEAR(r.kbps, kbps, 0.3 * kbps) << name << " at " << kbps;
+      // Aligned and close, but not the input: correlation at lag 0, SNR of the coding error.
+      double xy = 0, xx = 0, yy = 0, err = 0;
+      for (size_t i = 0; i < speech.size(); ++i) {
+        xy += static_cast<double>(speech[i]) * r.samples[i];
+        xx += static_cast<double>(speech[i]) * speech[i];
+        yy += static_cast<double>(r.samples[i]) * r.samples[i];
+        err += (static_cast<double>(speech[i]) - r.samples[i]) * (speech[i] - r.samples[i]);
+      }
+      EXPECT_GT(xy / std::sqrt(xx * yy), 0.9) << name << " at " << kbps;
+      EXPECT_GT(err, 0.0) << name;
+      EXPECT_EQ(audio::degrade(speech, kRate, Degradation::parse(std::string(name) + ":" + std::to_string(kbps)), 0),
+                r.samples);
+    }
+  }
+  EXPECT_THROW(Degradation::parse("mp3:2"), std::invalid_argument);
+  EXPECT_EQ(Degradation::parse("opus:24").name(), "opus:24");
+}
+
 TEST(AudioAugment, SeedsAreDeterministicAndIndependent) {
   const std::vector<float> speech = testing::synthetic_speech(3.0, 16000, 5);
   const Degradation d = Degradation::parse("pink:10");
@@ -177,7 +206,7 @@ TEST(AudioAugment, SeedsAreDeterministicAndIndependent) {
   // Silence gets no noise (no speech level to set it against), and an empty input stays empty.
   const std::vector<float> silence(1000, 0.0f);
   EXPECT_EQ(audio::degrade(silence, kRate, d, 1), silence);
-  for (const char* name : {"white:10", "room:0.3", "telephone", "gain:3", "speed:1.1"})
+  for (const char* name : {"white:10", "room:0.3", "telephone", "gain:3", "speed:1.1", "ogg:32"})
     EXPECT_TRUE(audio::degrade({}, kRate, Degradation::parse(name), 1).empty()) << name;
 }
 

@@ -34,7 +34,7 @@ def test_train_options_carry_the_augmentation():
 def test_degrade_samples_shapes_and_seeds():
     rng = np.random.default_rng(0)
     x = (0.1 * rng.standard_normal(16000)).astype(np.float32)
-    for spec in ("white:10", "room:0.3", "telephone", "gain:-6"):
+    for spec in ("white:10", "room:0.3", "telephone", "gain:-6", "ogg:32"):
         y = cb.degrade_samples(x, 16000.0, spec, seed=1)
         assert y.dtype == np.float32 and y.shape == x.shape, spec
         assert np.all(np.isfinite(y))
