@@ -114,46 +114,45 @@ def cv_take(cb, data, take, folds, l2s, augments, log, variants=(None,)):
                                                                        lbfgs=cb.LbfgsParams(max_iterations=5)))
         scores = {}
         for variant, augment, l2 in [(i, a, v) for i in variants for a in augments for v in l2s]:
-            if True:
-                per_fold, agreements, shifts = [], [], []
-                for k in range(folds):
-                    opts = cb.TrainOptions(augment=cb.AugmentConfig(spec=augment))
-                    apply_variant(opts, variant)
-                    crf = opts.crf
-                    crf.l2 = l2
-                    opts.crf = crf
-                    train = [(b[0], b[1]) for j, b in enumerate(blocks) if j != k]
-                    model = cb.train_model(train, options=opts, keep_motion_from=base)
-                    fold, agree, shift, clean = {}, {}, {}, None
-                    for name, y in degraded[k]:
-                        labels = np.asarray(cb.generate_samples(model, np.ascontiguousarray(y, np.float32),
-                                                                float(blocks[k][3]), fps=15.0)["labels"])
-                        n = min(len(labels), len(truths[k]))
-                        fold[name] = balanced_accuracy(truths[k][:n], labels[:n])
-                        if clean is None:
-                            clean = labels
-                        m = min(len(labels), len(clean))
-                        agree[name] = float(np.mean(labels[:m] == clean[:m]))
-                        shift[name] = float(abs(np.mean(labels[:m] > 0) - np.mean(clean[:m] > 0)))
-                    per_fold.append(fold)
-                    agreements.append(agree)
-                    shifts.append(shift)
-                mean_per_fold = [np.mean(list(f.values())) for f in per_fold]
-                key = candidate_key(l2, augment, variant)
-                scores[key] = {"l2": l2, "augment": augment, "variant": variant, "mean": float(np.mean(mean_per_fold)),
-                               "se": float(np.std(mean_per_fold, ddof=1) / np.sqrt(folds)),
-                               "clean": float(np.mean([f["clean"] for f in per_fold])),
-                               "conditions": {name: float(np.mean([f[name] for f in per_fold]))
-                                              for name, _ in CV_CONDITIONS},
-                               # label agreement with the clean run of the same block, and the gesture share's
-                               # change (the robustness measures), worst condition over the fold mean
-                               "worst_agreement": float(min(np.mean([a[name] for a in agreements])
-                                                            for name, _ in CV_CONDITIONS[1:])),
-                               "worst_share_shift": float(max(np.mean([d[name] for d in shifts])
-                                                              for name, _ in CV_CONDITIONS[1:]))}
-                log("%s %-32s CV balanced accuracy %.3f +- %.3f (clean %.3f), worst agreement %.3f, worst share "
-                    "shift %.3f" % (take, key, scores[key]["mean"], scores[key]["se"], scores[key]["clean"],
-                                    scores[key]["worst_agreement"], scores[key]["worst_share_shift"]))
+            per_fold, agreements, shifts = [], [], []
+            for k in range(folds):
+                opts = cb.TrainOptions(augment=cb.AugmentConfig(spec=augment))
+                apply_variant(opts, variant)
+                crf = opts.crf
+                crf.l2 = l2
+                opts.crf = crf
+                train = [(b[0], b[1]) for j, b in enumerate(blocks) if j != k]
+                model = cb.train_model(train, options=opts, keep_motion_from=base)
+                fold, agree, shift, clean = {}, {}, {}, None
+                for name, y in degraded[k]:
+                    labels = np.asarray(cb.generate_samples(model, np.ascontiguousarray(y, np.float32),
+                                                            float(blocks[k][3]), fps=15.0)["labels"])
+                    n = min(len(labels), len(truths[k]))
+                    fold[name] = balanced_accuracy(truths[k][:n], labels[:n])
+                    if clean is None:
+                        clean = labels
+                    m = min(len(labels), len(clean))
+                    agree[name] = float(np.mean(labels[:m] == clean[:m]))
+                    shift[name] = float(abs(np.mean(labels[:m] > 0) - np.mean(clean[:m] > 0)))
+                per_fold.append(fold)
+                agreements.append(agree)
+                shifts.append(shift)
+            mean_per_fold = [np.mean(list(f.values())) for f in per_fold]
+            key = candidate_key(l2, augment, variant)
+            scores[key] = {"l2": l2, "augment": augment, "variant": variant, "mean": float(np.mean(mean_per_fold)),
+                           "se": float(np.std(mean_per_fold, ddof=1) / np.sqrt(folds)),
+                           "clean": float(np.mean([f["clean"] for f in per_fold])),
+                           "conditions": {name: float(np.mean([f[name] for f in per_fold]))
+                                          for name, _ in CV_CONDITIONS},
+                           # label agreement with the clean run of the same block, and the gesture share's
+                           # change (the robustness measures), worst condition over the fold mean
+                           "worst_agreement": float(min(np.mean([a[name] for a in agreements])
+                                                        for name, _ in CV_CONDITIONS[1:])),
+                           "worst_share_shift": float(max(np.mean([d[name] for d in shifts])
+                                                          for name, _ in CV_CONDITIONS[1:]))}
+            log("%s %-32s CV balanced accuracy %.3f +- %.3f (clean %.3f), worst agreement %.3f, worst share "
+                "shift %.3f" % (take, key, scores[key]["mean"], scores[key]["se"], scores[key]["clean"],
+                                scores[key]["worst_agreement"], scores[key]["worst_share_shift"]))
         best = max(scores.values(), key=lambda c: c["mean"])
         within = [c for c in scores.values() if c["augment"] == best["augment"] and c["variant"] == best["variant"]
                   and c["mean"] >= best["mean"] - best["se"]]

@@ -149,62 +149,78 @@ std::string trimmed(const std::string& s) {
 // ---------------------------------------------------------------------------------------------------------
 // Degradation and AugmentConfig
 
-std::string Degradation::name() const {
-  switch (kind) {
-    case Kind::kNoise:
-      return std::string(colour == NoiseColour::kWhite ? "white" : colour == NoiseColour::kPink ? "pink" : "brown") +
-             ":" + format_number(value);
-    case Kind::kRoom: return "room:" + format_number(value);
-    case Kind::kBand: return "band:" + format_number(value) + "-" + format_number(high_hz);
-    case Kind::kGain: return "gain:" + format_number(value);
-    case Kind::kSpeed: return "speed:" + format_number(value);
-    case Kind::kCodec:
-      return std::string(codec == Codec::kMp3 ? "mp3" : codec == Codec::kOgg ? "ogg" : "opus") + ":" +
-             format_number(value);
+namespace {
+
+// Every kind of copy once: its name, what it sets, its argument and the range check() allows (band: see check()).
+struct KindEntry {
+  const char* name;
+  Degradation::Kind kind;
+  NoiseColour colour;
+  Codec codec;
+  const char* argument;  // as the help shows it
+  double low, high;      // allowed values
+  const char* range;     // check()'s message
+};
+constexpr KindEntry kKinds[] = {
+    {"white", Degradation::Kind::kNoise, NoiseColour::kWhite, Codec::kMp3, "SNR", -20, 80, "SNR must be within -20..80 dB"},
+    {"pink", Degradation::Kind::kNoise, NoiseColour::kPink, Codec::kMp3, "SNR", -20, 80, "SNR must be within -20..80 dB"},
+    {"brown", Degradation::Kind::kNoise, NoiseColour::kBrown, Codec::kMp3, "SNR", -20, 80, "SNR must be within -20..80 dB"},
+    {"room", Degradation::Kind::kRoom, NoiseColour::kWhite, Codec::kMp3, "RT60", 0.05, 3, "RT60 must be within 0.05..3 s"},
+    {"band", Degradation::Kind::kBand, NoiseColour::kWhite, Codec::kMp3, "LOW-HIGH", 0, 0, "band edges must satisfy 0 < low < high"},
+    {"gain", Degradation::Kind::kGain, NoiseColour::kWhite, Codec::kMp3, "DB", -60, 40, "gain must be within -60..40 dB"},
+    {"speed", Degradation::Kind::kSpeed, NoiseColour::kWhite, Codec::kMp3, "FACTOR", 0.5, 2, "speed factor must be within 0.5..2"},
+    {"mp3", Degradation::Kind::kCodec, NoiseColour::kWhite, Codec::kMp3, "KBPS", 8, 320, "bit rate must be within 8..320 kbit/s"},
+    {"ogg", Degradation::Kind::kCodec, NoiseColour::kWhite, Codec::kOgg, "KBPS", 8, 320, "bit rate must be within 8..320 kbit/s"},
+    {"opus", Degradation::Kind::kCodec, NoiseColour::kWhite, Codec::kOpus, "KBPS", 8, 320, "bit rate must be within 8..320 kbit/s"},
+};
+
+const KindEntry& entry_of(const Degradation& d) {
+  for (const KindEntry& k : kKinds)
+    if (k.kind == d.kind && (k.kind != Degradation::Kind::kNoise || k.colour == d.colour) &&
+        (k.kind != Degradation::Kind::kCodec || k.codec == d.codec))
+      return k;
+  throw std::invalid_argument("augment: bad degradation kind");
+}
+
+}  // namespace
+
+std::string degradation_kinds() {
+  std::string out;
+  for (const KindEntry& k : kKinds) {
+    out += (out.empty() ? "" : ", ") + std::string(k.name) + ":" + k.argument;
+    if (k.kind == Degradation::Kind::kBand) out += ", telephone";
   }
-  return "?";
+  return out;
+}
+
+std::string Degradation::name() const {
+  const KindEntry& k = entry_of(*this);
+  return std::string(k.name) + ":" + format_number(value) +
+         (kind == Kind::kBand ? "-" + format_number(high_hz) : std::string());
 }
 
 Degradation Degradation::parse(const std::string& text_in) {
   const std::string text = trimmed(text_in);
   Degradation d;
-  if (text == "telephone") {
-    d.kind = Kind::kBand;
-    d.value = 300;
-    d.high_hz = 3400;
-    return d;
-  }
+  if (text == "telephone") return parse("band:300-3400");
   const auto colon = text.find(':');
   if (colon == std::string::npos)
-    throw std::invalid_argument("augment: '" + text + "' is not a degradation (white:SNR, pink:SNR, brown:SNR, "
-                                "room:RT60, band:LOW-HIGH, telephone, gain:DB, speed:FACTOR, mp3:KBPS, ogg:KBPS, opus:KBPS)");
+    throw std::invalid_argument("augment: '" + text + "' is not a degradation (" + degradation_kinds() + ")");
   const std::string kind = text.substr(0, colon), arg = text.substr(colon + 1);
-  if (kind == "white" || kind == "pink" || kind == "brown") {
-    d.kind = Kind::kNoise;
-    d.colour = kind == "white" ? NoiseColour::kWhite : kind == "pink" ? NoiseColour::kPink : NoiseColour::kBrown;
-    d.value = parse_number(arg, text);
-  } else if (kind == "room") {
-    d.kind = Kind::kRoom;
-    d.value = parse_number(arg, text);
-  } else if (kind == "band") {
+  const KindEntry* entry = nullptr;
+  for (const KindEntry& k : kKinds)
+    if (kind == k.name) entry = &k;
+  if (!entry) throw std::invalid_argument("augment: '" + text + "': unknown kind '" + kind + "' (" + degradation_kinds() + ")");
+  d.kind = entry->kind;
+  d.colour = entry->colour;
+  d.codec = entry->codec;
+  if (d.kind == Kind::kBand) {
     const auto dash = arg.find('-', 1);
     if (dash == std::string::npos) throw std::invalid_argument("augment: '" + text + "': expected band:LOW-HIGH in Hz");
-    d.kind = Kind::kBand;
     d.value = parse_number(arg.substr(0, dash), text);
     d.high_hz = parse_number(arg.substr(dash + 1), text);
-  } else if (kind == "gain") {
-    d.kind = Kind::kGain;
-    d.value = parse_number(arg, text);
-  } else if (kind == "speed") {
-    d.kind = Kind::kSpeed;
-    d.value = parse_number(arg, text);
-  } else if (kind == "mp3" || kind == "ogg" || kind == "opus") {
-    d.kind = Kind::kCodec;
-    d.codec = kind == "mp3" ? Codec::kMp3 : kind == "ogg" ? Codec::kOgg : Codec::kOpus;
-    d.value = parse_number(arg, text);
   } else {
-    throw std::invalid_argument("augment: '" + text + "': unknown kind '" + kind +
-                                "' (white, pink, brown, room, band, telephone, gain, speed, mp3, ogg, opus)");
+    d.value = parse_number(arg, text);
   }
   try {
     d.check();
@@ -215,26 +231,9 @@ Degradation Degradation::parse(const std::string& text_in) {
 }
 
 void Degradation::check() const {
-  switch (kind) {
-    case Kind::kNoise:
-      if (!(value >= -20 && value <= 80)) throw std::invalid_argument("SNR must be within -20..80 dB");
-      break;
-    case Kind::kRoom:
-      if (!(value >= 0.05 && value <= 3)) throw std::invalid_argument("RT60 must be within 0.05..3 s");
-      break;
-    case Kind::kBand:
-      if (!(value > 0 && high_hz > value)) throw std::invalid_argument("band edges must satisfy 0 < low < high");
-      break;
-    case Kind::kGain:
-      if (!(value >= -60 && value <= 40)) throw std::invalid_argument("gain must be within -60..40 dB");
-      break;
-    case Kind::kSpeed:
-      if (!(value >= 0.5 && value <= 2)) throw std::invalid_argument("speed factor must be within 0.5..2");
-      break;
-    case Kind::kCodec:
-      if (!(value >= 8 && value <= 320)) throw std::invalid_argument("bit rate must be within 8..320 kbit/s");
-      break;
-  }
+  const KindEntry& k = entry_of(*this);
+  const bool ok = kind == Kind::kBand ? value > 0 && high_hz > value : value >= k.low && value <= k.high;
+  if (!ok) throw std::invalid_argument(k.range);
 }
 
 AugmentConfig AugmentConfig::standard() {
@@ -245,10 +244,7 @@ AugmentConfig AugmentConfig::parse(const std::string& spec_in) {
   const std::string spec = trimmed(spec_in);
   AugmentConfig out;
   if (spec == "none" || spec.empty()) return out;
-  if (spec == "standard") {
-    out = standard();
-    return out;
-  }
+  if (spec == "standard") return standard();
   std::stringstream list(spec);
   for (std::string item; std::getline(list, item, ',');) {
     if (trimmed(item).empty()) throw std::invalid_argument("augment: empty item in '" + spec + "'");

@@ -48,6 +48,9 @@ struct Degradation {
   double time_scale() const { return kind == Kind::kSpeed ? value : 1.0; }
 };
 
+// Every kind of copy with its argument, for help texts: "white:SNR, pink:SNR, ..., opus:KBPS".
+std::string degradation_kinds();
+
 // Which degraded copies of every training take the speech model also learns from.
 struct AugmentConfig {
   std::vector<Degradation> copies;  // empty: no augmentation

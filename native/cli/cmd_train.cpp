@@ -60,8 +60,9 @@ int run(const Args& args, Io& io) {
   try {
     if (args.has("crf-input")) opt.crf_input = model::parse_crf_input(args.get("crf-input"));
     if (args.has("augment")) opt.augment = audio::AugmentConfig::parse(args.get("augment"));
-    opt.augment.seed = static_cast<uint64_t>(args.get_int("augment-seed", static_cast<long>(opt.augment.seed)));
-    if (args.has("augment-seed") && args.get_int("augment-seed", 0) < 0) throw UsageError("--augment-seed expects N >= 0");
+    const long seed = args.get_int("augment-seed", static_cast<long>(opt.augment.seed));
+    if (seed < 0) throw UsageError("--augment-seed expects N >= 0");
+    opt.augment.seed = static_cast<uint64_t>(seed);
     opt.gpdm.check();
     opt.crf.check();
   } catch (const std::invalid_argument& e) {
@@ -95,8 +96,8 @@ std::string inducing_help() {
 std::string augment_help() {
   const std::string standard = audio::AugmentConfig::standard().spec(), fallback = model::TrainOptions().augment.spec();
   return "speech model also trained on degraded copies of every take: 'none', 'standard' (" + standard +
-         ") or a comma list of white:SNR, pink:SNR, brown:SNR, room:RT60, band:LOW-HIGH, telephone, gain:DB, "
-         "speed:FACTOR, mp3:KBPS, ogg:KBPS, opus:KBPS (default " + (fallback == standard ? std::string("standard") : fallback) + ")";
+         ") or a comma list of " + audio::degradation_kinds() + " (default " +
+         (fallback == standard ? std::string("standard") : fallback) + ")";
 }
 
 const CommandRegistration reg({

@@ -487,8 +487,7 @@ class AugmentConfig:
     @property
     def spec(self) -> str:
         """
-        'none', 'standard', or a comma list: white:SNR, pink:SNR, brown:SNR, room:RT60, band:LOW-HIGH, telephone,
-        gain:DB, speed:FACTOR, mp3:KBPS, ogg:KBPS, opus:KBPS (read back as the explicit list)
+        'none', 'standard', or a comma list of white:SNR, pink:SNR, brown:SNR, room:RT60, band:LOW-HIGH, telephone, gain:DB, speed:FACTOR, mp3:KBPS, ogg:KBPS, opus:KBPS (read back as the explicit list)
         """
     @spec.setter
     def spec(self, arg1: str) -> None:

@@ -198,9 +198,7 @@ void bind_audio(py::module_& m) {
           py::gil_scoped_release release;
           auto source = audio::open_file_source(path, sample_rate);
           if (source->info().source_frames <= 0) throw InputError(path, "audio holds no samples");
-          std::vector<float> block(1 << 16);
-          for (size_t n; (n = source->read(block.data(), block.size())) > 0;)
-            samples.insert(samples.end(), block.begin(), block.begin() + static_cast<std::ptrdiff_t>(n));
+          samples = audio::read_all(*source);
         }
         py::array_t<float> out(static_cast<py::ssize_t>(samples.size()));
         std::copy(samples.begin(), samples.end(), out.mutable_data());

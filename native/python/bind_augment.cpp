@@ -27,13 +27,15 @@ py::array_t<float> as_array(const std::vector<float>& v) {
 
 void bind_augment(py::module_& m) {
   using audio::AugmentConfig;
+  // pybind11 keeps the pointer: the text lives as long as the module.
+  static const std::string spec_doc = "'none', 'standard', or a comma list of " + audio::degradation_kinds() +
+                                      " (read back as the explicit list)";
   bind_settings<AugmentConfig>(m, "AugmentConfig",
                                "Degraded copies of every training take's speech (audio/augment.h, docs/features.md)")
       .def_property(
           "spec", [](const AugmentConfig& c) { return c.spec(); },
           [](AugmentConfig& c, const std::string& s) { c.copies = AugmentConfig::parse(s).copies; },
-          "'none', 'standard', or a comma list: white:SNR, pink:SNR, brown:SNR, room:RT60, band:LOW-HIGH, telephone,\n"
-          "gain:DB, speed:FACTOR, mp3:KBPS, ogg:KBPS, opus:KBPS (read back as the explicit list)")
+          spec_doc.c_str())
       .def_readwrite("seed", &AugmentConfig::seed, "copy c of take i uses a seed derived from (seed, i, c)")
       .def_property_readonly("copies", [](const AugmentConfig& c) {
         std::vector<std::string> out;

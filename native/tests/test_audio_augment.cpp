@@ -21,7 +21,6 @@ using audio::Degradation;
 constexpr double kRate = 16000;
 
 double snr_db(const std::vector<float>& clean, const std::vector<float>& noisy) {
-  std::vector<float> noise(clean.size());
   double p = 0;
   for (size_t i = 0; i < clean.size(); ++i) p += static_cast<double>(noisy[i] - clean[i]) * (noisy[i] - clean[i]);
   p /= static_cast<double>(clean.size());

@@ -417,9 +417,15 @@ TEST_F(SyntheticModel, TheModelKeepsItsFeatureSettingsAndGenerationUsesThem) {
   // Training records the options' settings; keeping a speech half keeps its settings.
   model::TrainOptions o = tiny_options();
   o.features.hangover_s = 0.21;
+  o.augment = audio::AugmentConfig();
+  o.crf.lbfgs.max_iterations = 5;
+  const model::CoverbalModel trained = model::train_model({{dir_->file("take0.bvh"), dir_->file("take0.wav")}}, o);
+  EXPECT_EQ(trained.features.hangover_s, 0.21);
+  EXPECT_EQ(trained.features.fps, trained.fps);
   o.keep_speech_from = &back;
   const model::CoverbalModel kept = model::train_model({{dir_->file("take0.bvh"), ""}}, o);
   EXPECT_EQ(kept.features.activity_range_db, 12.5);
+  EXPECT_NE(kept.features.hangover_s, 0.21);
   EXPECT_EQ(model_->features.hangover_s, audio::FeatureConfig().hangover_s);
 }
 
