@@ -73,7 +73,7 @@ TIMER = types.SimpleNamespace(type='TIMER')
 ESC = types.SimpleNamespace(type='ESC')
 
 
-def pump(op, ctx, limit=5.0):
+def pump(op, ctx, limit=60.0):
     """Sends timer events until the modal operator finishes; returns its last result."""
     end = time.monotonic() + limit
     while time.monotonic() < end:
@@ -95,7 +95,7 @@ class Jobs(unittest.TestCase):
             return 42
 
         job = Job(work, "t").start()
-        job.wait(5)
+        job.wait(60)
         self.assertTrue(job.done)
         self.assertEqual(job.result, 42)
         self.assertIsNone(job.error)
@@ -106,15 +106,17 @@ class Jobs(unittest.TestCase):
 
         def work(progress):
             started.set()
-            deadline = time.monotonic() + 5.0  # a broken cancel fails the test instead of hanging it
-            while progress(0.5, "looping") and time.monotonic() < deadline:
+            deadline = time.monotonic() + 60.0  # a broken cancel fails the test instead of hanging it
+            while progress(0.5, "looping"):
+                if time.monotonic() > deadline:
+                    raise AssertionError("the cancel never reached the work")
                 time.sleep(0.001)
             raise JobCancelled("stopped")
 
         job = Job(work).start()
-        started.wait(5)
+        self.assertTrue(started.wait(60))
         job.cancel()
-        job.wait(5)
+        job.wait(60)
         self.assertTrue(job.cancelled)
         self.assertIsNone(job.error)
 
@@ -132,19 +134,20 @@ class Jobs(unittest.TestCase):
 
     def test_errors_are_kept_for_the_main_thread(self):
         job = Job(lambda progress: 1 / 0).start()
-        job.wait(5)
+        job.wait(60)
         self.assertIsInstance(job.error, ZeroDivisionError)
 
 
 class ModalRunner(unittest.TestCase):
     def test_modal_success_applies_result_on_main_thread(self):
         op, ctx = FakeOperator(), fake_context()
-        release = threading.Event()
+        release, reported = threading.Event(), threading.Event()
         applied = []
 
         def work(progress):
             progress(0.25, "working")
-            release.wait(5)
+            reported.set()
+            release.wait(60)
             return "motion"
 
         def finish(context, result):
@@ -153,7 +156,7 @@ class ModalRunner(unittest.TestCase):
 
         self.assertEqual(op.run_job(ctx, work, finish, "m", modal=True), {'RUNNING_MODAL'})
         self.assertEqual(ctx.window_manager.handlers, [op])
-        time.sleep(0.05)
+        self.assertTrue(reported.wait(60))  # the worker has reported its progress (no guess at how long it takes)
         self.assertEqual(op.modal(ctx, TIMER), {'RUNNING_MODAL'})
         self.assertIn(25, ctx.window_manager.progress)
         self.assertIn("Esc to cancel", ctx.workspace.status[-1])
@@ -169,8 +172,10 @@ class ModalRunner(unittest.TestCase):
         op, ctx = FakeOperator(), fake_context()
 
         def work(progress):
-            deadline = time.monotonic() + 5.0
-            while progress(0.1, "long") and time.monotonic() < deadline:
+            deadline = time.monotonic() + 60.0
+            while progress(0.1, "long"):
+                if time.monotonic() > deadline:
+                    raise AssertionError("Esc never reached the work")
                 time.sleep(0.005)
             raise JobCancelled()
 

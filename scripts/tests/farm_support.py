@@ -72,6 +72,82 @@ def make_shots(out_dir, specs, env_root):
     return paths
 
 
+GATE_SCRIPT = """
+# Loaded by a gated Blender (farm_support.GatedBlender) before coverbal bake's driver: the driver's file opening
+# waits, for the shots named in GATED, until the test creates RELEASE; WAITING-<shot> says that it waits.
+import os, sys, time
+gate = os.environ["COVERBAL_TEST_GATE"]
+gated = set(os.environ["COVERBAL_TEST_GATED"].split(os.pathsep))
+drivers = [a for a in sys.argv if a.replace(os.sep, "/").endswith("coverbal/blender/batch.py")]
+if not drivers:
+    raise SystemExit("gated Blender: no coverbal/blender/batch.py driver on the command line: %r" % sys.argv)
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(drivers[0])))))
+from coverbal.blender import batch
+_open = batch._open
+def _gated_open(path):
+    name = os.path.basename(path)
+    if name in gated:
+        open(os.path.join(gate, "waiting-" + name), "w").close()
+        while not os.path.exists(os.path.join(gate, "release")):
+            time.sleep(0.02)
+    return _open(path)
+batch._open = _gated_open
+"""
+
+
+GATE_WRAPPER = """#!/bin/sh
+# The real Blender with the gate script loaded just before the first --python (the driver), after the options
+export COVERBAL_TEST_GATE=%(gate)s COVERBAL_TEST_GATED=%(gated)s
+n=$#
+inserted=0
+for a do
+  if [ "$a" = --python ] && [ $inserted = 0 ]; then set -- "$@" --python %(script)s; inserted=1; fi
+  set -- "$@" "$a"
+done
+shift $n
+exec %(blender)s "$@"
+"""
+
+
+class GatedBlender:
+    """A `blender` for coverbal bake whose driver stops before opening any of the shots `gated` (base names) until
+    release(): a shot that is still being baked for as long as the test wants, whatever the machine's speed.
+    waiting() names the gated shots a Blender has reached. The real Blender runs (exec), with GATE_SCRIPT loaded
+    before the driver; coverbal bake must use the driver of the build tree or COVERBAL_ADDON_DIR (a file path)."""
+
+    def __init__(self, folder, gated):
+        self.folder = os.path.abspath(str(folder))
+        os.makedirs(self.folder, exist_ok=True)
+        self.gated = list(gated)
+        script = os.path.join(self.folder, "gate.py")
+        with open(script, "w") as fh:
+            fh.write(GATE_SCRIPT)
+        self.path = os.path.join(self.folder, "blender")
+        with open(self.path, "w") as fh:
+            fh.write(GATE_WRAPPER % {"gate": shlex.quote(self.folder), "blender": shlex.quote(blender()),
+                                     "gated": shlex.quote(os.pathsep.join(self.gated)),
+                                     "script": shlex.quote(script)})
+        os.chmod(self.path, 0o755)
+
+    def waiting(self):
+        return sorted(n[len("waiting-"):] for n in os.listdir(self.folder) if n.startswith("waiting-"))
+
+    def wait_for(self, count, timeout=600, proc=None):
+        """Until `count` gated shots are waiting (a state the test can see, not a guess at how long baking
+        takes); the timeout only keeps a broken run from hanging."""
+        deadline = time.monotonic() + timeout
+        while len(self.waiting()) < count:
+            if proc is not None and proc.poll() is not None:
+                raise AssertionError("coverbal exited (%s) before %d gated shots were reached: %s"
+                                     % (proc.returncode, count, self.waiting()))
+            if time.monotonic() > deadline:
+                raise AssertionError("only %s of the gated shots were reached in %d s" % (self.waiting(), timeout))
+            time.sleep(0.05)
+
+    def release(self):
+        open(os.path.join(self.folder, "release"), "w").close()
+
+
 def sha256(path):
     with open(path, "rb") as fh:
         return hashlib.sha256(fh.read()).hexdigest()

@@ -96,27 +96,24 @@ def test_job_array_bakes_the_shots_and_the_gather_job_merges_the_reports(cluster
 
 
 def test_a_cancelled_array_is_reported_by_the_gather_job(cluster):
-    shots = fs.make_shots(str(cluster["root"] / "many"), ["s%d:3" % i for i in range(8)],
-                          str(cluster["root"] / "env_make"))
+    names = ["s%d" % i for i in range(8)]
+    shots = fs.make_shots(str(cluster["root"] / "many"), [n + ":3" for n in names], str(cluster["root"] / "env_make"))
     out, work = cluster["root"] / "cancelled", cluster["root"] / "work_cancel"
     env = submit_env(cluster, "env_cancel")
-    # eight shots in one task baked by two Blenders (--jobs 2 from --cpus-per-task 2); cancelled while they run
+    # Eight shots in one task baked by two Blenders (--jobs 2 from --cpus-per-task 2); the last four wait before
+    # they are opened until the test says (it never does), so the array is cancelled while both Blenders are
+    # inside a bake however fast this machine is, and the first four were baked by then.
+    gated = [n + ".blend" for n in names[4:]]
+    gate = fs.GatedBlender(cluster["root"] / "gate_cancel", gated)
     proc = subprocess.Popen([sys.executable, fs.FARM_TOOL, "slurm"] + shots + ["--output-dir", str(out), "--work-dir",
                              str(work), "--shots-per-task", "8", "--cpus-per-task", "2", "--coverbal",
-                             fs.coverbal(), "--blender", fs.blender(), "--python", sys.executable, "--wait"],
+                             fs.coverbal(), "--blender", gate.path, "--python", sys.executable, "--wait"],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True)
     try:
-        deadline = time.monotonic() + 120
-        manifest = work / "manifest.json"
-        while not manifest.exists() and time.monotonic() < deadline:
-            time.sleep(0.2)
-        array = fs.read_json(manifest)["array_job"]
-        log = fs.read_json(manifest)["parts"][0]["log"]
-        # cancelled once both Blenders of the task run
-        env_root = cluster["root"] / "env_cancel"
-        while time.monotonic() < deadline and len(fs.processes_in(env_root, "blender")) < 2:
-            time.sleep(0.2)
-        time.sleep(3)
+        gate.wait_for(2, proc=proc)
+        manifest = fs.read_json(work / "manifest.json")
+        array, log = manifest["array_job"], manifest["parts"][0]["log"]
+        assert len(fs.processes_in(cluster["root"] / "env_cancel", "blender")) == 2
         subprocess.run(["scancel", array], env=env, check=True)
         stdout, stderr = proc.communicate(timeout=300)
     finally:
@@ -132,7 +129,8 @@ def test_a_cancelled_array_is_reported_by_the_gather_job(cluster):
         assert f["error"].startswith(f["file"] + ": ") and log in f["error"]
     saved = sorted(os.listdir(out)) if out.exists() else []
     assert all(".coverbal-tmp-" not in n and not n.endswith("@") for n in saved), saved
-    assert len(saved) < len(shots), "the task was done before it was cancelled: the test proves nothing"
+    assert not set(saved) & set(gated), saved  # the shots being baked when it was cancelled were not saved
+    assert set(saved) <= {n + ".blend" for n in names[:4]}, saved
     if saved:  # what was saved before the cancel is whole
         keyed = fs.wrists([str(out / n) for n in saved], env)
         assert all(w["action"] and w["motion"] > 1e-3 for w in keyed.values()), keyed
