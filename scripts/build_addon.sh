@@ -29,9 +29,10 @@ case "$out" in /*) ;; *) out="$PWD/$out" ;; esac
 shopt -s nullglob
 modules=("$build"/native/_coverbal*.so)
 if [ ${#modules[@]} -eq 0 ]; then
-  echo "build_addon: no module in $build/native, building target _coverbal" >&2
-  cmake -S "$repo" -B "$build" -DCMAKE_BUILD_TYPE=Release -DCOVERBAL_BUILD_PYTHON=ON >/dev/null
-  cmake --build "$build" -j2 --target _coverbal
+  # The way scripts/setup.sh builds: packages, then the headers and pybind11 each Python's module needs (a bare
+  # configure skips that step and builds no module), then the build.
+  echo "build_addon: no module in $build/native, building it with scripts/setup.sh $build" >&2
+  "$repo/scripts/setup.sh" "$build" >&2
   modules=("$build"/native/_coverbal*.so)
 fi
 if [ ${#modules[@]} -eq 0 ]; then

@@ -30,11 +30,19 @@ if ! have clang; then
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends clang || exit 1
 fi
 major="$(clang --version | sed -n 's/.*clang version \([0-9]*\).*/\1/p' | head -1)"
+# llvm-symbolizer of the same release: LeakSanitizer needs function names to apply native/fuzz/lsan.supp.
+need=()
 if [[ -z "$(clang -print-file-name=libclang_rt.fuzzer-x86_64.a | grep /)" ]] || \
    [[ ! -e "$(clang -print-file-name=libclang_rt.fuzzer-x86_64.a)" ]]; then
-  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends \
-    "libclang-rt-${major}-dev" || exit 1
+  need+=("libclang-rt-${major}-dev")
 fi
+symbolizer="/usr/lib/llvm-${major}/bin/llvm-symbolizer"
+[[ -x "$symbolizer" ]] || need+=("llvm-${major}")
+if ((${#need[@]})); then
+  "${sudo_cmd[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${need[@]}" || exit 1
+fi
+export ASAN_SYMBOLIZER_PATH="$symbolizer"
 
 if [[ -f "$build/CMakeCache.txt" ]] && ! grep -q "COVERBAL_BUILD_FUZZERS:BOOL=ON" "$build/CMakeCache.txt"; then
   rm -rf "$build"

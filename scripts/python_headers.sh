@@ -7,25 +7,48 @@
 # The package comes from the Debian release that ships that Python, through this machine's own apt mirror and
 # keyring, with a private apt state below the build folder (the system's apt lists are not touched).
 #   scripts/python_headers.sh X.Y [BUILD_DIR]        (default build dir: build)
+#   scripts/python_headers.sh --mirror               (prints the mirror it would use and exits)
+# COVERBAL_APT_ETC (default /etc/apt) is where the apt sources are read from (the tests give it other layouts).
 # SPDX-License-Identifier: GPL-3.0-or-later
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-version="${1:?usage: python_headers.sh X.Y [BUILD_DIR]}"
+version="${1:?usage: python_headers.sh X.Y [BUILD_DIR] | --mirror}"
 build="${2:-$root/build}"
 dest="$build/python-headers/$version"
-if [[ -f "$dest/usr/include/python$version/Python.h" ]]; then
+if [[ "$version" != --mirror && -f "$dest/usr/include/python$version/Python.h" ]]; then
   echo "$dest"; exit 0
+fi
+# The mirror this machine's apt already uses: deb822 .sources files (Debian 13's default) or one-line entries in
+# sources.list and .list files (Debian 12's, and what debootstrap leaves). Only the files that exist are read: a
+# missing layout is not an error.
+etc="${COVERBAL_APT_ETC:-/etc/apt}"
+shopt -s nullglob
+deb822=("$etc"/sources.list.d/*.sources)
+oneline=("$etc"/sources.list "$etc"/sources.list.d/*.list)
+existing=()
+for f in "${oneline[@]}"; do [[ -f "$f" ]] && existing+=("$f"); done
+shopt -u nullglob
+mirror=""
+if ((${#deb822[@]})); then
+  mirror="$(sed -n 's/^URIs: *\([^ ]*\/debian\)\/\?$/\1/p' "${deb822[@]}" | head -n1)"
+fi
+if [[ -z "$mirror" ]] && ((${#existing[@]})); then
+  mirror="$(sed -n 's/^deb \(\[[^]]*\] \)\?\([^ ]*\/debian\)\/\? .*/\2/p' "${existing[@]}" | head -n1)"
+fi
+if [[ -z "$mirror" ]]; then
+  echo "python_headers: no Debian mirror found in this machine's apt sources (looked for a 'URIs: .../debian' line" \
+       "in ${deb822[*]:-no $etc/sources.list.d/*.sources} and a 'deb .../debian SUITE' line in" \
+       "${existing[*]:-no sources.list or .list file})" >&2
+  exit 1
+fi
+if [[ "$version" == --mirror ]]; then
+  echo "$mirror"; exit 0
 fi
 case "$version" in  # the Debian release whose default Python is X.Y
   3.11) suite=bookworm ;;
   3.13) suite=trixie ;;
   *) echo "python_headers: no Debian release known to ship Python $version" >&2; exit 1 ;;
 esac
-# The mirror this machine's apt already uses (deb822 .sources or one-line sources.list).
-mirror="$(sed -n 's/^URIs: *\([^ ]*\/debian\)\/\?$/\1/p' /etc/apt/sources.list.d/*.sources 2>/dev/null | head -n1)"
-[[ -n "$mirror" ]] || mirror="$(sed -n 's/^deb \(\[[^]]*\] \)\?\([^ ]*\/debian\)\/\? .*/\2/p' /etc/apt/sources.list \
-                                 /etc/apt/sources.list.d/*.list 2>/dev/null | head -n1)"
-[[ -n "$mirror" ]] || { echo "python_headers: no Debian mirror in this machine's apt sources" >&2; exit 1; }
 keyring=/usr/share/keyrings/debian-archive-keyring.gpg
 [[ -f "$keyring" ]] || { echo "python_headers: $keyring missing (apt-get install debian-archive-keyring)" >&2; exit 1; }
 arch="$(dpkg --print-architecture)"

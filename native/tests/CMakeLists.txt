@@ -19,6 +19,20 @@ foreach(src ${test_srcs})
 endforeach()
 
 # The fuzz targets' saved findings and seeds replay as tests in every build (native/fuzz/replay_main.cpp).
+# LeakSanitizer matches the suppressions of native/fuzz/lsan.supp by function name, which needs llvm-symbolizer
+# (without it every known system-library leak is reported): the one of this clang, else any on PATH.
+set(_replay_env "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/native/fuzz/lsan.supp:print_suppressions=0")
+if(COVERBAL_SANITIZE)
+  string(REGEX MATCH "^[0-9]+" _cc_major "${CMAKE_CXX_COMPILER_VERSION}")
+  find_program(COVERBAL_LLVM_SYMBOLIZER NAMES llvm-symbolizer-${_cc_major} llvm-symbolizer
+               HINTS /usr/lib/llvm-${_cc_major}/bin)
+  if(COVERBAL_LLVM_SYMBOLIZER)
+    list(APPEND _replay_env "ASAN_SYMBOLIZER_PATH=${COVERBAL_LLVM_SYMBOLIZER}")
+  else()
+    message(WARNING "no llvm-symbolizer: the leak suppressions of native/fuzz/lsan.supp cannot apply under "
+                    "ASan (apt-get install llvm-${_cc_major}; scripts/fuzz.sh installs it)")
+  endif()
+endif()
 foreach(target bvh audio model labels)
   add_executable(replay_${target} ${PROJECT_SOURCE_DIR}/native/fuzz/fuzz_${target}.cpp
                  ${PROJECT_SOURCE_DIR}/native/fuzz/replay_main.cpp)
@@ -27,6 +41,5 @@ foreach(target bvh audio model labels)
   add_test(NAME fuzz_regressions.${target}
            COMMAND replay_${target} ${PROJECT_SOURCE_DIR}/native/fuzz/regressions/${target}
                    ${PROJECT_SOURCE_DIR}/native/fuzz/seeds/${target})
-  set_tests_properties(fuzz_regressions.${target} PROPERTIES ENVIRONMENT
-                       "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/native/fuzz/lsan.supp:print_suppressions=0")
+  set_tests_properties(fuzz_regressions.${target} PROPERTIES ENVIRONMENT "${_replay_env}")
 endforeach()

@@ -353,9 +353,12 @@ def test_bad_inputs_each_fail_naming_the_file_and_the_others_are_baked(area, tmp
     shots.mkdir()
     env = bake_env(area["root"] / "env_variants")
     shutil.copyfile(fs.SPEECH, shots / os.path.basename(fs.SPEECH))
+    # The add-on's folder goes on sys.path from inside the script: a Blender may ignore PYTHONPATH (Debian 13's
+    # runs Python with -E: sys.flags.ignore_environment is 1).
+    setup = "import sys; sys.path.insert(0, %r)\nimport coverbal; coverbal.register()\n" % repo.ADDON
     proc = subprocess.run([fs.blender(), "-b", "--factory-startup", "--python-exit-code", "1", "--python-expr",
-                           "import coverbal; coverbal.register()\n" + VARIANTS, "--", area["a"], str(shots)],
-                          env=dict(env, PYTHONPATH=repo.ADDON), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                           setup + VARIANTS, "--", area["a"], str(shots)],
+                          env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                           universal_newlines=True, timeout=300)
     assert proc.returncode == 0 and "Traceback" not in proc.stdout, proc.stdout[-3000:]
     noise = tmp_path / "noise"  # a shot whose sound file is not sound
