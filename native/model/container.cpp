@@ -189,15 +189,28 @@ Container Container::from_bytes(std::string_view bytes, const std::string& sourc
         throw InputError(source, "array '" + printable_text(it.key()) + "' has unsupported dtype " +
                                      printable_text(t.dtype));
       }
-      std::uint64_t count = 1;
+      if (off.size() != 2 || off[0] > off[1] || off[1] > data.size())
+        throw InputError(source, "array '" + printable_text(it.key()) + "' lies outside the file (truncated?)");
+      // The element count may not exceed what the file's data can hold: checked before each product, so a
+      // shape like [2^40, 2^40] is refused here instead of wrapping around to a small count.
+      bool empty = false;
       for (auto d : t.shape) {
         if (d < 0 || d > (1LL << 40)) {
           throw InputError(source, "array '" + printable_text(it.key()) + "' has a bad shape");
         }
-        count *= static_cast<std::uint64_t>(d);
+        empty = empty || d == 0;
       }
-      if (off.size() != 2 || off[0] > off[1] || off[1] > data.size())
-        throw InputError(source, "array '" + printable_text(it.key()) + "' lies outside the file (truncated?)");
+      const std::uint64_t max_count = data.size() / esize;
+      std::uint64_t count = empty ? 0 : 1;
+      for (auto d : t.shape) {
+        if (empty) break;
+        const auto dim = static_cast<std::uint64_t>(d);
+        if (count > max_count / dim) {
+          throw InputError(source, "array '" + printable_text(it.key()) + "' has a shape larger than the file (" +
+                                       std::to_string(data.size()) + " data bytes)");
+        }
+        count *= dim;
+      }
       if (off[1] - off[0] != count * esize)
         throw InputError(source, "array '" + printable_text(it.key()) + "' size does not match its shape");
       t.bytes.assign(data.substr(off[0], off[1] - off[0]));

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "motion/bvh.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -203,7 +204,11 @@ Motion parse_stream(std::istream& in, const std::string& source) {
 
   const long frames = static_cast<long>(frames_d);
   const int cols = m.skeleton.channel_count;
-  m.channels.resize(frames, cols);
+  // The header's count is a claim, not a size to allocate: rows are read into a buffer that grows with what the
+  // file really holds (a reservation of at most 4096 rows), so a count of billions fails as truncated, not as
+  // an allocation of hundreds of GB.
+  std::vector<double> values;
+  values.reserve(static_cast<size_t>(std::min(frames, 4096L)) * static_cast<size_t>(cols));
   std::string line;
   for (long f = 0; f < frames; ++f) {
     if (!tok.raw_line(line))
@@ -221,7 +226,7 @@ Motion parse_stream(std::istream& in, const std::string& source) {
         tok.fail("expected a number in frame " + std::to_string(f) + ", found '" + std::string(p, e) + "'");
       }
       if (!std::isfinite(v)) tok.fail("non-finite value in frame " + std::to_string(f) + ", channel " + std::to_string(c));
-      m.channels(f, c) = v;
+      values.push_back(v);
       p = end;
     }
     while (*p == ' ' || *p == '\t') ++p;
@@ -229,6 +234,8 @@ Motion parse_stream(std::istream& in, const std::string& source) {
       tok.fail("frame " + std::to_string(f) + " has more than the " + std::to_string(cols) + " values the hierarchy declares");
   }
   if (tok.raw_line(line)) tok.fail("more motion lines than the " + std::to_string(frames) + " frames declared");
+  m.channels = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      values.data(), frames, cols);
   return m;
 }
 

@@ -88,6 +88,34 @@ TEST(Container, DamageIsDetectedWithClearMessages) {
   }
 }
 
+namespace {
+// A safetensors file whose one array has the given shape text and no data bytes.
+std::string file_with_shape(const std::string& shape) {
+  std::string header = "{\"a\":{\"dtype\":\"F64\",\"shape\":" + shape + ",\"data_offsets\":[0,0]}}";
+  while ((8 + header.size()) % 8) header += ' ';
+  std::string out(8, '\0');
+  for (int i = 0; i < 8; ++i) out[static_cast<std::size_t>(i)] = static_cast<char>((header.size() >> (8 * i)) & 0xff);
+  return out + header;
+}
+}  // namespace
+
+TEST(Container, AShapeLargerThanTheFileIsRefusedBeforeItsCountWrapsAround) {
+  // [2^40, 2^40] elements are 2^80: in 64 bits that product is 0, which used to match the empty data, and reading
+  // the array then asked for 2^80 doubles. The count is checked against the data before each product.
+  try {
+    Container::from_bytes(file_with_shape("[1099511627776,1099511627776]"), "big.cvb");
+    ADD_FAILURE() << "loaded a [2^40, 2^40] array from an empty data section";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("big.cvb: array 'a' has a shape larger than the file"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(Container::from_bytes(file_with_shape("[4294967296,4294967296,16]"), "big.cvb"), InputError);
+  // An array with a zero dimension holds no data, however large the others are.
+  const Container c = Container::from_bytes(file_with_shape("[1099511627776,0]"), "empty.cvb");
+  EXPECT_EQ(c.matrix("a").rows(), 1099511627776LL);
+  EXPECT_EQ(c.matrix("a").cols(), 0);
+}
+
 TEST(Container, MissingArraysAndWrongTypesNameTheArray) {
   const Container c = Container::from_bytes(sample().to_bytes(), "m.cvb");
   EXPECT_THROW(c.matrix("nope"), InputError);

@@ -130,6 +130,14 @@ TEST(Bvh, MalformedInputNamesFileLineAndProblem) {
   }
 }
 
+TEST(Bvh, AHugeFrameCountIsRefusedAsTruncatedWithoutAllocatingIt) {
+  // A fuzzer finding: "Frames: 1458790331" used to size the channel matrix (175 GB) before reading a row, and
+  // std::bad_alloc escaped without the file's name. The count is a claim checked against the rows the file holds.
+  expect_error(replace_all(kTwoJoint, "Frames: 2", "Frames: 1458790331"),
+               {"truncated motion", "header says 1458790331 frames, found 2"});
+  expect_error(replace_all(kTwoJoint, "Frames: 2", "Frames: 2000000000"), {"truncated motion", "found 2"});
+}
+
 TEST(Bvh, TwoJointsOfOneNameAreRefusedNamingBothLines) {
   // Bone mapping is by name: a second "Arm" would silently receive the first one's rotations later.
   const std::string twice = replace_all(kTwoJoint, "    End Site\n    {\n      OFFSET 0 5 0\n    }\n",
