@@ -100,11 +100,13 @@ SampleArray sample_array(const py::handle& samples, const char* what) {
   SampleArray out;
   out.frames = static_cast<std::size_t>(raw.shape(0));
   out.channels = raw.ndim() == 2 ? static_cast<int>(raw.shape(1)) : 1;
-  if (raw.ndim() == 2 && (raw.shape(1) < 1 || raw.shape(1) > kMaxChannels || raw.shape(0) < raw.shape(1)))
+  // A square array of several channels is ambiguous ([n][channels] or channel-first [channels][n]): refused.
+  if (raw.ndim() == 2 && (raw.shape(1) < 1 || raw.shape(1) > kMaxChannels ||
+                          (raw.shape(1) > 1 && raw.shape(0) <= raw.shape(1))))
     throw py::value_error(std::string(what) + " has shape " + shape_text(raw) +
                           "; expected [n][channels] with 1.." + std::to_string(kMaxChannels) +
-                          " channels and at least as many frames as channels (for channel-first audio pass its "
-                          "transpose)");
+                          " channels and more frames than channels (a square array is ambiguous; for "
+                          "channel-first audio pass its transpose)");
   out.data = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(raw);
   if (!out.data) throw py::value_error(std::string(what) + " cannot be converted to float32");
   return out;

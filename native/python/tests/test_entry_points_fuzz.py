@@ -54,7 +54,7 @@ def documented(a):
     """Whether the array is one the documentation accepts as samples."""
     if a.dtype.kind not in "fiu" or a.ndim not in (1, 2) or a.shape[0] == 0:
         return False
-    if a.ndim == 2 and not (1 <= a.shape[1] <= 64 and a.shape[0] >= a.shape[1]):
+    if a.ndim == 2 and not (1 <= a.shape[1] <= 64 and (a.shape[1] == 1 or a.shape[0] > a.shape[1])):
         return False
     values = a.astype(np.float64)
     return bool(np.all(np.isfinite(values)) and np.all(np.abs(values) <= _coverbal.MAX_SAMPLE_MAGNITUDE))
@@ -78,7 +78,7 @@ def test_features_samples_accept_only_documented_arrays(a, rate):
 @given(n=st.integers(1, 4000), channels=st.integers(1, 3), bad=st.sampled_from([np.nan, np.inf, -np.inf]),
        where=st.floats(0, 1))
 def test_non_finite_samples_are_refused_naming_the_sample(model, n, channels, bad, where):
-    a = np.zeros((max(n, channels), channels), np.float32)
+    a = np.zeros((max(n, channels + 1) if channels > 1 else n, channels), np.float32)  # documented: not square
     i = int(where * (a.shape[0] - 1))
     a[i, channels - 1] = bad
     with pytest.raises(_coverbal.InputError, match=f"sample {i}"):

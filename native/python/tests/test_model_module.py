@@ -54,6 +54,18 @@ def test_generate_samples_matches_file(model):
     assert agree > 0.97, agree  # same audio through two decoders
 
 
+def test_a_square_sample_array_is_refused_as_ambiguous(model):
+    """docs/bad-input.md: [n][channels] or channel-first [channels][n] cannot be told apart in a square array."""
+    for shape in [(2, 2), (3, 3), (2, 3)]:
+        for call in (lambda a: _coverbal.generate_samples(model, a, 16000.0),
+                     lambda a: _coverbal.compute_features_samples(a, 16000.0)):
+            with pytest.raises(ValueError, match=r"has shape \(%d, %d\)" % shape):
+                call(np.ones(shape))
+    # a single mono sample frame is [1][1], and tall arrays of those channel counts are accepted
+    _coverbal.compute_features_samples(np.zeros((1, 1)), 16000.0)
+    _coverbal.compute_features_samples(np.zeros((1600, 2)), 16000.0)
+
+
 def test_seed_is_deterministic(model):
     a = _coverbal.generate(model, CLIP, fps=30.0, seed=5)
     b = _coverbal.generate(model, CLIP, fps=30.0, seed=5)
