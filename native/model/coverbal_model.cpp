@@ -111,6 +111,8 @@ audio::FeatureConfig legacy_features() {
 motion::PoseLayout CoverbalModel::layout() const {
   motion::PoseVectorConfig cfg;
   cfg.joints = pose_joints;
+  cfg.up_axis = pose_up_axis;
+  cfg.forward_axis = pose_forward_axis;
   return motion::make_pose_layout(base.skeleton, cfg, "model");
 }
 
@@ -121,6 +123,7 @@ Container CoverbalModel::to_container() const {
   c.metadata["coverbal.tool_version"] = COVERBAL_VERSION;
   c.metadata["skeleton.bvh"] = motion::format_bvh(base, 9);
   c.metadata["pose_joints"] = json(pose_joints).dump();
+  c.metadata["pose_axes"] = json{{"up", pose_up_axis}, {"forward", pose_forward_axis}}.dump();
   c.metadata["fps"] = json(fps).dump();
   c.metadata["annotation"] = annotation_json(annotation).dump();
   c.metadata["label_names"] = json(label_names).dump();
@@ -166,6 +169,11 @@ CoverbalModel CoverbalModel::from_container(const Container& c) {
     m.base = motion::parse_bvh(c.meta("skeleton.bvh"), src + " (skeleton)");
     if (m.base.frames() != 1) throw InputError(src, "skeleton must hold exactly one base frame");
     m.pose_joints = parse_meta_json(c, "pose_joints").get<std::vector<std::string>>();
+    if (c.metadata.count("pose_axes")) {  // files written before it was stored used the defaults (Y up, +Z)
+      const json axes = parse_meta_json(c, "pose_axes");
+      m.pose_up_axis = axes.at("up").get<int>();
+      m.pose_forward_axis = axes.at("forward").get<int>();
+    }
     m.fps = parse_meta_json(c, "fps").get<double>();
     m.annotation = parse_annotation_json(parse_meta_json(c, "annotation"));
     m.label_names = parse_meta_json(c, "label_names").get<std::vector<std::string>>();

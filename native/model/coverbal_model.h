@@ -58,6 +58,8 @@ class CoverbalModel {
   motion::Motion base;                   // training skeleton + one frame: the pose uncovered joints and the
                                          // root translation keep (first training frame)
   std::vector<std::string> pose_joints;  // joints the pose vector covers, in layout order
+  int pose_up_axis = 1;                  // the PoseVectorConfig axes the poses were measured with (the root's
+  int pose_forward_axis = 2;             // heading is taken off about up_axis, facing forward_axis)
   double fps = 15;                       // model frame rate (features, labels, latent path)
   motion::AnnotationConfig annotation;   // how training frames were labelled
   std::vector<std::string> label_names;  // [K]

@@ -97,6 +97,8 @@ TrainingData read_takes(const std::vector<TakeSpec>& takes, const TrainOptions& 
       layout = motion::make_pose_layout(data.base.skeleton, options.pose, take.bvh);
       for (int j : layout.joints) data.pose_joints.push_back(data.base.skeleton.joints[static_cast<size_t>(j)].name);
     }
+    data.pose_up_axis = layout.up_axis;
+    data.pose_forward_axis = layout.forward_axis;
     const motion::Annotation ann = motion::annotate(m, model.annotation, take.bvh);
     json entry = {{"bvh", take.bvh}, {"bvh_sha256", sha256_file(take.bvh)}, {"frames", m.frames()}};
     if (fit_motion) {
@@ -216,6 +218,8 @@ void train_motion(const TrainingData& data, const TrainOptions& options, Coverba
   timings["predictor_seconds"] = seconds_since(t1);
   model.base = data.base;
   model.pose_joints = data.pose_joints;
+  model.pose_up_axis = data.pose_up_axis;
+  model.pose_forward_axis = data.pose_forward_axis;
   model.segments = synth::build_segment_table(model.gpdm.X, data.frame_labels, data.frame_sequence);
   model.frame_labels = data.frame_labels;
   model.frame_sequence = data.frame_sequence;
@@ -266,6 +270,8 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
     const CoverbalModel& k = *options.keep_motion_from;
     model.base = k.base;
     model.pose_joints = k.pose_joints;
+    model.pose_up_axis = k.pose_up_axis;
+    model.pose_forward_axis = k.pose_forward_axis;
     model.fps = k.fps;
     model.annotation = k.annotation;
     model.label_names = k.label_names;

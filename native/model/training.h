@@ -68,6 +68,7 @@ using LogFn = std::function<void(const std::string&)>;
 struct TrainingData {
   motion::Motion base;                    // skeleton + first frame of the first take
   std::vector<std::string> pose_joints;   // joints the pose vector covers
+  int pose_up_axis = 1, pose_forward_axis = 2;  // and the axes of its layout (options.pose or the kept model's)
   Eigen::MatrixXd poses;                  // [N][D] (motion trained only)
   std::vector<int> frame_labels;          // [N]
   std::vector<int> frame_sequence;        // [N] take index

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy
 import pybind11_stubgen.typing_ext
 import typing
-__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PredictorConfig', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
+__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PoseConfig', 'PredictorConfig', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
 class InputError(ValueError):
     pass
 class Cancelled(KeyboardInterrupt):
@@ -166,6 +166,47 @@ class Motion:
         """
     @property
     def parents(self) -> list[int]:
+        ...
+class PoseConfig:
+    """
+    Which joints a pose vector covers and the axes of the root's heading (motion/pose_vector.h)
+    """
+    __hash__: typing.ClassVar[None] = None
+    def __copy__(self) -> PoseConfig:
+        ...
+    def __deepcopy__(self, memo: dict) -> PoseConfig:
+        ...
+    def __eq__(self, arg0: typing.Any) -> bool:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        Defaults, with any field given by keyword.
+        """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def forward_axis(self) -> int:
+        """
+        the axis the character faces (default +Z); differs from up_axis
+        """
+    @forward_axis.setter
+    def forward_axis(self, arg0: int) -> None:
+        ...
+    @property
+    def joints(self) -> list[str]:
+        """
+        joint names to cover; empty = every joint with rotation channels
+        """
+    @joints.setter
+    def joints(self, arg0: list[str]) -> None:
+        ...
+    @property
+    def up_axis(self) -> int:
+        """
+        0 = X, 1 = Y, 2 = Z (BVH convention: Y up)
+        """
+    @up_axis.setter
+    def up_axis(self, arg0: int) -> None:
         ...
 class ActivityConfig:
     """
@@ -1263,6 +1304,14 @@ class TrainOptions:
     @gpdm_validation_poses.setter
     def gpdm_validation_poses(self, arg0: int) -> None:
         ...
+    @property
+    def pose(self) -> PoseConfig:
+        """
+        the pose vector's joints and axes (PoseConfig), stored in the model
+        """
+    @pose.setter
+    def pose(self, arg0: PoseConfig) -> None:
+        ...
 class Model:
     """
     A trained Coverbal model (speech->annotation CRF + annotation->motion GPDM). Load with load_model().
@@ -1334,6 +1383,11 @@ class Model:
     def latent(self) -> typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n')]:
         """
         [N][Q] training latent points
+        """
+    @property
+    def pose(self) -> PoseConfig:
+        """
+        the PoseConfig it was trained with: the joints covered and the axes
         """
     @property
     def pose_joints(self) -> list[str]:

@@ -55,6 +55,7 @@ void bind_model_settings(py::module_& m) {
   bind_settings<TrainOptions>(m, "TrainOptions", "Model training settings (model/training.h)")
       .def_readwrite("fps", &TrainOptions::fps, "model frame rate (the paper's 15)")
       .def_readwrite("annotation", &TrainOptions::annotation, "how training frames are labelled")
+      .def_readwrite("pose", &TrainOptions::pose, "the pose vector's joints and axes (PoseConfig), stored in the model")
       .def_readwrite("features", &TrainOptions::features, "speech features (fps is the model's)")
       .def_property(
           "crf_input", [](const TrainOptions& o) { return std::string(model::crf_input_name(o.crf_input)); },
@@ -84,6 +85,13 @@ void bind_model(py::module_& m) {
       }, "how the training frames were labelled (one of annotation_schemes())")
       .def_readonly("annotation", &CoverbalModel::annotation, "the AnnotationConfig of the training labels")
       .def_readonly("pose_joints", &CoverbalModel::pose_joints)
+      .def_property_readonly("pose", [](const CoverbalModel& mo) {
+        motion::PoseVectorConfig c;
+        c.joints = mo.pose_joints;
+        c.up_axis = mo.pose_up_axis;
+        c.forward_axis = mo.pose_forward_axis;
+        return c;
+      }, "the PoseConfig it was trained with: the joints covered and the axes")
       .def_readonly("has_speech_model", &CoverbalModel::has_speech_model)
       .def_property_readonly("crf_input", [](const CoverbalModel& mo) { return std::string(model::crf_input_name(mo.crf_input)); })
       .def_readonly("crf", &CoverbalModel::crf, "the speech model (only meaningful when has_speech_model)")

@@ -54,6 +54,18 @@ motion::PoseLayout layout_for(const motion::Skeleton& skeleton, const std::vecto
   return motion::make_pose_layout(skeleton, cfg);
 }
 
+void bind_pose_settings(py::module_& m) {
+  using motion::PoseVectorConfig;
+  bind_settings<PoseVectorConfig>(m, "PoseConfig",
+                                  "Which joints a pose vector covers and the axes of the root's heading "
+                                  "(motion/pose_vector.h)")
+      .def_readwrite("joints", &PoseVectorConfig::joints,
+                     "joint names to cover; empty = every joint with rotation channels")
+      .def_readwrite("up_axis", &PoseVectorConfig::up_axis, "0 = X, 1 = Y, 2 = Z (BVH convention: Y up)")
+      .def_readwrite("forward_axis", &PoseVectorConfig::forward_axis,
+                     "the axis the character faces (default +Z); differs from up_axis");
+}
+
 void bind_annotation_settings(py::module_& m) {
   using motion::ActivityConfig;
   using motion::AnnotationConfig;
@@ -173,6 +185,7 @@ void bind_motion(py::module_& m) {
         "Inverse of pose_vectors: Y [F][3*J] -> Motion on base's skeleton at fps; uncovered joints and the root\n"
         "translation come from base's first frame (e.g. Model.skeleton).");
 
+  bind_pose_settings(m);
   bind_annotation_settings(m);
   m.def("annotate", [](const motion::Motion& mo, const std::optional<motion::AnnotationConfig>& config, const py::kwargs& overrides) {
     const motion::AnnotationConfig c = settings_with(config, overrides);

@@ -273,6 +273,38 @@ TEST_F(SyntheticModel, BeatTimingKeepsLengthAndLabelsAndNeedsTheSpeech) {
   EXPECT_GT(loud / nl, quiet / nq + 20.0);
 }
 
+TEST_F(SyntheticModel, PoseSettingsAreStoredAndReadBack) {
+  // TrainOptions.pose used to be lost: layout() rebuilt it with the default axes, so a model trained with others
+  // was read back (and decoded) with Y up and +Z forward.
+  model::TrainOptions o = tiny_options();
+  o.pose.joints = {"Hips", "RightArm", "RightForeArm", "LeftArm", "LeftForeArm"};
+  o.pose.up_axis = 2;
+  o.pose.forward_axis = 0;
+  const model::CoverbalModel m = model::train_model({{dir_->file("take0.bvh"), dir_->file("take0.wav")}}, o);
+  EXPECT_EQ(m.pose_joints, o.pose.joints);
+  EXPECT_EQ(m.pose_up_axis, 2);
+  EXPECT_EQ(m.pose_forward_axis, 0);
+  const std::string path = dir_->file("pose.cvb");
+  m.save(path);
+  const model::CoverbalModel back = model::CoverbalModel::load(path);
+  EXPECT_EQ(back.pose_joints, o.pose.joints);
+  EXPECT_EQ(back.layout().up_axis, 2);
+  EXPECT_EQ(back.layout().forward_axis, 0);
+  EXPECT_EQ(back.layout().joints, m.layout().joints);
+  // A model kept for its motion half passes its settings on.
+  model::TrainOptions keep = tiny_options();
+  keep.keep_motion_from = &back;
+  const model::CoverbalModel kept = model::train_model({{dir_->file("take1.bvh"), dir_->file("take1.wav")}}, keep);
+  EXPECT_EQ(kept.pose_up_axis, 2);
+  EXPECT_EQ(kept.pose_forward_axis, 0);
+  // Files written before the axes were stored read with the defaults.
+  model::Container c = m.to_container();
+  c.metadata.erase("pose_axes");
+  const model::CoverbalModel old = model::CoverbalModel::from_container(model::Container::from_bytes(c.to_bytes(), "old.cvb"));
+  EXPECT_EQ(old.pose_up_axis, 1);
+  EXPECT_EQ(old.pose_forward_axis, 2);
+}
+
 TEST_F(SyntheticModel, ActivitySchemeTrainsThreeLabelsAndRoundTrips) {
   model::TrainOptions o = tiny_options();
   o.annotation.scheme = motion::AnnotationScheme::kActivity;

@@ -66,6 +66,14 @@ def test_a_square_sample_array_is_refused_as_ambiguous(model):
     _coverbal.compute_features_samples(np.zeros((1600, 2)), 16000.0)
 
 
+def test_pose_settings_are_bound_and_a_model_says_its_own(model):
+    o = _coverbal.TrainOptions(pose=_coverbal.PoseConfig(joints=["Hips"], up_axis=2, forward_axis=0))
+    assert (o.pose.joints, o.pose.up_axis, o.pose.forward_axis) == (["Hips"], 2, 0)
+    assert _coverbal.PoseConfig() == _coverbal.TrainOptions().pose  # the core's defaults, written once
+    p = model.pose
+    assert p.joints == model.pose_joints and (p.up_axis, p.forward_axis) == (1, 2)
+
+
 def test_seed_is_deterministic(model):
     a = _coverbal.generate(model, CLIP, fps=30.0, seed=5)
     b = _coverbal.generate(model, CLIP, fps=30.0, seed=5)
