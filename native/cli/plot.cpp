@@ -15,6 +15,15 @@ extern char** environ;
 
 namespace coverbal::cli {
 
+std::string plot_python() {
+  const char* env_python = std::getenv("COVERBAL_PYTHON");
+  if (env_python && *env_python) return env_python;
+#ifdef COVERBAL_PLOT_PYTHON
+  if (::access(COVERBAL_PLOT_PYTHON, X_OK) == 0) return COVERBAL_PLOT_PYTHON;
+#endif
+  return "python3";
+}
+
 void run_plot(const char* script, const std::vector<std::pair<std::string, std::string>>& files,
               const std::vector<std::string>& extra_args, const std::string& output) {
   namespace fs = std::filesystem;
@@ -22,9 +31,16 @@ void run_plot(const char* script, const std::vector<std::pair<std::string, std::
   if (!::mkdtemp(pattern.data())) throw InputError(output, "cannot create a temporary folder for the plot");
   const fs::path dir = pattern;
   const std::string script_path = (dir / "plot.py").string();
-  std::ofstream(script_path) << script;
-  const char* env_python = std::getenv("COVERBAL_PYTHON");
-  const std::string python = env_python && *env_python ? env_python : "python3";
+  // The script is preceded by an import check, so that a Python without numpy or matplotlib is named as such
+  // (exit 3) instead of failing somewhere in the plot.
+  std::ofstream(script_path) << "import sys\n"
+                                "try:\n"
+                                "    import numpy, matplotlib\n"
+                                "except ImportError as e:\n"
+                                "    sys.stderr.write('%s: %s\\n' % (sys.executable, e))\n"
+                                "    sys.exit(3)\n"
+                             << script;
+  const std::string python = plot_python();
   std::vector<std::string> argv_s = {python, script_path};
   for (const auto& [name, contents] : files) {
     const std::string p = (dir / name).string();
@@ -42,6 +58,9 @@ void run_plot(const char* script, const std::vector<std::pair<std::string, std::
   std::error_code ec;
   fs::remove_all(dir, ec);
   if (spawn != 0) throw InputError(output, "cannot run " + python + " for the plot (set COVERBAL_PYTHON)");
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 3)
+    throw InputError(output, "cannot plot: " + python + " has no numpy or matplotlib (install them there, or set "
+                             "COVERBAL_PYTHON to a Python that has them)");
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
     throw InputError(output, "plotting failed (" + python + " with numpy and matplotlib; see the messages above)");
 }
