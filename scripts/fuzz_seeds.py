@@ -113,8 +113,11 @@ def main():
             f.write(arm_bvh(240))
         write_wav(speech, speech_like(8.0))
         model = os.path.join(args.out, "model", "tiny.cvb")
-        subprocess.run([args.coverbal, "train", "--take", f"{bvh}:{speech}", "--latent-dim", "3", "-o", model],
-                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        # Trained from inside the temporary folder with relative names: the model's provenance records the paths
+        # it was given, and a seed must not carry one machine's temporary path.
+        subprocess.run([os.path.abspath(args.coverbal), "train", "--take", "take.bvh:take.wav", "--latent-dim", "3",
+                        "-o", os.path.abspath(model)], cwd=tmp, check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)
     for sub in ("bvh", "audio", "model", "labels"):
         d = os.path.join(args.out, sub)
         print(f"{sub}: " + ", ".join(f"{n} ({os.path.getsize(os.path.join(d, n))} B)" for n in sorted(os.listdir(d))))
