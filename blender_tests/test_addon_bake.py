@@ -673,7 +673,7 @@ class GestureTrack(BakeTestCase):
         strips = annotations.channel_spans(self.scene, channel)
         self.assertEqual([s[annotations.LABEL_TAG] for s in strips], [1, 2, 1, 2])
         self.assertTrue(strips[1].name.startswith("High activity"))
-        self.assertNotEqual(tuple(strips[0].color), tuple(strips[1].color))
+        self.assertNotEqual(annotations.span_look(strips[0]), annotations.span_look(strips[1]))
         np.testing.assert_array_equal(annotations.read_channel(self.scene, channel, 1, len(labels)), labels)
         compat.new_color_strip(self.scene, "mine", channel, 1, 4)  # the artist adds a span in the rest
         edited = labels.copy()

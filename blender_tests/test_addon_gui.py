@@ -75,6 +75,17 @@ def gui_main():
         print("sidebar width %d px, usable %d px" % (region.width, usable), flush=True)
         return out
 
+    def annotations_color_spans():
+        from coverbal.blender import annotations
+        scene = bpy.context.scene
+        return annotations.color_spans(scene, scene.coverbal.links[0].track_channel)
+
+    def drawn_span_type():
+        from coverbal.blender import annotations
+        scene = bpy.context.scene
+        return ",".join(x.type for x in annotations.channel_spans(scene, scene.coverbal.links[0].track_channel)
+                        if x.name == "drawn")
+
     def step():
         try:
             if state["step"] == 0:
@@ -117,7 +128,22 @@ def gui_main():
                     if state["step"] - state["bake_all_started"] > 600:
                         finish("modal Bake All did not finish")
                         return None
+                elif "drawn" not in state:
+                    # The artist draws a colour strip in the gesture track: it must become a silent sound span
+                    # on its own soon after (track_upgrade: a depsgraph update schedules it on a timer).
+                    from coverbal.blender import annotations, compat
+                    scene = bpy.context.scene
+                    channel = scene.coverbal.links[0].track_channel
+                    last = max(int(x.frame_final_end) for x in annotations.channel_spans(scene, channel))
+                    compat.new_color_strip(scene, "drawn", channel, last + 2, last + 20)
+                    state["drawn"] = state["step"]
+                elif annotations_color_spans():
+                    if state["step"] - state["drawn"] > 100:
+                        finish("the colour strip drawn in the track is still a colour strip")
+                        return None
                 else:
+                    print("drawn colour strip became a %s span after %d steps"
+                          % (drawn_span_type(), state["step"] - state["drawn"]), flush=True)
                     win, view = area('VIEW_3D')
                     bpy.ops.wm.redraw_timer(type='DRAW_WIN_SWAP', iterations=1)
                     too_wide = texts_too_wide(view)
@@ -153,6 +179,7 @@ class WindowedBlender(unittest.TestCase):
         out = proc.stdout
         self.assertIn(OK_MARK + " frames=61", out, out[-3000:])  # 2 s at 30 fps from frame 1
         self.assertIn("Coverbal: baked 1 of 1 links", out)  # Bake All, started modal from the sidebar
+        self.assertIn("drawn colour strip became a SOUND span", out)
         fit = int(out.split("texts_fit=")[1].split()[0])
         self.assertGreater(fit, 20)  # the panel's texts were measured (and all fit)
         # A traceback in the child (e.g. a panel's draw failing) must fail this test; our own marker aside.

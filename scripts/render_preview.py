@@ -99,7 +99,6 @@ def main():
     look_at(cam, upper)
     scene.camera = cam
 
-    scene.render.use_sequencer = False  # render the 3D view; the sound strips still give the soundtrack
     scene.render.engine = 'BLENDER_WORKBENCH'
     shading = scene.display.shading
     shading.light = 'STUDIO'
@@ -127,7 +126,7 @@ def main():
     scene.render.filepath = os.path.join(args.out_dir, "preview.png")
     bpy.ops.render.render(write_still=True)
 
-    scene.render.image_settings.file_format = 'FFMPEG'
+    compat.set_video_output(scene.render)
     scene.render.ffmpeg.format = 'MPEG4'
     scene.render.ffmpeg.codec = 'H264'
     scene.render.ffmpeg.constant_rate_factor = 'MEDIUM'

@@ -121,6 +121,70 @@ def test_done_when_two_good_shots_baked_and_the_broken_one_named(area, done_when
     assert keyed[area["a"]]["action"] is None  # the source is still unbaked
 
 
+RENDER_CHECK = """
+# A render node's view of a baked file: no Coverbal here, only Blender. Boxes go on the arm bones (the shots'
+# armature has no mesh); frames inside and outside a span of the track render with the sequencer on (as F12 and
+# a farm do) and off (the scene alone), and must be the same picture.
+import bpy, json, sys
+import numpy as np
+path, folder = sys.argv[sys.argv.index("--") + 1:]
+bpy.ops.wm.open_mainfile(filepath=path)
+scene = bpy.context.scene
+arm = bpy.data.objects["Ada"]
+for name in ("Spine2", "RightForeArm", "RightHand", "LeftForeArm", "LeftHand"):
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata([(x, y, z) for x in (-.05, .05) for y in (-.1, .1) for z in (-.05, .05)], [],
+                     [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)])
+    box = bpy.data.objects.new(name, mesh)
+    scene.collection.objects.link(box)
+    box.parent, box.parent_type, box.parent_bone = arm, 'BONE', name
+cam = bpy.data.objects.new("Cam", bpy.data.cameras.new("Cam"))
+scene.collection.objects.link(cam)
+cam.location, cam.rotation_euler = (0, -3.0, 1.2), (1.5708, 0, 0)
+scene.camera = cam
+scene.render.engine = 'BLENDER_WORKBENCH'
+scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 96, 72, 100
+ed = scene.sequence_editor
+strips = list(ed.strips_all if hasattr(ed, "strips_all") else ed.sequences_all)
+spans = [s for s in strips if "coverbal_label" in s]
+frames = {}
+if spans:
+    frames["inside"] = (spans[0].frame_final_start + spans[0].frame_final_end) // 2
+    inside = lambda f: any(s.frame_final_start <= f < s.frame_final_end for s in spans)
+    frames["outside"] = next((f for f in range(scene.frame_start, scene.frame_end) if not inside(f)), None)
+result = {"types": sorted({s.type for s in spans}), "frames": frames, "same": {}, "std": {}}
+for where, frame in frames.items():
+    pictures = []
+    for sequencer in (True, False):
+        scene.render.use_sequencer = sequencer
+        scene.frame_set(frame)
+        scene.render.filepath = "%s/%s_%d.png" % (folder, where, sequencer)
+        bpy.ops.render.render(write_still=True)
+        image = bpy.data.images.load(scene.render.filepath)
+        pictures.append(np.array(image.pixels[:]))
+    result["same"][where] = bool(np.array_equal(pictures[0], pictures[1]))
+    result["std"][where] = float(pictures[1].reshape(-1, 4)[:, :3].std())
+print("RENDER " + json.dumps(result))
+"""
+
+
+def test_a_baked_file_renders_the_character_on_a_node_without_coverbal(area, done_when, tmp_path):
+    """A farm renders what coverbal bake saved with a Blender that has no Coverbal: the gesture track's spans
+    must not replace the picture (they used to be colour strips, which the sequencer renders instead)."""
+    baked = str(done_when["out"] / "a.blend")
+    env = fs.hermetic_env(str(area["root"] / "env_render_node"))
+    env.pop("COVERBAL_MODULE_DIR", None)
+    proc = subprocess.run([fs.blender(), "-b", "--factory-startup", "--python-exit-code", "1", "--python-expr",
+                           RENDER_CHECK, "--", baked, str(tmp_path)], env=env, stdout=subprocess.PIPE,
+                          stderr=subprocess.STDOUT, universal_newlines=True, errors="replace", timeout=300)
+    assert proc.returncode == 0 and "Traceback" not in proc.stdout, proc.stdout[-3000:]
+    (line,) = [ln for ln in proc.stdout.splitlines() if ln.startswith("RENDER ")]
+    result = json.loads(line[len("RENDER "):])
+    assert result["types"] == ["SOUND"] and set(result["frames"]) == {"inside", "outside"}, result
+    assert result["same"] == {"inside": True, "outside": True}, result
+    assert min(result["std"].values()) > 0.02, result  # the picture has the character in it
+
+
 def test_rerun_skips_what_is_up_to_date_and_force_bakes_again(area, done_when):
     out, report = done_when["out"], area["root"] / "r2.json"
     before = {n: (fs.sha256(out / n), os.stat(out / n).st_mtime_ns) for n in ("a.blend", "b.blend")}

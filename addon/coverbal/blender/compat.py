@@ -9,6 +9,7 @@
 * ``new_effect`` takes ``frame_end`` up to 4.5 and ``length`` from 5.0 (read from the RNA signature).
 * Sequencer channels have names (``sequence_editor.channels[i].name``) from 3.3; without them a
   gesture track is found by its channel number alone.
+* Video output: 5.0 chooses ``image_settings.media_type = 'VIDEO'`` before ``file_format = 'FFMPEG'``.
 * 5.0 gives each workspace a ``sequencer_scene`` that the sequencer shows; it may differ from the window's
   scene (context.scene), where the add-on looks for strips and characters (see sequencer_scene_differs).
 Only Blender 3.4 is exercised by blender_tests here; the newer branches follow the documented APIs.
@@ -181,6 +182,14 @@ def new_nla_strip(track, name, start, action):
 
 
 # ---- misc -----------------------------------------------------------------------------------------------
+
+def set_video_output(render):
+    """Render output to an FFmpeg video (5.0+: the video media type first)."""
+    settings = render.image_settings
+    if "media_type" in settings.bl_rna.properties:
+        settings.media_type = 'VIDEO'
+    settings.file_format = 'FFMPEG'
+
 
 def set_poll_message(cls, message):
     """Why an operator is greyed out (shown in its tooltip); Blender 3.0+."""

@@ -5,7 +5,8 @@
   the same value in `strip_uid`, so renaming (or moving) the strip keeps the link; the strip's name in `link.strip`
   is a fallback (links from older files) and is brought up to date by `sync`.
 * **Gesture track.** Each link owns one sequencer channel (`link.track_channel`, named "Gestures: <armature>"
-  where Blender has channel names); every COLOR strip in it is a span (annotations.py). Two characters on one
+  where Blender has channel names); its silent sound strips (and any colour strip) are its spans (annotations.py,
+  track_upgrade.py: why they are sound strips, so that the track never shows in a render). Two characters on one
   strip get two tracks. `link.track_signature` is the hash of the spans Coverbal last wrote: when the channel
   hashes differently the artist has edited the track, and Bake Gestures asks before replacing it.
 * **Status** for the panel: no armature / strip missing / sound file missing / not baked / baked / out of date.
@@ -150,7 +151,7 @@ def write_track(scene, link, strip, labels, first_frame, label_names=None):
 
 
 def read_track(scene, link, first_frame, count):
-    """Per-frame labels [count] from every COLOR strip in the link's track (zeros if it has no track)."""
+    """Per-frame labels [count] from every span in the link's track (zeros if it has no track)."""
     return annotations.read_channel(scene, track_channel(scene, link), first_frame, count)
 
 
