@@ -52,7 +52,17 @@ if [[ ! -x "$root_dir/usr/bin/apt-get" ]]; then
     || { tail -20 "$root_dir.debootstrap.log"; exit 1; }
   echo "debian13_root: root made in $((SECONDS - start)) s"
 fi
+# This machine's way to the package registries goes with it: name resolution and the certificate authorities it
+# trusts (machines of this kind reach PyPI through them), as a new machine of the kind would have them.
 cp -L /etc/resolv.conf "$root_dir/etc/resolv.conf" 2>/dev/null || true
+if [[ -d /usr/local/share/ca-certificates ]]; then
+  mkdir -p "$root_dir/usr/local/share/ca-certificates"
+  cp -L /usr/local/share/ca-certificates/* "$root_dir/usr/local/share/ca-certificates/" 2>/dev/null || true
+fi
+if [[ -f /etc/ssl/certs/ca-certificates.crt ]]; then
+  mkdir -p "$root_dir/etc/ssl/certs"
+  cp -L /etc/ssl/certs/ca-certificates.crt "$root_dir/etc/ssl/certs/ca-certificates.crt"
+fi
 mkdir -p "$root_dir/proc" "$root_dir/sys" "$root_dir/dev"
 mount -t proc proc "$root_dir/proc" && mounted+=("$root_dir/proc")
 bind /sys "$root_dir/sys" && bind /dev "$root_dir/dev" && bind /dev/pts "$root_dir/dev/pts" || exit 1
@@ -65,10 +75,16 @@ rm -rf "$root_dir/work/main"
 git clone -q "$here" "$root_dir/work/main" || exit 1
 git -C "$root_dir/work/main" checkout -q "$(git -C "$here" rev-parse HEAD)" || exit 1
 
+# The machine's own settings for reaching the registries (certificates, pip's timeouts), nothing else.
+machine_env=()
+for v in PIP_CERT PIP_DEFAULT_TIMEOUT PIP_DISABLE_PIP_VERSION_CHECK SSL_CERT_FILE SSL_CERT_DIR REQUESTS_CA_BUNDLE \
+         CURL_CA_BUNDLE NODE_EXTRA_CA_CERTS http_proxy https_proxy HTTP_PROXY HTTPS_PROXY no_proxy NO_PROXY; do
+  [[ -n "${!v:-}" ]] && machine_env+=("$v=${!v}")
+done
 in_root() {  # in_root LOG CMD...: as a newcomer's shell, a clean environment
   local log="$1"; shift
   chroot "$root_dir" /usr/bin/env -i HOME=/root PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
-    LANG=C.UTF-8 TERM=dumb bash -c 'cd /work/main && "$@"' bash "$@" > "$log" 2>&1
+    LANG=C.UTF-8 TERM=dumb "${machine_env[@]}" bash -c 'cd /work/main && "$@"' bash "$@" > "$log" 2>&1
 }
 status=0
 run() {  # run NAME CMD...
