@@ -130,7 +130,7 @@ def gui_main():
                         return None
                 elif "drawn" not in state:
                     # The artist draws a colour strip in the gesture track: it must become a silent sound span
-                    # on its own soon after (track_upgrade: a depsgraph update schedules it on a timer).
+                    # on its own soon after (upkeep: a depsgraph update schedules it on a timer).
                     from coverbal.blender import annotations, compat
                     scene = bpy.context.scene
                     channel = scene.coverbal.links[0].track_channel
@@ -141,9 +141,20 @@ def gui_main():
                     if state["step"] - state["drawn"] > 100:
                         finish("the colour strip drawn in the track is still a colour strip")
                         return None
-                else:
+                elif "renamed" not in state:
                     print("drawn colour strip became a %s span after %d steps"
                           % (drawn_span_type(), state["step"] - state["drawn"]), flush=True)
+                    # The artist renames the sound strip: the link's Speech field follows at once.
+                    from coverbal.blender import compat
+                    compat.find_strip(bpy.context.scene, "Speech").name = "Interview"
+                    state["renamed"] = state["step"]
+                elif bpy.context.scene.coverbal.links[0].strip != "Interview":
+                    if state["step"] - state["renamed"] > 100:
+                        finish("the link still shows the old strip name after a rename")
+                        return None
+                else:
+                    print("the link shows the renamed strip after %d steps" % (state["step"] - state["renamed"]),
+                          flush=True)
                     win, view = area('VIEW_3D')
                     bpy.ops.wm.redraw_timer(type='DRAW_WIN_SWAP', iterations=1)
                     too_wide = texts_too_wide(view)
@@ -180,6 +191,7 @@ class WindowedBlender(unittest.TestCase):
         self.assertIn(OK_MARK + " frames=61", out, out[-3000:])  # 2 s at 30 fps from frame 1
         self.assertIn("Coverbal: baked 1 of 1 links", out)  # Bake All, started modal from the sidebar
         self.assertIn("drawn colour strip became a SOUND span", out)
+        self.assertIn("the link shows the renamed strip", out)
         fit = int(out.split("texts_fit=")[1].split()[0])
         self.assertGreater(fit, 20)  # the panel's texts were measured (and all fit)
         # A traceback in the child (e.g. a panel's draw failing) must fail this test; our own marker aside.

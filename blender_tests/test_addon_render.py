@@ -209,8 +209,8 @@ class _no_handlers:
     """Saves without the add-on's save handler, as an earlier version of Coverbal saved."""
 
     def __enter__(self):
-        from coverbal.blender import track_upgrade
-        self.fn = track_upgrade._on_save
+        from coverbal.blender import upkeep
+        self.fn = upkeep._on_save
         bpy.app.handlers.save_pre.remove(self.fn)
 
     def __exit__(self, *exc):

@@ -9,7 +9,7 @@ the spans Coverbal writes are *sound strips* of one tiny silent sound packed int
 extended past its second of content as Blender allows), coloured by their colour tag: the picture stays the 3D
 scene, the soundtrack stays the speech, and the artist edits them like any strip (move, cut, duplicate, delete,
 mute). A colour strip in the track (drawn by hand, or written by an earlier version) is a span too and is turned
-into a sound span when the add-on next writes the track, loads or saves the file, or sees it appear (track_upgrade).
+into a sound span when the add-on next writes the track, loads or saves the file, or sees it appear (upkeep).
 Where Blender has no audio (a build without audaspace, e.g. PyPI's bpy 4.2, which has no sound strips and so no
 speech to link) spans stay colour strips.
 
