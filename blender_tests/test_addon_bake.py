@@ -342,6 +342,31 @@ class StripLinks(BakeTestCase):
         self.assertAlmostEqual(request.timing.audible_seconds()[0], 12 * 1.001 / 24)
         self.assertEqual(request.timing.frame_count, strip.frame_final_duration)
 
+    def test_the_body_of_a_character_counts_as_the_character(self):
+        """An artist clicks the character's body, not its armature: a mesh deformed by the armature (modifier) or
+        parented to it (a prop on a bone) is that character; an unrelated mesh is not, and + says why."""
+        obj = training_armature()
+        strip = self.add_strip("Speech", self.wav)
+        body = bpy.data.objects.new("Body", bpy.data.meshes.new("Body"))
+        self.scene.collection.objects.link(body)
+        body.modifiers.new("Armature", 'ARMATURE').object = obj
+        prop = bpy.data.objects.new("Hat", bpy.data.meshes.new("Hat"))
+        self.scene.collection.objects.link(prop)
+        prop.parent, prop.parent_type, prop.parent_bone = obj, 'BONE', "Spine3"
+        for clicked in (body, prop):
+            bpy.context.view_layer.objects.active = clicked
+            self.assertTrue(bpy.ops.coverbal.link_strip.poll(), clicked.name)
+            self.assertEqual(bpy.ops.coverbal.link_strip(strip=strip.name), {'FINISHED'})
+            self.assertEqual(self.scene.coverbal.links[self.scene.coverbal.link_index].armature, obj)
+        self.assertEqual(len(self.scene.coverbal.links), 1)  # the same character, linked once
+        stranger = bpy.data.objects.new("Table", bpy.data.meshes.new("Table"))
+        self.scene.collection.objects.link(stranger)
+        bpy.context.view_layer.objects.active = stranger
+        self.assertFalse(bpy.ops.coverbal.link_strip.poll())
+        with self.assertRaises(RuntimeError) as ctx:
+            bpy.ops.coverbal.link_strip(strip=strip.name)
+        self.assertIn("its armature or its body", str(ctx.exception))
+
     def test_bad_models_are_reported_and_touch_nothing(self):
         obj = training_armature()
         mine = user_action(obj)

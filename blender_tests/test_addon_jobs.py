@@ -23,11 +23,31 @@ from coverbal.core import native, pipeline  # noqa: E402
 from coverbal.core.jobs import Job, JobCancelled  # noqa: E402
 
 
+def setUpModule():
+    import coverbal
+    coverbal.register()  # for the operators' polls
+
+
+def tearDownModule():
+    import coverbal
+    coverbal.unregister()
+
+
+class FakeArea:
+    def __init__(self, kind):
+        self.type, self.redraws = kind, 0
+
+    def tag_redraw(self):
+        self.redraws += 1
+
+
 class FakeWindowManager:
     def __init__(self):
         self.progress = []
         self.timers = 0
         self.handlers = []
+        self.areas = [FakeArea('VIEW_3D'), FakeArea('STATUSBAR')]
+        self.windows = [types.SimpleNamespace(screen=types.SimpleNamespace(areas=self.areas))]
 
     def event_timer_add(self, seconds, window=None):
         self.timers += 1
@@ -167,6 +187,60 @@ class ModalRunner(unittest.TestCase):
         self.assertEqual(ctx.window_manager.timers, 0)
         self.assertEqual(ctx.window_manager.progress[-1], "end")
         self.assertIsNone(ctx.workspace.status[-1])
+
+    def test_one_job_at_a_time(self):
+        """While a modal job runs, every Coverbal job button is greyed with the reason (a triple click used to run
+        three bakes, three undo steps); they come back when it ends."""
+        from coverbal.blender import jobs
+        arm = bpy.data.objects.new("Rig", bpy.data.armatures.new("Rig"))
+        bpy.context.scene.collection.objects.link(arm)
+        bpy.context.view_layer.objects.active = arm
+        ready = ("bake_bvh", "auto_bone_map", "train_model")
+        for name in ready:
+            self.assertTrue(getattr(bpy.ops.coverbal, name).poll(), name)
+        op, ctx = FakeOperator(), fake_context()
+        op.bl_label = "Bake Gestures"
+        release = threading.Event()
+        op.run_job(ctx, lambda progress: release.wait(60), lambda c, r: {'FINISHED'}, "m", modal=True)
+        self.assertEqual(jobs.busy(), "Bake Gestures")
+        for name in ready + ("bake_gestures", "resynthesize", "bake_all", "add_gesture_span"):
+            self.assertFalse(getattr(bpy.ops.coverbal, name).poll(), name)
+        for name in ready:
+            with self.assertRaises(RuntimeError) as e:
+                getattr(bpy.ops.coverbal, name)()
+            self.assertIn("Coverbal is busy: Bake Gestures is running (Esc cancels it)", str(e.exception))
+        release.set()
+        self.assertEqual(pump(op, ctx), {'FINISHED'})
+        self.assertIsNone(jobs.busy())
+        for name in ready:
+            self.assertTrue(getattr(bpy.ops.coverbal, name).poll(), name)
+        bpy.data.objects.remove(arm)
+
+    def test_status_bar_speaks_the_artists_words_and_shows_the_result_at_once(self):
+        from coverbal.core.jobs import artist_stage
+        self.assertEqual(artist_stage("speech features: glottal source"), "reading speech")
+        self.assertEqual(artist_stage("Ada (1 of 2): speech features: pitch and spectra"), "Ada (1 of 2): reading speech")
+        self.assertEqual(artist_stage("labelling speech"), "choosing gestures")
+        self.assertEqual(artist_stage("synthesis"), "choosing gestures")
+        self.assertEqual(artist_stage("retargeting"), "writing keys")
+        self.assertEqual(artist_stage("something new"), "something new")
+        op, ctx = FakeOperator(), fake_context()
+        reported, release = threading.Event(), threading.Event()
+
+        def work(progress):
+            progress(0.3, "speech features: glottal source")
+            reported.set()
+            release.wait(60)
+            return 1
+
+        op.run_job(ctx, work, lambda c, r: {'FINISHED'}, "m", modal=True)
+        self.assertTrue(reported.wait(60))
+        op.modal(ctx, TIMER)
+        self.assertIn("Coverbal: reading speech (30%)", ctx.workspace.status[-1])
+        self.assertEqual(ctx.window_manager.areas[1].redraws, 0)
+        release.set()
+        self.assertEqual(pump(op, ctx), {'FINISHED'})
+        self.assertEqual(ctx.window_manager.areas[1].redraws, 1)  # the status bar shows the final report now
 
     def test_escape_cancels(self):
         op, ctx = FakeOperator(), fake_context()

@@ -168,6 +168,27 @@ class ArtistSession(Session):
         self.assertIn("Sound file not found", text)
         self.assertIn("gone.flac", text)
 
+    def test_missing_sound_file_greys_bake_with_the_reason_in_both_sidebars(self):
+        """Bake Gestures used to stay clickable, ask Keep/Replace first and only then fail: its poll now refuses
+        with the reason, and both sidebars show the same status line."""
+        gone = os.path.join(self.tmp, "gone2.flac")
+        shutil.copy(CLIP, gone)
+        self.link(fixtures.training_armature("Ada"), self.sound(path=gone))
+        self.assertTrue(bpy.ops.coverbal.bake_gestures.poll())
+        os.remove(gone)
+        self.assertFalse(bpy.ops.coverbal.bake_gestures.poll())
+        with self.assertRaises(RuntimeError) as ctx:
+            bpy.ops.coverbal.bake_gestures('INVOKE_DEFAULT')
+        self.assertIn("Cannot bake: sound file not found", str(ctx.exception))
+        self.assertIn("gone2.flac", str(ctx.exception))
+        status = []
+        for main in (self.panels.COVERBAL_PT_view3d, self.panels.COVERBAL_PT_sequencer):
+            rec = Recorder()
+            main.draw(types.SimpleNamespace(layout=rec), bpy.context)
+            status.append([e[1] for e in rec.log if e[0] == "label" and "not found" in e[1]])
+        self.assertTrue(status[0], status)
+        self.assertEqual(status[0], status[1])
+
 
 class TrackEditing(Session):
     """No speech model needed: spans over the preview range, a file from before links had identities."""
@@ -348,8 +369,9 @@ class Panel(Session):
         self.link(obj, self.compat.sound_strips(self.scene)[0])
         log = self.draw(panels.COVERBAL_PT_view3d)
         ops = [e[1] for e in log if e[0] == "operator"]
-        self.assertEqual(ops, ["coverbal.link_strip", "coverbal.unlink_strip", "coverbal.bake_gestures",
-                               "coverbal.resynthesize", "coverbal.bake_all", "coverbal.add_gesture_span"])
+        self.assertEqual(ops, ["coverbal.link_strip", "coverbal.unlink_strip", "coverbal.pick_model",
+                               "coverbal.bake_gestures", "coverbal.resynthesize", "coverbal.bake_all",
+                               "coverbal.add_gesture_span"])
         props = [e[1] for e in log if e[0] == "prop"]
         self.assertEqual(props[:2], ["armature", "strip"])
         self.assertNotIn("bake_mode", props)        # scene options live in their own sub-panel
@@ -364,6 +386,62 @@ class Panel(Session):
         bone_map = self.draw(next(p for p in panels.SUB_PANELS if p.bl_idname == "COVERBAL_PT_view3d_bone_map"))
         self.assertTrue(any(e[0] == "label" and "Hips" in e[1] for e in bone_map) or
                         all(item.target for item in obj.coverbal.bone_map))
+
+    def test_redo_panel_says_edited_only_when_the_track_was(self):
+        """The redo panel of Bake Gestures (the operator's draw) used to say "The gesture track was edited." after
+        every bake; it says so, with the Keep / Replace choice, only when the bake found an edited track."""
+        op_cls = self.operators.COVERBAL_OT_bake_gestures
+
+        def redo_panel(**props):
+            rec = Recorder()
+            op_cls.draw(types.SimpleNamespace(layout=rec, **props), bpy.context)
+            return rec.log
+        untouched = redo_panel(track_was_edited=False, edited_track='ASK')
+        self.assertFalse(any("edited" in str(e) for e in untouched), untouched)
+        self.assertFalse(any(e[0] == "prop" for e in untouched), untouched)
+        edited = redo_panel(track_was_edited=True, edited_track='KEEP')
+        self.assertIn(("label", "The gesture track was edited."), edited)
+        self.assertEqual([e[2] for e in edited if e[0] == "prop"], ['KEEP', 'REPLACE'])
+        # What the bake itself records, from the track it found.
+        obj = fixtures.training_armature("Ada")
+        link = self.link(obj, self.sound())
+        fake = types.SimpleNamespace(edited_track='ASK', track_was_edited=False)
+        op_cls._plan(fake, bpy.context, link)
+        self.assertFalse(fake.track_was_edited)
+        self.assertEqual(bpy.ops.coverbal.bake_gestures(), {'FINISHED'})
+        first = min(int(x.frame_final_start) for x in self.annotations.channel_spans(self.scene, link.track_channel))
+        self.annotations.new_span(self.scene, link.track_channel, first - 3, first - 1)  # an edit
+        fake = types.SimpleNamespace(edited_track='KEEP', track_was_edited=False)
+        op_cls._plan(fake, bpy.context, link)
+        self.assertTrue(fake.track_was_edited)
+
+    def test_model_field_names_the_demo_and_the_picker_shows_models(self):
+        """An empty Model field reads "Demo model (bundled)"; the picker lists .cvb files and opens in the models
+        folder (or beside the link's own model); choosing the demo file empties the field again."""
+        from coverbal.core import models
+        link = self.link(fixtures.training_armature("Ada"), self.sound())
+        log = self.draw(self.panels.COVERBAL_PT_view3d)
+        self.assertIn(("label", self.panels.DEMO_MODEL_LABEL), log)
+        self.assertIn(("operator", "coverbal.pick_model", ""), log)
+        picker = self.operators.COVERBAL_OT_pick_model
+        self.assertEqual(bpy.ops.coverbal.pick_model.get_rna_type().properties["filter_glob"].default, "*.cvb")
+        self.assertEqual(picker.start_path(link), os.path.join(models.MODELS_DIR, ""))
+        mine = os.path.join(self.tmp, "mine.cvb")
+        shutil.copy(models.demo_model_path(), mine)
+        self.assertEqual(bpy.ops.coverbal.pick_model(filepath=mine), {'FINISHED'})
+        self.assertEqual(link.model_path, mine)
+        self.assertEqual(picker.start_path(link), mine)
+        log = self.draw(self.panels.COVERBAL_PT_view3d)
+        self.assertNotIn(("label", self.panels.DEMO_MODEL_LABEL), log)
+        self.assertIn(("operator", "coverbal.use_demo_model", ""), log)
+        with self.assertRaises(RuntimeError):
+            bpy.ops.coverbal.pick_model(filepath=os.path.join(self.tmp, "nope.cvb"))
+        self.assertEqual(link.model_path, mine)  # a failed pick changes nothing
+        self.assertEqual(bpy.ops.coverbal.pick_model(filepath=models.demo_model_path()), {'FINISHED'})
+        self.assertEqual(link.model_path, "")
+        link.model_path = mine
+        self.assertEqual(bpy.ops.coverbal.use_demo_model(), {'FINISHED'})
+        self.assertEqual(link.model_path, "")
 
     def test_redo_panel_hides_the_link_index(self):
         for op in (bpy.ops.coverbal.bake_gestures, bpy.ops.coverbal.resynthesize,

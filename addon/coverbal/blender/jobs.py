@@ -10,10 +10,28 @@ import tempfile
 import time
 import traceback
 
-from ..core.jobs import Job
+from ..core.jobs import Job, artist_stage
 
 TIMER_SECONDS = 0.1
 ERROR_LOG_NAME = "coverbal-errors.log"
+
+# The modal job running now (its operator's label), or None: one at a time, so a double click cannot start two
+# bakes (or two undo steps) and a second job cannot edit what the first is about to write.
+_running = [None]
+
+
+def busy():
+    """The label of the Coverbal job running in the background, or None."""
+    return _running[0]
+
+
+def refuse_while_busy(cls):
+    """For an operator's poll: False, with the reason as its tooltip, while a Coverbal job runs."""
+    if _running[0] is None:
+        return False
+    from . import compat
+    compat.set_poll_message(cls, "Coverbal is busy: %s is running (Esc cancels it)" % _running[0])
+    return True
 
 
 def error_log_path():
@@ -48,6 +66,14 @@ def _print_progress():
     return progress
 
 
+def _redraw_status_bars(context):
+    wm = context.window_manager
+    for window in getattr(wm, "windows", ()):
+        for area in window.screen.areas:
+            if area.type in ('STATUSBAR', 'INFO'):
+                area.tag_redraw()
+
+
 class JobOperatorMixin:
     """Subclasses call self.run_job(context, work, finish, name, modal=...) from execute/invoke.
 
@@ -66,6 +92,7 @@ class JobOperatorMixin:
             return self._conclude(context, job, finish)
         self._job = Job(work, name).start()
         self._finish = finish
+        _running[0] = getattr(self, "bl_label", name)
         wm = context.window_manager
         self._timer = wm.event_timer_add(TIMER_SECONDS, window=context.window)
         wm.progress_begin(0, 100)
@@ -81,11 +108,14 @@ class JobOperatorMixin:
         fraction, stage = self._job.snapshot()
         context.window_manager.progress_update(int(fraction * 100))
         if context.workspace is not None:
-            context.workspace.status_text_set("Coverbal: %s (%d%%) - Esc to cancel" % (stage, int(fraction * 100)))
+            context.workspace.status_text_set("Coverbal: %s (%d%%) - Esc to cancel" % (artist_stage(stage),
+                                                                                         int(fraction * 100)))
         if not self._job.done:
             return {'RUNNING_MODAL'}
         self._cleanup(context)
-        return self._conclude(context, self._job, self._finish)
+        result = self._conclude(context, self._job, self._finish)
+        _redraw_status_bars(context)  # the job's last report shows now, not at the next redraw
+        return result
 
     def cancel(self, context):  # Blender calls this when the modal operator is aborted (file load, quit)
         if self._job is not None:
@@ -95,6 +125,7 @@ class JobOperatorMixin:
 
     def _cleanup(self, context):
         wm = context.window_manager
+        _running[0] = None
         if self._timer is not None:
             wm.event_timer_remove(self._timer)
             self._timer = None

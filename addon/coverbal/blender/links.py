@@ -6,7 +6,7 @@
   is a fallback (links from older files) and is brought up to date by `sync`.
 * **Gesture track.** Each link owns one sequencer channel (`link.track_channel`, named "Gestures: <armature>"
   where Blender has channel names); its silent sound strips (and any colour strip) are its spans (annotations.py,
-  track_upgrade.py: why they are sound strips, so that the track never shows in a render). Two characters on one
+  upkeep.py: why they are sound strips, so that the track never shows in a render). Two characters on one
   strip get two tracks. `link.track_signature` is the hash of the spans Coverbal last wrote: when the channel
   hashes differently the artist has edited the track, and Bake Gestures asks before replacing it.
 * **Status** for the panel: no armature / strip missing / sound file missing / not baked / baked / out of date.
@@ -39,6 +39,25 @@ def strip_uid(strip):
     if not value:
         value = strip[STRIP_UID_KEY] = new_uid()
     return value
+
+
+def character_armature(obj):
+    """The armature of the character `obj` belongs to: obj itself if it is an armature, else the armature its
+    Armature modifier deforms it with, else an armature among its parents (a body mesh, or a prop parented to a
+    bone). None if it is none of these. What the artist clicks is usually the body, not the armature."""
+    if obj is None:
+        return None
+    if obj.type == 'ARMATURE':
+        return obj
+    for mod in getattr(obj, "modifiers", ()):
+        if mod.type == 'ARMATURE' and mod.object is not None and mod.object.type == 'ARMATURE':
+            return mod.object
+    parent = obj.parent
+    while parent is not None:
+        if parent.type == 'ARMATURE':
+            return parent
+        parent = parent.parent
+    return None
 
 
 def find_strip(scene, link):

@@ -13,7 +13,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, St
 from ..core import bonemap, models, native, pipeline, retarget, timing, training
 from . import annotations, bake, compat, links
 from ..core.jobs import JobCancelled
-from .jobs import JobOperatorMixin, report_internal_error
+from .jobs import JobOperatorMixin, refuse_while_busy, report_internal_error
 from .properties import BAKE_MODES, PRESET_ITEMS
 
 # Errors the artist can act on: reported, never a traceback.
@@ -23,13 +23,15 @@ USER_ERRORS = (native.NativeModuleError, models.ModelError, pipeline.SourceError
 
 
 def _active_armature(context):
-    obj = context.active_object
-    return obj if obj is not None and obj.type == 'ARMATURE' else None
+    """The active character's armature: the active object's own, if it is the armature, its body or a part."""
+    return links.character_armature(context.active_object)
 
 
 def _poll_armature(cls, context):
+    if refuse_while_busy(cls):
+        return False
     if _active_armature(context) is None:
-        compat.set_poll_message(cls, "Select an armature (the character) as the active object")
+        compat.set_poll_message(cls, "Select an armature or the character's body first")
         return False
     return True
 
@@ -205,7 +207,7 @@ class COVERBAL_OT_link_strip(bpy.types.Operator):
     def poll(cls, context):
         # Looks at the sequencer itself on every call (no cached state), so + turns on as soon as a strip exists.
         if _active_armature(context) is None:
-            compat.set_poll_message(cls, "Select the character (an armature) in the 3D viewport first")
+            compat.set_poll_message(cls, "Select the character (its armature or its body) in the 3D viewport")
             return False
         if not compat.sound_strips(context.scene):
             compat.set_poll_message(cls, "The scene has no sound strip: add one (Video Sequencer: Add > Sound)")
@@ -236,6 +238,72 @@ class COVERBAL_OT_link_strip(bpy.types.Operator):
         links.bind(link, strip)
         settings.link_index = len(settings.links) - 1
         bake.ensure_bone_map(obj)
+        return {'FINISHED'}
+
+
+def _selected_or(context, index):
+    s = context.scene.coverbal
+    i = s.link_index if index < 0 else index
+    return s.links[i] if 0 <= i < len(s.links) else None
+
+
+class COVERBAL_OT_pick_model(bpy.types.Operator):
+    """Choose the gesture model (.cvb) of the selected link"""
+    bl_idname = "coverbal.pick_model"
+    bl_label = "Choose Model"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    filepath: StringProperty(name="Model File", subtype='FILE_PATH')
+    filter_glob: StringProperty(default="*.cvb", options={'HIDDEN'})
+    link_index: IntProperty(default=-1, options={'HIDDEN', 'SKIP_SAVE'})
+
+    @classmethod
+    def poll(cls, context):
+        return _link_poll(cls, context, need_active=True)
+
+    @staticmethod
+    def start_path(link):
+        """Where the file browser opens: the link's model, else the folder of the bundled models."""
+        if link is not None and link.model_path:
+            return bpy.path.abspath(link.model_path)
+        return os.path.join(models.MODELS_DIR, "")
+
+    def invoke(self, context, event):
+        self.filepath = self.start_path(_selected_or(context, self.link_index))
+        context.window_manager.fileselect_add(self)
+        return {'RUNNING_MODAL'}
+
+    def execute(self, context):
+        link = _selected_or(context, self.link_index)
+        if link is None:
+            self.report({'ERROR'}, "Coverbal: no link selected")
+            return {'CANCELLED'}
+        path = bpy.path.abspath(self.filepath)
+        if not os.path.isfile(path):
+            self.report({'ERROR'}, "Coverbal: model file not found: %s" % path)
+            return {'CANCELLED'}
+        demo = models.demo_model_path()
+        link.model_path = "" if os.path.isfile(demo) and os.path.samefile(path, demo) else self.filepath
+        return {'FINISHED'}
+
+
+class COVERBAL_OT_use_demo_model(bpy.types.Operator):
+    """Use the bundled demo model for the selected link (empties its Model field)"""
+    bl_idname = "coverbal.use_demo_model"
+    bl_label = "Use the Demo Model"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    link_index: IntProperty(default=-1, options={'HIDDEN', 'SKIP_SAVE'})
+
+    @classmethod
+    def poll(cls, context):
+        return _link_poll(cls, context, need_active=True)
+
+    def execute(self, context):
+        link = _selected_or(context, self.link_index)
+        if link is None:
+            return {'CANCELLED'}
+        link.model_path = ""
         return {'FINISHED'}
 
 
@@ -452,6 +520,8 @@ def _apply_plan(op, context, plan, motion):
 
 
 def _link_poll(cls, context, need_active):
+    if refuse_while_busy(cls):
+        return False
     s = context.scene.coverbal
     if not len(s.links):
         compat.set_poll_message(cls, "Link an armature to a sound strip first (+ in Speech Links)")
@@ -523,23 +593,44 @@ class COVERBAL_OT_bake_gestures(_LinkJob, bpy.types.Operator):
                             description="Link to bake (-1: the selected one)")
     edited_track: EnumProperty(name="Edited Track", items=EDITED_TRACK_ITEMS, default='ASK', options={'SKIP_SAVE'},
                                description="What to do when the artist edited the gesture track since the last bake")
+    track_was_edited: BoolProperty(options={'HIDDEN', 'SKIP_SAVE'},
+                                   description="The track was edited when the bake started (what the redo panel says)")
+
+    @classmethod
+    def poll(cls, context):
+        if not _link_poll(cls, context, need_active=True):
+            return False
+        s = context.scene.coverbal
+        link = s.links[s.link_index]
+        strip = links.find_strip(context.scene, link)
+        problem = ("sound strip '%s' not found" % link.strip) if strip is None else links.sound_problem(strip)
+        if link.armature is not None and problem:  # read-only checks; no armature is reported when baking
+            compat.set_poll_message(cls, "Cannot bake: %s" % problem)
+            return False
+        return True
 
     def invoke(self, context, event):
         self._interactive = True
         link = self._link(context)
         if self.edited_track == 'ASK' and link is not None and links.track_edited(context.scene, link):
             self.edited_track = 'KEEP'
+            self.track_was_edited = True
             return context.window_manager.invoke_props_dialog(self, width=320)
         return self._start(context)
 
-    def draw(self, context):  # the dialog invoke shows for an edited track
+    def draw(self, context):  # the dialog invoke shows for an edited track, and the redo panel after the bake
         layout = self.layout
+        if not self.track_was_edited:  # nothing to choose: the track is what the last bake wrote
+            layout.label(text="Baked from the speech", icon='CHECKMARK')
+            return
         layout.label(text="The gesture track was edited.", icon='GREASEPENCIL')
         col = layout.column(align=True)
         col.prop_enum(self, "edited_track", 'KEEP')
         col.prop_enum(self, "edited_track", 'REPLACE')
 
     def _plan(self, context, link):
+        # Seen before the bake (a redo undoes the bake first, so it sees the same track again).
+        self.track_was_edited = links.track_edited(context.scene, link)
         return _plan_link(context, link, self.edited_track)
 
     def _done(self, plan, action):
@@ -804,6 +895,10 @@ class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
 
     _interactive = False  # set when started from the UI: then training runs as a modal job
 
+    @classmethod
+    def poll(cls, context):
+        return not refuse_while_busy(cls)
+
     def invoke(self, context, event):
         self._interactive = True
         if not self.directory:
@@ -845,7 +940,7 @@ class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
 
 
 CLASSES = (COVERBAL_OT_auto_bone_map, COVERBAL_OT_apply_preset, COVERBAL_OT_bake_bvh, COVERBAL_OT_link_strip,
-           COVERBAL_OT_unlink_strip, COVERBAL_OT_bake_gestures, COVERBAL_OT_bake_all, COVERBAL_OT_resynthesize,
+           COVERBAL_OT_unlink_strip, COVERBAL_OT_pick_model, COVERBAL_OT_use_demo_model, COVERBAL_OT_bake_gestures, COVERBAL_OT_bake_all, COVERBAL_OT_resynthesize,
            COVERBAL_OT_add_gesture_span, COVERBAL_OT_train_model)
 
 

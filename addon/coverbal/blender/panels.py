@@ -12,6 +12,7 @@ from ..core import bonemap, native
 from . import compat, links
 
 TEXT_WIDTH = 34  # characters of a full-width label that fit the default sidebar width
+DEMO_MODEL_LABEL = "Demo model (bundled)"
 
 
 class COVERBAL_UL_links(bpy.types.UIList):
@@ -90,7 +91,16 @@ def draw_links(layout, context):
                             text="Speech")
         else:
             col.prop(link, "strip", text="Speech")
-        col.prop(link, "model_path")
+        row = col.row(align=True)
+        if link.model_path:
+            row.prop(link, "model_path", text="Model")
+            row.operator("coverbal.use_demo_model", text="", icon='X')
+        else:  # an empty field means the bundled model: say so
+            split = row.split(factor=0.4, align=True)
+            split.alignment = 'RIGHT'
+            split.label(text="Model")
+            split.label(text=DEMO_MODEL_LABEL)
+        row.operator("coverbal.pick_model", text="", icon='FILEBROWSER')
         col.prop(link, "seed")
         col.prop(link, "gesture_amount", text="Gesturing", slider=True)  # "Gesture Amount" is cut at the default width
         col.prop(link, "beat_timing")
@@ -142,8 +152,8 @@ def draw_bone_map(layout, obj):
 
 
 def _bone_map_armature(context):
-    obj = context.active_object
-    if obj is not None and obj.type == 'ARMATURE':
+    obj = links.character_armature(context.active_object)
+    if obj is not None:
         return obj
     link = _selected_link(context)
     return link.armature if link is not None else None
@@ -197,15 +207,14 @@ def _sub(parent, key, label, draw, poll=None):
 def _draw_bone_map_panel(layout, context):
     obj = _bone_map_armature(context)
     if obj is None:
-        layout.label(text="Select an armature", icon='INFO')
+        layout.label(text="Select the character", icon='INFO')
     else:
         draw_bone_map(layout, obj)
 
 
 def _draw_bvh_panel(layout, context):
-    obj = context.active_object
-    if obj is None or obj.type != 'ARMATURE':
-        layout.label(text="Select an armature", icon='INFO')
+    if links.character_armature(context.active_object) is None:
+        layout.label(text="Select the character", icon='INFO')
     draw_bvh(layout, context)
 
 

@@ -66,8 +66,9 @@ class CoverbalStripLink(bpy.types.PropertyGroup):
     seed: IntProperty(name="Seed", default=0, min=0,
                       description="Variation: the same seed gives the same motion, another seed another choice of "
                                   "motion segments")
-    model_path: StringProperty(name="Model", subtype='FILE_PATH',
-                               description="Gesture model file; empty uses the bundled demo model")
+    # No FILE_PATH subtype: the sidebar draws its own picker (coverbal.pick_model: .cvb files, from the models
+    # folder) and shows an empty field as the bundled demo model.
+    model_path: StringProperty(name="Model", description="Gesture model file (.cvb); empty uses the bundled demo model")
     beat_timing: BoolProperty(name="Beat Timing", default=False,
                               description="Re-time each motion segment slightly (monotone, at most 25% faster or "
                                           "slower) so the arms speed up where the speech gets loud. Off by default: "

@@ -14,6 +14,30 @@ class JobCancelled(Exception):
     pass
 
 
+# What the artist reads in the status bar while a job runs, for the stages the core and the pipeline report
+# (the log and --background keep the core's own names). First match wins; a stage not listed is shown as it is.
+ARTIST_STAGES = (
+    (("loading model",), "loading the model"),
+    (("speech features", "reading audio", "decoding audio", "glottal", "pitch"), "reading speech"),
+    (("labelling speech", "synthesis", "segments", "transitions"), "choosing gestures"),
+    (("decoding poses",), "making the poses"),
+    (("retargeting", "writing", "keys"), "writing keys"),
+    (("reading ", "takes read"), "reading the takes"),
+)
+
+
+def artist_stage(stage):
+    """The artist's words for a progress stage ("Ada (1 of 2): speech features: pitch" -> "Ada (1 of 2): reading
+    speech"): a prefix before the core's stage (a link's name in Bake All) is kept."""
+    for keys, words in ARTIST_STAGES:
+        for key in keys:
+            at = stage.find(key)
+            if at >= 0:
+                head = stage[:at]
+                return head + words if head.endswith(": ") else words
+    return stage
+
+
 class Job:
     def __init__(self, work, name="job"):
         self.name = name
