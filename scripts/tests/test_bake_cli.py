@@ -152,18 +152,21 @@ if spans:
     frames["inside"] = (spans[0].frame_final_start + spans[0].frame_final_end) // 2
     inside = lambda f: any(s.frame_final_start <= f < s.frame_final_end for s in spans)
     frames["outside"] = next((f for f in range(scene.frame_start, scene.frame_end) if not inside(f)), None)
-result = {"types": sorted({s.type for s in spans}), "frames": frames, "same": {}, "std": {}}
+result = {"types": sorted({s.type for s in spans}), "frames": frames, "same": {}, "character": {}}
+boxes = [o for o in scene.objects if o.type == 'MESH']
 for where, frame in frames.items():
     pictures = []
-    for sequencer in (True, False):
+    for sequencer, hidden in ((True, False), (False, False), (False, True)):
         scene.render.use_sequencer = sequencer
+        for box in boxes:
+            box.hide_render = hidden
         scene.frame_set(frame)
-        scene.render.filepath = "%s/%s_%d.png" % (folder, where, sequencer)
+        scene.render.filepath = "%s/%s_%d_%d.png" % (folder, where, sequencer, hidden)
         bpy.ops.render.render(write_still=True)
         image = bpy.data.images.load(scene.render.filepath)
         pictures.append(np.array(image.pixels[:]))
     result["same"][where] = bool(np.array_equal(pictures[0], pictures[1]))
-    result["std"][where] = float(pictures[1].reshape(-1, 4)[:, :3].std())
+    result["character"][where] = not bool(np.array_equal(pictures[1], pictures[2]))  # it shows: hiding it shows
 print("RENDER " + json.dumps(result))
 """
 
@@ -182,7 +185,7 @@ def test_a_baked_file_renders_the_character_on_a_node_without_coverbal(area, don
     result = json.loads(line[len("RENDER "):])
     assert result["types"] == ["SOUND"] and set(result["frames"]) == {"inside", "outside"}, result
     assert result["same"] == {"inside": True, "outside": True}, result
-    assert min(result["std"].values()) > 0.02, result  # the picture has the character in it
+    assert result["character"] == {"inside": True, "outside": True}, result  # the picture has the character in it
 
 
 def test_rerun_skips_what_is_up_to_date_and_force_bakes_again(area, done_when):

@@ -22,7 +22,9 @@ def tracked_files():
 
 def machine_paths():
     """(label, regex) of the paths that belong to this machine or to a temporary folder of one."""
-    found = [("a tempfile folder", rb"/tmp/tmp[A-Za-z0-9_]{6,}"), ("a pytest folder", rb"/tmp/pytest-of-")]
+    tmp = b"/" + b"tmp/"  # spelt in pieces, so that this file does not hold what it looks for
+    found = [("a tempfile folder", re.escape(tmp) + rb"tmp[A-Za-z0-9_]{6,}"),
+             ("a pytest folder", re.escape(tmp) + b"pytest-of-")]
     checkout = os.path.realpath(repo.ROOT)
     for label, path in (("this checkout", checkout), ("the shared folder beside it",
                                                      os.path.join(os.path.dirname(checkout), "shared"))):
@@ -51,5 +53,5 @@ def test_no_tracked_file_holds_a_path_of_one_machine():
 
 def test_the_machine_path_check_sees_a_provenance_path(tmp_path):
     """The check above can fail: a model provenance with a temporary path is caught."""
-    sample = b'{"files": [{"bvh": "/tmp/tmpvxa6mbkz/take.bvh"}]}'
+    sample = b'{"files": [{"bvh": "/' + b'tmp/tmpvxa6mbkz/take.bvh"}]}'
     assert any(re.search(rx, sample) for _, rx in machine_paths())

@@ -1,29 +1,34 @@
 #!/usr/bin/env bash
-# Checks the README's two commands on a fresh Debian 13 (trixie) from a Debian 12 or 13 machine: makes a minimal
-# Debian 13 root with debootstrap (Debian's package), puts a fresh clone of this checkout's HEAD and a read-only
-# view of ../shared beside it, and runs scripts/demo.sh then scripts/test.sh inside it as a newcomer would
-# (root, a clean environment, nothing installed but what the scripts install themselves).
-#   scripts/debian13_root.sh [ROOT_DIR] [--keep] [--demo-only]
-#     ROOT_DIR     where the root is made (default: build-debian13/root); an existing root is reused
-#     --keep       leave the root in place afterwards (default: it is kept too, delete ROOT_DIR to start anew)
+# Checks the README's two commands on a fresh Debian 13 (trixie) or 12 (bookworm) from a Debian 12 or 13 machine:
+# makes a minimal root of that release with debootstrap (Debian's package), puts a fresh clone of this checkout's
+# HEAD and a read-only view of ../shared beside it, and runs scripts/demo.sh then scripts/test.sh inside it as a
+# newcomer would (root, a clean environment, nothing installed but what the scripts install themselves).
+#   scripts/debian_root.sh [--suite trixie|bookworm] [ROOT_DIR] [--demo-only]
+#     --suite      the Debian release (default trixie, Debian 13)
+#     ROOT_DIR     where the root is made (default: build-<suite>/root); an existing root is reused (delete it to
+#                  start anew: the packages the scripts installed in it stay otherwise)
 #     --demo-only  run scripts/demo.sh only
 # Prints each command's wall time and exit code; exits 1 if either failed. Needs root (chroot, mounts).
 # SPDX-License-Identifier: GPL-3.0-or-later
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-root_dir="$here/build-debian13/root"
+suite=trixie
+root_dir=""
 demo_only=0
-for a in "$@"; do
-  case "$a" in
-    --keep) ;;
+while (($#)); do
+  case "$1" in
+    --suite) suite="${2:?--suite needs trixie or bookworm}"; shift ;;
     --demo-only) demo_only=1 ;;
-    -*) echo "debian13_root: unknown option $a" >&2; exit 2 ;;
-    *) root_dir="$a" ;;
+    -*) echo "debian_root: unknown option $1" >&2; exit 2 ;;
+    *) root_dir="$1" ;;
   esac
+  shift
 done
-[[ $(id -u) -eq 0 ]] || { echo "debian13_root: needs root (debootstrap, chroot and mounts)" >&2; exit 1; }
+case "$suite" in trixie|bookworm) ;; *) echo "debian_root: --suite is trixie or bookworm, not $suite" >&2; exit 2 ;; esac
+root_dir="${root_dir:-$here/build-$suite/root}"
+[[ $(id -u) -eq 0 ]] || { echo "debian_root: needs root (debootstrap, chroot and mounts)" >&2; exit 1; }
 shared="$(cd "$here/.." && pwd)/shared"
-[[ -d "$shared" ]] || echo "debian13_root: no $shared beside the checkout: tests that need it will skip" >&2
+[[ -d "$shared" ]] || echo "debian_root: no $shared beside the checkout: tests that need it will skip" >&2
 
 if ! command -v debootstrap >/dev/null; then
   apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends debootstrap \
@@ -46,11 +51,11 @@ bind() {  # bind SOURCE TARGET [ro]
 
 start=$SECONDS
 if [[ ! -x "$root_dir/usr/bin/apt-get" ]]; then
-  echo "debian13_root: debootstrap --variant=minbase trixie $root_dir ($mirror)"
+  echo "debian_root: debootstrap --variant=minbase $suite $root_dir ($mirror)"
   mkdir -p "$root_dir"
-  debootstrap --variant=minbase trixie "$root_dir" "$mirror" > "$root_dir.debootstrap.log" 2>&1 \
+  debootstrap --variant=minbase "$suite" "$root_dir" "$mirror" > "$root_dir.debootstrap.log" 2>&1 \
     || { tail -20 "$root_dir.debootstrap.log"; exit 1; }
-  echo "debian13_root: root made in $((SECONDS - start)) s"
+  echo "debian_root: root made in $((SECONDS - start)) s"
 fi
 # This machine's way to the package registries goes with it: name resolution and the certificate authorities it
 # trusts (machines of this kind reach PyPI through them), as a new machine of the kind would have them.
@@ -67,13 +72,15 @@ mkdir -p "$root_dir/proc" "$root_dir/sys" "$root_dir/dev"
 mount -t proc proc "$root_dir/proc" && mounted+=("$root_dir/proc")
 bind /sys "$root_dir/sys" && bind /dev "$root_dir/dev" && bind /dev/pts "$root_dir/dev/pts" || exit 1
 mkdir -p "$root_dir/dev/shm" && mount -t tmpfs tmpfs "$root_dir/dev/shm" && mounted+=("$root_dir/dev/shm")
-[[ -d "$shared" ]] && { bind "$shared" "$root_dir/work/shared" ro || exit 1; }
+# A newcomer's layout inside the root: the clone and shared/ side by side in their home.
+home_in_root=/root/coverbal-check
+[[ -d "$shared" ]] && { bind "$shared" "$root_dir$home_in_root/shared" ro || exit 1; }
 
-# A fresh clone of HEAD (what CI would check out), made inside the root with the root's own git once installed;
-# until then from here.
-rm -rf "$root_dir/work/main"
-git clone -q "$here" "$root_dir/work/main" || exit 1
-git -C "$root_dir/work/main" checkout -q "$(git -C "$here" rev-parse HEAD)" || exit 1
+# A fresh clone of HEAD, as CI checks it out.
+clone="$root_dir$home_in_root/coverbal"
+rm -rf "$clone"
+git clone -q "$here" "$clone" || exit 1
+git -C "$clone" checkout -q "$(git -C "$here" rev-parse HEAD)" || exit 1
 
 # The machine's own settings for reaching the registries (certificates, pip's timeouts), nothing else.
 machine_env=()
@@ -84,20 +91,20 @@ done
 in_root() {  # in_root LOG CMD...: as a newcomer's shell, a clean environment
   local log="$1"; shift
   chroot "$root_dir" /usr/bin/env -i HOME=/root PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
-    LANG=C.UTF-8 TERM=dumb "${machine_env[@]}" bash -c 'cd /work/main && "$@"' bash "$@" > "$log" 2>&1
+    LANG=C.UTF-8 TERM=dumb "${machine_env[@]}" bash -c 'cd "$0" && "$@"' "$home_in_root/coverbal" "$@" > "$log" 2>&1
 }
 status=0
 run() {  # run NAME CMD...
   local name="$1"; shift
   local t=$SECONDS log="$root_dir.$name.log"
-  echo "debian13_root: $name ..."
+  echo "debian_root: $name ..."
   in_root "$log" "$@"
   local rc=$?
-  echo "debian13_root: $name exit $rc in $((SECONDS - t)) s (log: $log)"
+  echo "debian_root: $name exit $rc in $((SECONDS - t)) s (log: $log)"
   tail -12 "$log"
   ((rc == 0)) || status=1
 }
 run demo scripts/demo.sh
 ((demo_only)) || run test scripts/test.sh
-echo "debian13_root: done in $((SECONDS - start)) s, $( ((status == 0)) && echo "both commands passed" || echo FAILED)"
+echo "debian_root: $suite: done in $((SECONDS - start)) s, $( ((status == 0)) && echo "both commands passed" || echo FAILED)"
 exit $status
