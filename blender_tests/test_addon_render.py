@@ -109,9 +109,15 @@ class TrackNeverRenders(unittest.TestCase):
         spans = annotations.channel_spans(self.scene, self.link.track_channel)
         self.assertTrue(spans, what + ": no gesture track")
         self.assertEqual({s.type for s in spans}, {'SOUND'}, what)
+        boxes = [o for o in self.scene.objects if o.type == 'MESH']
         for frame in self.frames_in_and_out():
             seen, scene_alone = self.render(frame), self.render(frame, sequencer=False)
-            self.assertGreater(float(seen[..., :3].std()), 0.02, "%s: frame %d shows no character" % (what, frame))
+            for box in boxes:  # the character is in the picture: hiding it changes the picture
+                box.hide_render = True
+            without = self.render(frame, sequencer=False)
+            for box in boxes:
+                box.hide_render = False
+            self.assertFalse(np.array_equal(scene_alone, without), "%s: frame %d shows no character" % (what, frame))
             np.testing.assert_array_equal(seen, scene_alone, "%s: frame %d is not the scene's picture" % (what, frame))
 
     def test_bake_gestures(self):
