@@ -73,7 +73,7 @@ mount -t proc proc "$root_dir/proc" && mounted+=("$root_dir/proc")
 bind /sys "$root_dir/sys" && bind /dev "$root_dir/dev" && bind /dev/pts "$root_dir/dev/pts" || exit 1
 mkdir -p "$root_dir/dev/shm" && mount -t tmpfs tmpfs "$root_dir/dev/shm" && mounted+=("$root_dir/dev/shm")
 # A newcomer's layout inside the root: the clone and shared/ side by side in their home.
-home_in_root=/root/coverbal-check
+home_in_root=/home/newcomer
 [[ -d "$shared" ]] && { bind "$shared" "$root_dir$home_in_root/shared" ro || exit 1; }
 
 # A fresh clone of HEAD, as CI checks it out.
@@ -90,7 +90,7 @@ for v in PIP_CERT PIP_DEFAULT_TIMEOUT PIP_DISABLE_PIP_VERSION_CHECK SSL_CERT_FIL
 done
 in_root() {  # in_root LOG CMD...: as a newcomer's shell, a clean environment
   local log="$1"; shift
-  chroot "$root_dir" /usr/bin/env -i HOME=/root PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
+  chroot "$root_dir" /usr/bin/env -i HOME="$home_in_root" PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
     LANG=C.UTF-8 TERM=dumb "${machine_env[@]}" bash -c 'cd "$0" && "$@"' "$home_in_root/coverbal" "$@" > "$log" 2>&1
 }
 status=0
