@@ -8,7 +8,6 @@ failed by the gather job."""
 import os
 import subprocess
 import sys
-import time
 
 import pytest
 
