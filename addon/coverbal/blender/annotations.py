@@ -22,7 +22,6 @@ Strips Coverbal writes also carry GESTURE_TAG (the sound strip's name, kept for 
 TRACK_TAG (the owning link's uid). channel_signature hashes what a channel holds (range, label, mute: the same for
 a colour span and the sound span it becomes), so a link can tell whether the track still is what Coverbal wrote.
 """
-import contextlib
 import hashlib
 import os
 import tempfile
@@ -127,25 +126,25 @@ def free_channel(scene, above, taken=()):
 
 # ---- the silent sound the spans play ---------------------------------------------------------------------
 
-@contextlib.contextmanager
+_silence_path = []  # this session's silence WAV, written once
+
+
 def _silence_file():
-    """A temporary WAV of one second of 8-bit silence at 100 Hz (144 bytes): Blender makes a sound strip only
-    from a file, and a span extends past that second as far as it needs."""
-    folder = tempfile.mkdtemp(prefix="coverbal-silence-")
+    """A WAV of one second of 8-bit silence at 100 Hz (144 bytes), written once per session into Blender's own
+    temporary folder (bpy.app.tempdir, which Blender removes when it quits): Blender makes a sound strip only from
+    a file, and a span extends past that second as far as it needs. The spans use the packed copy
+    (silence_sound), not this file."""
+    if _silence_path and os.path.isfile(_silence_path[0]):
+        return _silence_path[0]
+    folder = bpy.app.tempdir or tempfile.mkdtemp(prefix="coverbal-silence-")
     path = os.path.join(folder, "coverbal_silence.wav")
-    try:
-        with wave.open(path, "wb") as w:
-            w.setnchannels(1)
-            w.setsampwidth(1)
-            w.setframerate(100)
-            w.writeframes(b"\x80" * 100)
-        yield path
-    finally:
-        for remove in (lambda: os.remove(path), lambda: os.rmdir(folder)):
-            try:
-                remove()
-            except OSError:
-                pass
+    with wave.open(path, "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(1)
+        w.setframerate(100)
+        w.writeframes(b"\x80" * 100)
+    _silence_path[:] = [path]
+    return path
 
 
 def silence_sound():
@@ -156,17 +155,16 @@ def silence_sound():
 def _new_sound_span(scene, name, channel, first, end):
     """A silent sound strip covering [first, end) in `channel`: made in an empty channel (its first second could
     overlap a neighbour here), given the file's one silent sound, then stretched and moved into place."""
-    with _silence_file() as path:
-        s = compat.new_sound_strip(scene, name, path, free_channel(scene, 0) or MAX_CHANNEL, first)
-        made, shared = s.sound, silence_sound()
-        if shared is None:  # the first span of the file: its sound becomes the shared one
-            made.pack()
-            made.name = SILENCE_NAME
-            made[SILENCE_KEY] = 1
-        else:
-            s.sound = shared
-            if made.users == 0:
-                bpy.data.sounds.remove(made)
+    s = compat.new_sound_strip(scene, name, _silence_file(), free_channel(scene, 0) or MAX_CHANNEL, first)
+    made, shared = s.sound, silence_sound()
+    if shared is None:  # the first span of the file: its sound becomes the shared one
+        made.pack()
+        made.name = SILENCE_NAME
+        made[SILENCE_KEY] = 1
+    else:
+        s.sound = shared
+        if made.users == 0:
+            bpy.data.sounds.remove(made)
     s.volume = 0.0
     if hasattr(s, "show_waveform"):
         s.show_waveform = False

@@ -11,6 +11,7 @@ import time
 import traceback
 
 from ..core.jobs import Job, artist_stage
+from . import compat
 
 TIMER_SECONDS = 0.1
 ERROR_LOG_NAME = "coverbal-errors.log"
@@ -29,7 +30,6 @@ def refuse_while_busy(cls):
     """For an operator's poll: False, with the reason as its tooltip, while a Coverbal job runs."""
     if _running[0] is None:
         return False
-    from . import compat
     compat.set_poll_message(cls, "Coverbal is busy: %s is running (Esc cancels it)" % _running[0])
     return True
 

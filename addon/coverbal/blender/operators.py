@@ -241,7 +241,8 @@ class COVERBAL_OT_link_strip(bpy.types.Operator):
         return {'FINISHED'}
 
 
-def _selected_or(context, index):
+def _link_at(context, index):
+    """The scene's link number `index` (-1: the selected one), or None."""
     s = context.scene.coverbal
     i = s.link_index if index < 0 else index
     return s.links[i] if 0 <= i < len(s.links) else None
@@ -269,12 +270,12 @@ class COVERBAL_OT_pick_model(bpy.types.Operator):
         return os.path.join(models.MODELS_DIR, "")
 
     def invoke(self, context, event):
-        self.filepath = self.start_path(_selected_or(context, self.link_index))
+        self.filepath = self.start_path(_link_at(context, self.link_index))
         context.window_manager.fileselect_add(self)
         return {'RUNNING_MODAL'}
 
     def execute(self, context):
-        link = _selected_or(context, self.link_index)
+        link = _link_at(context, self.link_index)
         if link is None:
             self.report({'ERROR'}, "Coverbal: no link selected")
             return {'CANCELLED'}
@@ -300,7 +301,7 @@ class COVERBAL_OT_use_demo_model(bpy.types.Operator):
         return _link_poll(cls, context, need_active=True)
 
     def execute(self, context):
-        link = _selected_or(context, self.link_index)
+        link = _link_at(context, self.link_index)
         if link is None:
             return {'CANCELLED'}
         link.model_path = ""
@@ -543,9 +544,7 @@ class _LinkJob(_ReportingJob):
         return _link_poll(cls, context, need_active=True)
 
     def _link(self, context):
-        s = context.scene.coverbal
-        i = s.link_index if self.link_index < 0 else self.link_index
-        return s.links[i] if 0 <= i < len(s.links) else None
+        return _link_at(context, self.link_index)
 
     def invoke(self, context, event):
         self._interactive = True
@@ -808,12 +807,10 @@ class COVERBAL_OT_add_gesture_span(bpy.types.Operator):
 
     def execute(self, context):
         scene = context.scene
-        s = scene.coverbal
-        i = s.link_index if self.link_index < 0 else self.link_index
-        if not 0 <= i < len(s.links):
+        link = _link_at(context, self.link_index)
+        if link is None:
             self.report({'ERROR'}, "Coverbal: no such link")
             return {'CANCELLED'}
-        link = s.links[i]
         strip = links.sync(scene, link)
         if strip is None:
             self.report({'ERROR'}, "Coverbal: sound strip '%s' not found" % link.strip)
@@ -940,8 +937,8 @@ class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
 
 
 CLASSES = (COVERBAL_OT_auto_bone_map, COVERBAL_OT_apply_preset, COVERBAL_OT_bake_bvh, COVERBAL_OT_link_strip,
-           COVERBAL_OT_unlink_strip, COVERBAL_OT_pick_model, COVERBAL_OT_use_demo_model, COVERBAL_OT_bake_gestures, COVERBAL_OT_bake_all, COVERBAL_OT_resynthesize,
-           COVERBAL_OT_add_gesture_span, COVERBAL_OT_train_model)
+           COVERBAL_OT_unlink_strip, COVERBAL_OT_pick_model, COVERBAL_OT_use_demo_model, COVERBAL_OT_bake_gestures,
+           COVERBAL_OT_bake_all, COVERBAL_OT_resynthesize, COVERBAL_OT_add_gesture_span, COVERBAL_OT_train_model)
 
 
 def register():

@@ -57,24 +57,27 @@ def _needs_upkeep(scene):
     return False
 
 
+def upkeep():
+    """Every link's strip name, then every track (writes)."""
+    sync_strip_names()
+    upgrade_tracks()
+
+
 def _upkeep_on_timer():
     global _scheduled
     _scheduled = False
-    sync_strip_names()
-    upgrade_tracks()
+    upkeep()
     return None  # once
 
 
 @bpy.app.handlers.persistent
 def _on_load(*_args):
-    sync_strip_names()
-    upgrade_tracks()
+    upkeep()
 
 
 @bpy.app.handlers.persistent
 def _on_save(*_args):
-    sync_strip_names()
-    upgrade_tracks()
+    upkeep()
 
 
 @bpy.app.handlers.persistent
