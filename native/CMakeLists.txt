@@ -2,6 +2,11 @@
 # coverbal_core bundles them for the CLI and the Python module.
 function(coverbal_concern name dir)
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  # Of the FFT implementations audio/fft_<name>.cpp only the chosen one (COVERBAL_FFT).
+  if(srcs MATCHES "/audio/fft_")
+    list(FILTER srcs EXCLUDE REGEX "/audio/fft_[a-z]+\\.cpp$")
+    list(APPEND srcs ${CMAKE_CURRENT_SOURCE_DIR}/audio/fft_${COVERBAL_FFT}.cpp)
+  endif()
   if(srcs)
     add_library(coverbal_${name} STATIC ${srcs})
   else()
@@ -21,15 +26,18 @@ endfunction()
 coverbal_concern(common common Threads::Threads)
 target_compile_definitions(coverbal_common PUBLIC COVERBAL_VERSION="${PROJECT_VERSION}")
 coverbal_concern(motion motion coverbal_common)
-coverbal_concern(audio audio coverbal_common PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW)
+set(_fft_lib "")
+if(COVERBAL_FFT STREQUAL "fftw")
+  set(_fft_lib PkgConfig::FFTW)
+endif()
+coverbal_concern(audio audio coverbal_common PkgConfig::SNDFILE PkgConfig::SAMPLERATE ${_fft_lib})
 coverbal_concern(optim learn/optim coverbal_common)
 coverbal_concern(crf crf coverbal_optim)
 coverbal_concern(gp learn/gp coverbal_optim ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
 coverbal_concern(synth synth coverbal_gp coverbal_motion)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(OpenSSL REQUIRED)
 coverbal_concern(model model coverbal_synth coverbal_crf coverbal_audio coverbal_motion
-                 nlohmann_json::nlohmann_json OpenSSL::Crypto)
+                 nlohmann_json::nlohmann_json)
 
 add_library(coverbal_core INTERFACE)
 target_link_libraries(coverbal_core INTERFACE coverbal_model coverbal_synth coverbal_gp coverbal_crf

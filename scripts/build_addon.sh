@@ -8,7 +8,7 @@
 # native/python_modules.txt); COVERBAL_ALLOW_MISSING_PYTHONS=1 makes a zip without the missing ones.
 #
 # The shared libraries the module needs apart from glibc (libsndfile and its codecs, FFTW, libsamplerate,
-# OpenBLAS with libgfortran, libcrypto, libstdc++, libgcc_s) are copied into coverbal/native/lib/ with
+# OpenBLAS with libgfortran, libstdc++, libgcc_s) are copied into coverbal/native/lib/ with
 # an $ORIGIN-relative RUNPATH (patchelf), so the zip does not need them installed. Their Debian copyright
 # files and a NOTICE.txt (package, version, source package) go alongside. A process that already has a
 # library of the same soname loaded (Debian's Blender links most of them) keeps using that one.

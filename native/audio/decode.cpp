@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "audio/decode.h"
 
+#if defined(_WIN32)
+#define ENABLE_SNDFILE_WINDOWS_PROTOTYPES 1  // sf_wchar_open: UTF-16 file names (common/path.h)
+#endif
 #include <sndfile.h>
 #include <samplerate.h>
 
@@ -11,6 +14,7 @@
 #include <stdexcept>
 
 #include "common/error.h"
+#include "common/path.h"
 
 namespace coverbal::audio {
 namespace {
@@ -68,7 +72,11 @@ class SndfileReader final : public MonoReader {
  private:
   void open(AudioInfo& info) {
     SF_INFO sfinfo{};
+#if defined(_WIN32)
+    file_ = sf_wchar_open(path_from_utf8(path_).wstring().c_str(), SFM_READ, &sfinfo);
+#else
     file_ = sf_open(path_.c_str(), SFM_READ, &sfinfo);
+#endif
     if (!file_) throw InputError(path_, std::string("cannot read as audio: ") + sf_strerror(nullptr));
     if (sfinfo.channels < 1 || sfinfo.samplerate < 1) {
       sf_close(file_);

@@ -1,51 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "audio/dsp.h"
 
-#include <fftw3.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <mutex>
 #include <stdexcept>
 
 namespace coverbal::audio {
-namespace {
-std::mutex& planner_mutex() {
-  static std::mutex m;
-  return m;
-}
-}  // namespace
-
-RealFft::RealFft(int n) : n_(n) {
-  if (n < 2) throw std::invalid_argument("RealFft: size must be >= 2");
-  std::lock_guard<std::mutex> lock(planner_mutex());
-  real_ = fftw_alloc_real(static_cast<size_t>(n));
-  fftw_complex* c = fftw_alloc_complex(static_cast<size_t>(n / 2 + 1));
-  complex_ = c;
-  forward_plan_ = fftw_plan_dft_r2c_1d(n, real_, c, FFTW_ESTIMATE);
-  inverse_plan_ = fftw_plan_dft_c2r_1d(n, c, real_, FFTW_ESTIMATE);
-}
-
-RealFft::~RealFft() {
-  std::lock_guard<std::mutex> lock(planner_mutex());
-  fftw_destroy_plan(static_cast<fftw_plan>(forward_plan_));
-  fftw_destroy_plan(static_cast<fftw_plan>(inverse_plan_));
-  fftw_free(real_);
-  fftw_free(complex_);
-}
-
-void RealFft::forward(const double* in, std::complex<double>* out) {
-  std::memcpy(real_, in, sizeof(double) * static_cast<size_t>(n_));
-  fftw_execute(static_cast<fftw_plan>(forward_plan_));
-  std::memcpy(static_cast<void*>(out), complex_, sizeof(fftw_complex) * static_cast<size_t>(n_ / 2 + 1));
-}
-
-void RealFft::inverse(const std::complex<double>* in, double* out) {
-  std::memcpy(complex_, static_cast<const void*>(in), sizeof(fftw_complex) * static_cast<size_t>(n_ / 2 + 1));
-  fftw_execute(static_cast<fftw_plan>(inverse_plan_));  // c2r destroys its input: we copied it
-  std::memcpy(out, real_, sizeof(double) * static_cast<size_t>(n_));
-}
 
 double lpc(const double* x, size_t n, int order, double* a) {
   // r[k] = sum_t x[t] x[t+k]

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Small DSP building blocks shared by the feature analysers: a reusable FFTW real transform, linear
+// Small DSP building blocks shared by the feature analysers: a reusable real FFT, linear
 // prediction (autocorrelation method + Levinson-Durbin), FIR inverse filtering, and a sliding sample window
 // over a streamed signal.
 #pragma once
@@ -7,15 +7,22 @@
 #include <complex>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "audio/decode.h"
 
 namespace coverbal::audio {
 
-// Real FFT of a fixed size n with plans made once (plan creation is serialised: FFTW's planner is not
-// thread-safe; execution is). forward: in [n] -> out [n/2+1]; inverse: in [n/2+1] -> out [n], unnormalised
-// (inverse(forward(x)) = n * x).
+// Real FFT of a fixed size n (any n >= 2), planned once at construction; an instance is used by one thread at
+// a time, distinct instances run concurrently. forward: in [n] -> out [n/2+1] (X[k] = sum_t x[t] e^{-2 pi i k t/n});
+// inverse: in [n/2+1] -> out [n], unnormalised (inverse(forward(x)) = n * x). The imaginary parts of in[0] and,
+// for even n, in[n/2] are ignored by inverse.
+//
+// Two implementations behind this one interface, chosen at build time (CMake COVERBAL_FFT, see
+// docs/platforms.md): FFTW 3 (audio/fft_fftw.cpp; plan creation serialised, FFTW's planner is not thread-safe)
+// and Eigen's FFT module with its built-in KISS FFT (audio/fft_eigen.cpp; header-only, every platform). Both
+// agree to rounding (native/tests/test_audio_fft.cpp checks each against the direct DFT).
 class RealFft {
  public:
   explicit RealFft(int n);
@@ -25,13 +32,13 @@ class RealFft {
   int size() const { return n_; }
   void forward(const double* in, std::complex<double>* out);
   void inverse(const std::complex<double>* in, double* out);
+  // The implementation compiled in: "fftw" or "eigen".
+  static const char* backend();
 
  private:
+  struct Plan;
   int n_;
-  double* real_;
-  void* complex_;  // fftw_complex[n/2+1]
-  void* forward_plan_;
-  void* inverse_plan_;
+  std::unique_ptr<Plan> plan_;
 };
 
 // Linear prediction coefficients a[0..order] (a[0] = 1) of x[0..n) by the autocorrelation method with

@@ -88,12 +88,12 @@ double Args::get_double(const std::string& name, double fallback) const {
   }
 }
 
-long Args::get_int(const std::string& name, long fallback) const {
+long long Args::get_int(const std::string& name, long long fallback) const {
   if (!has(name)) return fallback;
   const std::string v = get(name);
   try {
     size_t used = 0;
-    const long d = std::stol(v, &used);
+    const long long d = std::stoll(v, &used);
     if (used != v.size()) throw std::invalid_argument(v);
     return d;
   } catch (const std::exception&) {

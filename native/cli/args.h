@@ -35,7 +35,7 @@ class Args {
   std::string get(const std::string& name, const std::string& fallback = "") const;
   const std::vector<std::string>& all(const std::string& name) const;
   double get_double(const std::string& name, double fallback) const;
-  long get_int(const std::string& name, long fallback) const;
+  long long get_int(const std::string& name, long long fallback) const;
   const std::vector<std::string>& positionals() const { return positionals_; }
 
   // Formats the option list for --help.

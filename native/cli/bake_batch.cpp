@@ -43,7 +43,7 @@ Options parse_options(const Args& args) {
     o.seed = args.get_int("seed", 0);
     if (*o.seed < 0) throw UsageError("--seed must be >= 0");
   }
-  const long jobs = args.get_int("jobs", 1);
+  const long long jobs = args.get_int("jobs", 1);
   if (jobs < 1 || jobs > 256) throw UsageError("--jobs must be between 1 and 256");
   o.jobs = static_cast<int>(jobs);
   if (args.has("report")) {
@@ -145,7 +145,11 @@ nlohmann::json report(const Options& o, const RunInfo& run, const nlohmann::json
 std::string iso_utc(long long unix_seconds) {
   const std::time_t t = static_cast<std::time_t>(unix_seconds);
   std::tm tm{};
+#if defined(_WIN32)
+  gmtime_s(&tm, &t);
+#else
   gmtime_r(&t, &tm);
+#endif
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
   return buf;

@@ -7,6 +7,10 @@
 // messages, replaces a Blender that crashed or went silent for --timeout seconds, and writes the report. Ctrl-C
 // (SIGINT/SIGTERM) stops every Blender (each runs in its own process group, so the terminal's signal reaches
 // only this process) and removes their unfinished temporary saves.
+//
+// The process pool is POSIX (Linux, macOS). On Windows the command exists and says it is not available there
+// yet (docs/platforms.md): the add-on's own Bake All covers the artist there.
+#if !defined(_WIN32)
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -14,6 +18,10 @@
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#endif
+#if defined(__APPLE__)
+#include <mach-o/dyld.h>
+#endif
 
 #include <algorithm>
 #include <cerrno>
@@ -34,7 +42,9 @@
 #include "cli/progress_display.h"
 #include "common/atomic_file.h"
 
+#if !defined(_WIN32)
 extern char** environ;
+#endif
 
 namespace coverbal::cli {
 namespace {
@@ -68,6 +78,22 @@ else:
     sys.exit(1)
 )PY";
 
+// This program's own file, or empty if the system does not say.
+fs::path this_executable() {
+  std::error_code ec;
+#if defined(__APPLE__)
+  char buf[4096];
+  uint32_t size = sizeof buf;
+  if (_NSGetExecutablePath(buf, &size) != 0) return {};
+  const fs::path p = fs::canonical(buf, ec);
+#elif defined(_WIN32)
+  const fs::path p;
+#else
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+#endif
+  return ec ? fs::path() : p;
+}
+
 bool has_native_module(const fs::path& dir) {
   std::error_code ec;
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
@@ -97,9 +123,8 @@ Driver locate_driver() {
   if (fs::is_regular_file(script_in(COVERBAL_BUILD_ADDON_DIR))) {
     d.python = {"--python", script_in(COVERBAL_BUILD_ADDON_DIR).string()};
     d.where = "the build tree";
-    std::error_code ec;
-    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-    if (!ec && has_native_module(exe.parent_path())) d.module_dir = exe.parent_path().string();
+    const fs::path exe = this_executable();
+    if (!exe.empty() && has_native_module(exe.parent_path())) d.module_dir = exe.parent_path().string();
 #ifdef COVERBAL_BUILD_MODULE_DIR
     else if (has_native_module(COVERBAL_BUILD_MODULE_DIR)) d.module_dir = COVERBAL_BUILD_MODULE_DIR;
 #endif
@@ -111,6 +136,7 @@ Driver locate_driver() {
   return d;
 }
 
+#if !defined(_WIN32)
 // The executable for `name` (PATH search without a '/'), or an error message.
 std::string find_executable(const std::string& name, std::string& error) {
   auto runnable = [](const std::string& p) {
@@ -185,6 +211,18 @@ struct Child {
   std::string stop_reason;  // set when we stopped it (timeout)
 };
 
+// pipe2(fds, O_CLOEXEC) where the system has it (Linux); pipe + FD_CLOEXEC on macOS, where no other thread
+// of this program spawns processes, so the two steps cannot leak a descriptor into a child.
+int pipe_cloexec(int fds[2]) {
+#if defined(__APPLE__)
+  if (::pipe(fds) != 0) return -1;
+  for (int i = 0; i < 2; ++i) ::fcntl(fds[i], F_SETFD, FD_CLOEXEC);
+  return 0;
+#else
+  return ::pipe2(fds, O_CLOEXEC);
+#endif
+}
+
 void close_fd(int& fd) {
   if (fd >= 0) ::close(fd);
   fd = -1;
@@ -250,9 +288,9 @@ class Pool {
 
   void spawn() {
     int in[2], rec[2], out[2];
-    if (::pipe2(in, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
-    if (::pipe2(rec, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
-    if (::pipe2(out, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+    if (pipe_cloexec(in) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+    if (pipe_cloexec(rec) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+    if (pipe_cloexec(out) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
     std::vector<std::string> argv = {blender_, "-b", "--factory-startup", "--python-exit-code", "1"};
     argv.insert(argv.end(), driver_.python.begin(), driver_.python.end());
     argv.push_back("--");
@@ -524,8 +562,16 @@ class Pool {
   std::optional<std::string> blender_version_;
 };
 
+#endif  // !_WIN32
+
 int run(const Args& args, Io& io) {
   const bake::Options o = bake::parse_options(args);
+#if defined(_WIN32)
+  (void)o;
+  io.err << "coverbal bake: not available on Windows in this version (its Blender process pool is POSIX only); "
+            "bake in Blender with Coverbal's Bake All, or run coverbal bake on Linux or macOS\n";
+  return kFailure;
+#else
   const Driver driver = locate_driver();
   const double t0 = now_s();
   bake::RunInfo info;
@@ -577,6 +623,7 @@ int run(const Args& args, Io& io) {
   if (!o.report.empty()) io.out << "; report " << o.report;
   io.out << "\n";
   return s["failed"].get<long>() > 0 ? kFailure : kOk;
+#endif
 }
 
 const CommandRegistration reg({

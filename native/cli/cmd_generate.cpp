@@ -26,7 +26,7 @@ int run(const Args& args, Io& io) {
   model::GenerateOptions opt;
   opt.fps = args.get_double("fps", opt.fps);
   if (!(opt.fps > 0 && opt.fps <= 1000)) throw UsageError("--fps must be in (0, 1000]");
-  const long seed = args.get_int("seed", static_cast<long>(opt.synthesis.seed));
+  const long long seed = args.get_int("seed", static_cast<long long>(opt.synthesis.seed));
   if (seed < 0) throw UsageError("--seed must be >= 0");
   opt.synthesis.seed = static_cast<std::uint64_t>(seed);
   opt.synthesis.beat_timing = args.has("beat-timing");

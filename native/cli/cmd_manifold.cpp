@@ -22,7 +22,7 @@ namespace {
 int run(const Args& args, Io& io) {
   if (args.positionals().size() != 1) throw UsageError("expected one model file");
   if (!args.has("plot") && !args.has("csv")) throw UsageError("give --plot and/or --csv");
-  const long grid = args.get_int("grid", 15);
+  const long long grid = args.get_int("grid", 15);
   if (grid < 2 || grid > 100) throw UsageError("--grid must be 2..100");
   const model::CoverbalModel m = model::CoverbalModel::load(args.positionals()[0]);
   const Eigen::MatrixXd& X = m.gpdm.X;  // [N][Q]

@@ -77,11 +77,11 @@ std::vector<std::string> split_cells(const std::string& line, char sep) {
 }
 
 // A whole-cell integer in [lo, hi], or false.
-bool parse_int(const std::string& text, long lo, long hi, long& out) {
+bool parse_int(const std::string& text, long long lo, long long hi, long long& out) {
   if (text.empty()) return false;
   errno = 0;
   char* end = nullptr;
-  const long v = std::strtol(text.c_str(), &end, 10);
+  const long long v = std::strtoll(text.c_str(), &end, 10);
   if (end != text.c_str() + text.size() || errno == ERANGE || v < lo || v > hi) return false;
   out = v;
   return true;
@@ -124,15 +124,15 @@ std::vector<int> parse_labels_csv(const std::string& text, const std::string& so
     if (cells.size() < needed)
       throw InputError(source, line_no, "row has " + std::to_string(cells.size()) + " cells, the header needs " +
                                             std::to_string(needed));
-    long v = 0;
+    long long v = 0;
     const std::string& cell = cells[static_cast<size_t>(col)];
     if (!parse_int(cell, 0, 1 << 20, v))
       throw InputError(source, line_no, "label '" + printable_text(cell.substr(0, 40)) +
                                             "' is not a label number (an integer 0, 1, ...)");
     if (frame_col >= 0) {
-      long f = 0;
+      long long f = 0;
       const std::string& fc = cells[static_cast<size_t>(frame_col)];
-      if (!parse_int(fc, 0, 1L << 40, f) || f != static_cast<long>(labels.size()))
+      if (!parse_int(fc, 0, 1LL << 40, f) || f != static_cast<long long>(labels.size()))
         throw InputError(source, line_no, "frame '" + printable_text(fc.substr(0, 40)) +
                                               "': frames must be in order without gaps (expected frame " +
                                               std::to_string(labels.size()) + ")");

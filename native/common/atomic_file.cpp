@@ -1,20 +1,68 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "common/atomic_file.h"
 
+#if defined(_WIN32)
+#include <windows.h>
+#else
 #include <fcntl.h>
 #include <unistd.h>
+#endif
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <system_error>
 
 #include "common/error.h"
+#include "common/path.h"
 
 namespace coverbal {
 
+// Write to a temporary file beside the target (same folder, so same file system), flush it to disk, then
+// rename it over the target: readers see the old file or the new one, never a part.
+#if defined(_WIN32)
+namespace {
+std::string windows_error(DWORD code) { return std::system_category().message(static_cast<int>(code)); }
+}  // namespace
+
+void write_file_atomically(const std::string& path, std::string_view contents) {
+  std::random_device rd;
+  const std::string tmp = path + ".tmp-" + std::to_string(::GetCurrentProcessId()) + "-" + std::to_string(rd());
+  const std::wstring wtmp = path_from_utf8(tmp).wstring();
+  const std::wstring wpath = path_from_utf8(path).wstring();
+  HANDLE h = ::CreateFileW(wtmp.c_str(), GENERIC_WRITE, 0, nullptr, CREATE_NEW, FILE_ATTRIBUTE_NORMAL, nullptr);
+  if (h == INVALID_HANDLE_VALUE) throw InputError(path, "cannot create file: " + windows_error(::GetLastError()));
+  size_t done = 0;
+  while (done < contents.size()) {
+    const DWORD chunk = static_cast<DWORD>(std::min<size_t>(contents.size() - done, 1u << 30));
+    DWORD n = 0;
+    if (!::WriteFile(h, contents.data() + done, chunk, &n, nullptr)) {
+      const DWORD err = ::GetLastError();
+      ::CloseHandle(h);
+      ::DeleteFileW(wtmp.c_str());
+      throw InputError(path, "write failed: " + windows_error(err));
+    }
+    done += n;
+  }
+  if (!::FlushFileBuffers(h)) {
+    const DWORD err = ::GetLastError();
+    ::CloseHandle(h);
+    ::DeleteFileW(wtmp.c_str());
+    throw InputError(path, "write failed: " + windows_error(err));
+  }
+  ::CloseHandle(h);
+  // MOVEFILE_REPLACE_EXISTING: std::rename does not replace an existing file on Windows.
+  if (!::MoveFileExW(wtmp.c_str(), wpath.c_str(), MOVEFILE_REPLACE_EXISTING | MOVEFILE_WRITE_THROUGH)) {
+    const DWORD err = ::GetLastError();
+    ::DeleteFileW(wtmp.c_str());
+    throw InputError(path, "cannot replace file: " + windows_error(err));
+  }
+}
+#else
 void write_file_atomically(const std::string& path, std::string_view contents) {
   std::random_device rd;
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rd());
@@ -43,9 +91,10 @@ void write_file_atomically(const std::string& path, std::string_view contents) {
     throw InputError(path, std::string("cannot replace file: ") + std::strerror(err));
   }
 }
+#endif
 
 std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path_from_utf8(path), std::ios::binary);
   if (!in) throw InputError(path, std::string("cannot open file: ") + std::strerror(errno));
   std::ostringstream ss;
   ss << in.rdbuf();

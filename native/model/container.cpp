@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "model/container.h"
 
-#include <openssl/evp.h>
-
 #include <cstring>
 #include <fstream>
 
@@ -10,6 +8,8 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/path.h"
+#include "common/sha256.h"
 
 namespace coverbal::model {
 namespace {
@@ -22,28 +22,6 @@ std::size_t dtype_size(const std::string& d) {
   if (d == "U8") return 1;
   return 0;
 }
-
-class Sha256 {
- public:
-  Sha256() : ctx_(EVP_MD_CTX_new()) { EVP_DigestInit_ex(ctx_, EVP_sha256(), nullptr); }
-  ~Sha256() { EVP_MD_CTX_free(ctx_); }
-  void update(const void* p, std::size_t n) { EVP_DigestUpdate(ctx_, p, n); }
-  std::string hex() {
-    unsigned char md[EVP_MAX_MD_SIZE];
-    unsigned int n = 0;
-    EVP_DigestFinal_ex(ctx_, md, &n);
-    static const char* digits = "0123456789abcdef";
-    std::string out;
-    for (unsigned i = 0; i < n; ++i) {
-      out += digits[md[i] >> 4];
-      out += digits[md[i] & 15];
-    }
-    return out;
-  }
-
- private:
-  EVP_MD_CTX* ctx_;
-};
 
 }  // namespace
 
@@ -240,7 +218,7 @@ std::string sha256_hex(std::string_view bytes) {
 }
 
 std::string sha256_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path_from_utf8(path), std::ios::binary);
   if (!in) throw InputError(path, "cannot open file to hash it");
   Sha256 h;
   std::vector<char> buf(1 << 16);

@@ -15,6 +15,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/path.h"
 
 namespace coverbal::motion {
 namespace {
@@ -277,7 +278,7 @@ Motion parse_bvh(const std::string& text, const std::string& source_name) {
 }
 
 Motion read_bvh(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path_from_utf8(path), std::ios::binary);
   if (!in) throw InputError(path, std::string("cannot open BVH file: ") + std::strerror(errno));
   return parse_stream(in, path);
 }

@@ -18,6 +18,23 @@ foreach(src ${test_srcs})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "COVERBAL_SHARED_DATA=${shared_data}")
 endforeach()
 
+# The FFT test once more against the implementation the build did not choose (native/audio/dsp.h), where this
+# machine has it: both backends meet the same direct-DFT oracle.
+if(COVERBAL_FFT STREQUAL "fftw")
+  set(_other_fft eigen)
+else()
+  set(_other_fft fftw)
+endif()
+if(_other_fft STREQUAL "eigen" OR FFTW_FOUND)
+  add_executable(test_audio_fft_${_other_fft} test_audio_fft.cpp ${PROJECT_SOURCE_DIR}/native/audio/fft_${_other_fft}.cpp)
+  target_include_directories(test_audio_fft_${_other_fft} PRIVATE ${PROJECT_SOURCE_DIR}/native)
+  target_link_libraries(test_audio_fft_${_other_fft} PRIVATE coverbal_options Eigen3::Eigen GTest::gtest GTest::gtest_main)
+  if(_other_fft STREQUAL "fftw")
+    target_link_libraries(test_audio_fft_${_other_fft} PRIVATE PkgConfig::FFTW)
+  endif()
+  gtest_discover_tests(test_audio_fft_${_other_fft} TEST_PREFIX "${_other_fft}." DISCOVERY_TIMEOUT 60)
+endif()
+
 # The fuzz targets' saved findings and seeds replay as tests in every build (native/fuzz/replay_main.cpp).
 # LeakSanitizer matches the suppressions of native/fuzz/lsan.supp by function name, which needs llvm-symbolizer
 # (without it every known system-library leak is reported): the one of this clang, else any on PATH.

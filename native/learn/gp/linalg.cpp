@@ -7,6 +7,23 @@
 
 // OpenBLAS exports the Fortran LAPACK symbols and CBLAS. Declared here (gfortran ABI: hidden trailing
 // string lengths) so the build does not depend on which cblas.h / lapacke.h variant is installed.
+// COVERBAL_BLAS_PREFIX names a symbol prefix: PyPI's scipy-openblas32 (the OpenBLAS of the Windows and macOS
+// builds, docs/platforms.md) exports every function as scipy_<name> so that it never clashes with another
+// OpenBLAS loaded in the same process (Blender's own NumPy carries one).
+#define COVERBAL_BLAS_CAT2(a, b) a##b
+#define COVERBAL_BLAS_CAT(a, b) COVERBAL_BLAS_CAT2(a, b)
+#ifdef COVERBAL_BLAS_PREFIX
+#define COVERBAL_BLAS(name) COVERBAL_BLAS_CAT(COVERBAL_BLAS_PREFIX, name)
+#else
+#define COVERBAL_BLAS(name) name
+#endif
+#define dpotrf_ COVERBAL_BLAS(dpotrf_)
+#define dpotri_ COVERBAL_BLAS(dpotri_)
+#define dpotrs_ COVERBAL_BLAS(dpotrs_)
+#define dsyrk_ COVERBAL_BLAS(dsyrk_)
+#define dsymm_ COVERBAL_BLAS(dsymm_)
+#define openblas_set_num_threads COVERBAL_BLAS(openblas_set_num_threads)
+#define openblas_get_num_threads COVERBAL_BLAS(openblas_get_num_threads)
 extern "C" {
 void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info, std::size_t uplo_len);
 void dpotri_(const char* uplo, const int* n, double* a, const int* lda, int* info, std::size_t uplo_len);
