@@ -25,7 +25,11 @@ option(COVERBAL_BUILD_FUZZERS "Build the libFuzzer targets (clang; scripts/fuzz.
 
 add_library(coverbal_options INTERFACE)
 if(NOT COVERBAL_ISA STREQUAL "none" AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  target_compile_options(coverbal_options INTERFACE -march=${COVERBAL_ISA})
+  set(_isa "${COVERBAL_ISA}")
+  if(COVERBAL_PLATFORM)  # zig cc (cmake/toolchains/zig.cmake) spells the CPU models with underscores
+    string(REPLACE "-" "_" _isa "${_isa}")
+  endif()
+  target_compile_options(coverbal_options INTERFACE -march=${_isa})
 endif()
 target_compile_options(coverbal_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
 # M_PI and friends from <cmath> on Windows (glibc and macOS declare them without asking).
@@ -57,15 +61,37 @@ if(NOT COVERBAL_FFT MATCHES "^(fftw|eigen)$")
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
-pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)
-pkg_check_modules(FFTW IMPORTED_TARGET fftw3)
+# Third-party libraries as three interface targets the concerns link: coverbal_dep_sndfile, coverbal_dep_samplerate,
+# coverbal_dep_lapack (and PkgConfig::FFTW for COVERBAL_FFT=fftw). docs/platforms.md says why each one.
+add_library(coverbal_dep_sndfile INTERFACE)
+add_library(coverbal_dep_samplerate INTERFACE)
+add_library(coverbal_dep_lapack INTERFACE)
+if(CMAKE_CROSSCOMPILING)
+  # Cross builds (cmake/toolchains/zig.cmake, scripts/build_platforms.sh): libsndfile with its codecs and
+  # libsamplerate built static from Debian's sources (scripts/platforms/deps.sh), OpenBLAS from PyPI's
+  # scipy-openblas32, whose every symbol carries the prefix scipy_ (learn/gp/linalg.cpp).
+  find_package(SndFile CONFIG REQUIRED)
+  find_package(SampleRate CONFIG REQUIRED)
+  target_link_libraries(coverbal_dep_sndfile INTERFACE SndFile::sndfile)
+  target_link_libraries(coverbal_dep_samplerate INTERFACE SampleRate::samplerate)
+  find_package(OpenBLAS CONFIG REQUIRED)
+  target_link_libraries(coverbal_dep_lapack INTERFACE OpenBLAS::OpenBLAS)
+  target_compile_definitions(coverbal_dep_lapack INTERFACE COVERBAL_BLAS_PREFIX=scipy_)
+  set(FFTW_FOUND FALSE)
+else()
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+  pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)
+  pkg_check_modules(FFTW IMPORTED_TARGET fftw3)
+  find_package(BLAS REQUIRED)
+  find_package(LAPACK REQUIRED)
+  target_link_libraries(coverbal_dep_sndfile INTERFACE PkgConfig::SNDFILE)
+  target_link_libraries(coverbal_dep_samplerate INTERFACE PkgConfig::SAMPLERATE)
+  target_link_libraries(coverbal_dep_lapack INTERFACE ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
+endif()
 if(COVERBAL_FFT STREQUAL "fftw" AND NOT FFTW_FOUND)
   message(FATAL_ERROR "COVERBAL_FFT=fftw needs FFTW 3 (Debian: libfftw3-dev), or configure with -DCOVERBAL_FFT=eigen")
 endif()
-find_package(BLAS REQUIRED)
-find_package(LAPACK REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(native)

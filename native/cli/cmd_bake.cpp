@@ -51,6 +51,8 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+#if !defined(_WIN32)
+
 constexpr size_t kTailBytes = 6000;      // of a Blender's own output, for messages about it
 constexpr double kStopGraceS = 5.0;      // SIGTERM, then SIGKILL
 constexpr int kRecordFd = 3;
@@ -136,7 +138,6 @@ Driver locate_driver() {
   return d;
 }
 
-#if !defined(_WIN32)
 // The executable for `name` (PATH search without a '/'), or an error message.
 std::string find_executable(const std::string& name, std::string& error) {
   auto runnable = [](const std::string& p) {

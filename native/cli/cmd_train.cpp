@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // coverbal train: learn a model (CRF speech->annotation, GPDM annotation->motion) from mocap + speech takes.
+#include <cctype>
 #include <ostream>
 #include <sstream>
 #include <string>
@@ -25,12 +26,24 @@ std::vector<double> number_list(const std::string& text) {
   return out;
 }
 
+// Where BVH:AUDIO splits: the last ':' that does not begin a Windows drive ("C:\\", "d:/"), so that
+// "C:\\takes\\a.bvh:C:\\takes\\a.wav" splits between the two files on every platform.
+size_t take_separator(const std::string& t) {
+  for (size_t p = t.rfind(':'); p != std::string::npos && p > 0; p = t.rfind(':', p - 1)) {
+    const bool drive = p >= 1 && std::isalpha(static_cast<unsigned char>(t[p - 1])) && (p == 1 || t[p - 2] == ':') &&
+                       p + 1 < t.size() && (t[p + 1] == '\\' || t[p + 1] == '/');
+    if (!drive) return p;
+    if (p == 1) break;
+  }
+  return std::string::npos;
+}
+
 int run(const Args& args, Io& io) {
   if (!args.positionals().empty()) throw UsageError("unexpected argument '" + args.positionals()[0] + "'");
   if (!args.has("output")) throw UsageError("-o MODEL is required");
   std::vector<model::TakeSpec> takes;
   for (const auto& t : args.all("take")) {
-    const auto colon = t.rfind(':');
+    const auto colon = take_separator(t);
     if (colon == std::string::npos || colon == 0 || colon + 1 == t.size())
       throw UsageError("--take expects BVH:AUDIO, got '" + t + "'");
     takes.push_back({t.substr(0, colon), t.substr(colon + 1)});

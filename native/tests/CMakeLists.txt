@@ -2,6 +2,13 @@
 # (test_optim_* -> coverbal_optim, test_model_* -> coverbal_model, test_cli_* -> the tool's commands, ...), so a
 # component builds and tests alone.
 include(GoogleTest)
+# Cross builds list their tests when ctest runs them (under CMAKE_CROSSCOMPILING_EMULATOR: Wine), not at build
+# time, so that building for a platform this machine cannot run still works.
+if(CMAKE_CROSSCOMPILING)
+  set(_discovery PRE_TEST)
+else()
+  set(_discovery POST_BUILD)
+endif()
 get_filename_component(shared_data "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
 file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${test_srcs})
@@ -15,7 +22,8 @@ foreach(src ${test_srcs})
   target_compile_definitions(${name} PRIVATE COVERBAL_SHARED_DATA_DIR="${shared_data}"
                              COVERBAL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                              COVERBAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "COVERBAL_SHARED_DATA=${shared_data}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 DISCOVERY_MODE ${_discovery}
+                       PROPERTIES ENVIRONMENT "COVERBAL_SHARED_DATA=${shared_data}")
 endforeach()
 
 # The FFT test once more against the implementation the build did not choose (native/audio/dsp.h), where this
@@ -32,7 +40,8 @@ if(_other_fft STREQUAL "eigen" OR FFTW_FOUND)
   if(_other_fft STREQUAL "fftw")
     target_link_libraries(test_audio_fft_${_other_fft} PRIVATE PkgConfig::FFTW)
   endif()
-  gtest_discover_tests(test_audio_fft_${_other_fft} TEST_PREFIX "${_other_fft}." DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(test_audio_fft_${_other_fft} TEST_PREFIX "${_other_fft}." DISCOVERY_TIMEOUT 60
+                       DISCOVERY_MODE ${_discovery})
 endif()
 
 # The fuzz targets' saved findings and seeds replay as tests in every build (native/fuzz/replay_main.cpp).

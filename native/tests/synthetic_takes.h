@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "motion/bvh.h"
+#include "portable_random.h"
 
 namespace coverbal::testing {
 
@@ -22,9 +23,13 @@ namespace coverbal::testing {
 struct TempDir {
   std::filesystem::path path;
   TempDir() {
-    std::string pattern = (std::filesystem::temp_directory_path() / "coverbal_test_XXXXXX").string();
-    if (!::mkdtemp(pattern.data())) throw std::runtime_error("cannot create a temporary folder");
-    path = pattern;
+    std::random_device rd;  // mkdtemp's contract, on every platform: a new folder no one else made
+    for (int attempt = 0; attempt < 100 && path.empty(); ++attempt) {
+      const auto p = std::filesystem::temp_directory_path() / ("coverbal_test_" + std::to_string(rd()));
+      std::error_code ec;
+      if (std::filesystem::create_directory(p, ec)) path = p;
+    }
+    if (path.empty()) throw std::runtime_error("cannot create a temporary folder");
   }
   TempDir(const TempDir&) = delete;
   TempDir& operator=(const TempDir&) = delete;
@@ -52,7 +57,7 @@ inline void write_wav(const std::string& path, const std::vector<float>& x, int 
 // A voiced, pitch-varying harmonic "voice" while speaking, near-silence otherwise.
 inline std::vector<float> synthetic_speech(double seconds, int rate, unsigned seed) {
   std::mt19937 rng(seed);
-  std::normal_distribution<float> noise(0.f, 1e-4f);
+  coverbal::testing::normal_distribution<float> noise(0.f, 1e-4f);
   std::vector<float> x(static_cast<size_t>(seconds * rate));
   double phase = 0;
   for (size_t i = 0; i < x.size(); ++i) {

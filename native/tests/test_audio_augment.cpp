@@ -13,6 +13,7 @@
 
 #include "audio/augment.h"
 #include "synthetic_takes.h"
+#include "portable_random.h"
 
 namespace coverbal {
 namespace {
@@ -104,7 +105,7 @@ TEST(AudioAugment, ReverberationTimeOfAKnownExponentialDecay) {
 
 TEST(AudioAugment, FftConvolutionMatchesTheDirectSum) {
   std::mt19937 rng(1);
-  std::normal_distribution<float> g(0.f, 1.f);
+  coverbal::testing::normal_distribution<float> g(0.f, 1.f);
   for (auto [n, m] : {std::pair{1, 1}, std::pair{5, 9}, std::pair{3000, 700}, std::pair{20000, 3000}}) {
     std::vector<float> x(static_cast<size_t>(n)), h(static_cast<size_t>(m));
     for (float& v : x) v = g(rng);

@@ -20,7 +20,7 @@ using namespace coverbal::audio;
 namespace {
 
 std::filesystem::path temp_dir() {
-  const auto dir = std::filesystem::temp_directory_path() / ("coverbal_test_audio_" + std::to_string(::getpid()));
+  const auto dir = std::filesystem::temp_directory_path() / ("coverbal_test_audio_" + std::to_string(std::random_device{}()));
   std::filesystem::create_directories(dir);
   return dir;
 }

@@ -11,6 +11,7 @@
 #include "audio/features.h"
 #include "audio/spectral.h"
 #include "test_support.h"
+#include "portable_random.h"
 
 using namespace coverbal;
 using namespace coverbal::audio;
@@ -69,7 +70,7 @@ TEST(AudioFeatures, SilenceGivesAllZeros) {
 
 TEST(AudioFeatures, LowNoiseIsNotSpeech) {
   std::mt19937 rng(11);
-  std::normal_distribution<float> noise(0, 1e-3f);
+  coverbal::testing::normal_distribution<float> noise(0, 1e-3f);
   std::vector<float> x(3 * 16000);
   for (float& v : x) v = noise(rng);
   const FeatureTrack t = compute_features_samples(x.data(), x.size(), 1, 16000, FeatureConfig{});
@@ -323,13 +324,12 @@ TEST(AudioFeatures, RateAndChannelInvariance) {
     const FeatureTrack t = compute_features_samples(x.data(), x.size() / static_cast<size_t>(v.channels), v.channels, v.rate, c);
     ASSERT_NEAR(static_cast<double>(t.values.rows()), static_cast<double>(base.values.rows()), 1) << v.name;
     const long T = std::min(t.values.rows(), base.values.rows());
-    double agree = 0, both = 0;
+    double agree = 0;
     std::vector<double> f0_rel, energy, naq_rel, ps, st;
     for (long k = 0; k < T; ++k) {
       agree += (t.f0_hz(k) > 0) == (base.f0_hz(k) > 0);
       const bool sp = t.speaking[static_cast<size_t>(k)] && base.speaking[static_cast<size_t>(k)];
       if (t.f0_hz(k) > 0 && base.f0_hz(k) > 0) {
-        both += 1;
         f0_rel.push_back(std::abs(t.f0_hz(k) / base.f0_hz(k) - 1));
       }
       if (!sp) continue;

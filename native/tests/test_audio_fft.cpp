@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "audio/dsp.h"
+#include "portable_random.h"
 
 namespace {
 
@@ -35,7 +36,7 @@ std::vector<cd> direct_dft(const std::vector<double>& x) {
 
 std::vector<double> noise(size_t n, unsigned seed) {
   std::mt19937 rng(seed);
-  std::normal_distribution<double> g;
+  coverbal::testing::normal_distribution<double> g;
   std::vector<double> x(n);
   for (double& v : x) v = g(rng);
   return x;

@@ -13,13 +13,14 @@
 #include "audio/glottal.h"
 #include "audio/spectral.h"
 #include "test_audio_signals.h"
+#include "portable_random.h"
 
 using namespace coverbal::audio;
 using coverbal::testing::lf_vowel;
 
 TEST(AudioLpc, MatchesNormalEquations) {
   std::mt19937 rng(7);
-  std::normal_distribution<double> noise(0, 1);
+  coverbal::testing::normal_distribution<double> noise(0, 1);
   std::vector<double> x(2000);
   double y1 = 0, y2 = 0;
   for (double& v : x) {  // AR(2) with poles at 0.9 e^{+-j0.5}

@@ -3,7 +3,9 @@
 // options and outputs (cli/bake_batch.h), usage errors, a Blender that cannot be found, and the process pool
 // against a stand-in "Blender" (a shell script speaking the driver's protocol: a ready record on fd 3, a task per
 // line on stdin, a file record per task) that crashes on request, run in process so the sanitizers see the pool.
+#if !defined(_WIN32)
 #include <sys/stat.h>
+#endif
 
 #include <fstream>
 #include <sstream>
@@ -24,13 +26,16 @@ using nlohmann::json;
 
 namespace {
 
+#if !defined(_WIN32)
 json read_json(const std::string& path) {
   std::ifstream in(path);
   return json::parse(in);
 }
+#endif
 
 void touch(const std::string& path) { std::ofstream(path) << "x"; }
 
+#if !defined(_WIN32)
 // The driver's protocol in sh: files whose name holds "crash" make it exit 3 without a record.
 const char* const kStandIn = R"SH(#!/bin/sh
 echo '{"event":"ready","blender":"9.8.7"}' >&3
@@ -45,9 +50,44 @@ while IFS= read -r task; do
   echo '{"type":"file","file":"'"$file"'","status":"ok","output":"'"$output"'","error":null,"warnings":[],"seconds":0.02,"links":['"$link"']}' >&3
 done
 )SH";
+#endif
 
 }  // namespace
 
+TEST(CliBake, UsageErrorsStartNothing) {
+  TempDir dir;
+  const std::string a = dir.file("a.blend"), out = dir.file("out");
+  touch(a);
+  for (const auto& argv : std::vector<std::vector<std::string>>{
+           {"bake"},
+           {"bake", a},
+           {"bake", a, "--in-place", "--output-dir", out},
+           {"bake", a, "--output-dir", out, "--jobs", "0"},
+           {"bake", a, a, "--output-dir", out},
+           {"bake", a, "--output-dir", dir.path.string()},
+           {"bake", a, dir.file("sub/a.blend"), "--output-dir", out},
+           {"bake", a, "--output-dir", out, "--report", a},
+           {"bake", a, "--output-dir", out, "--timeout", "-1"},
+       }) {
+    const Outcome r = run(argv);
+    EXPECT_EQ(r.code, kUsage) << argv.size() << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << r.err;
+  }
+}
+
+#if defined(_WIN32)
+// The process pool is POSIX only (cli/cmd_bake.cpp): on Windows the command says so and bakes nothing.
+TEST(CliBake, SaysItIsNotAvailableOnWindows) {
+  TempDir dir;
+  const std::string a = dir.file("a.blend");
+  touch(a);
+  const Outcome r = run({"bake", a, "--output-dir", dir.file("out"), "--progress", "none"});
+  EXPECT_EQ(r.code, kFailure);
+  EXPECT_NE(r.err.find("not available on Windows"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("out") + "/a.blend"));
+}
+#else
+// POSIX paths: the options of a command that runs on Linux and macOS only.
 TEST(CliBake, OptionsAndPaths) {
   const auto specs = [] {
     for (const auto& c : commands())
@@ -71,27 +111,6 @@ TEST(CliBake, OptionsAndPaths) {
                       {{"status", "skipped"}, {"links", json::array()}}};
   EXPECT_EQ(bake::summary(files), json({{"files", 3}, {"ok", 1}, {"failed", 1}, {"skipped", 1}, {"links", 1}}));
   EXPECT_EQ(bake::iso_utc(0), "1970-01-01T00:00:00Z");
-}
-
-TEST(CliBake, UsageErrorsStartNothing) {
-  TempDir dir;
-  const std::string a = dir.file("a.blend"), out = dir.file("out");
-  touch(a);
-  for (const auto& argv : std::vector<std::vector<std::string>>{
-           {"bake"},
-           {"bake", a},
-           {"bake", a, "--in-place", "--output-dir", out},
-           {"bake", a, "--output-dir", out, "--jobs", "0"},
-           {"bake", a, a, "--output-dir", out},
-           {"bake", a, "--output-dir", dir.path.string()},
-           {"bake", a, dir.file("sub/a.blend"), "--output-dir", out},
-           {"bake", a, "--output-dir", out, "--report", a},
-           {"bake", a, "--output-dir", out, "--timeout", "-1"},
-       }) {
-    const Outcome r = run(argv);
-    EXPECT_EQ(r.code, kUsage) << argv.size() << ": " << r.err;
-    EXPECT_FALSE(std::filesystem::exists(out)) << r.err;
-  }
 }
 
 TEST(CliBake, ABlenderThatCannotBeFoundFailsEveryFileByName) {
@@ -162,3 +181,4 @@ TEST(CliBake, PoolBakesWithStandInBlendersAndReplacesOneThatCrashes) {
   EXPECT_EQ(std::count_if(records.begin(), records.end(), [](const json& j) { return j["type"] == "link"; }), 4);
   EXPECT_EQ(std::count_if(records.begin(), records.end(), [](const json& j) { return j["type"] == "file"; }), 5);
 }
+#endif  // _WIN32

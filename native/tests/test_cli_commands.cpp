@@ -215,6 +215,18 @@ TEST_F(CliCommands, TrainWritesAModelTheOtherCommandsRead) {
   EXPECT_FALSE(std::filesystem::exists(dir_->file("m.cvb")));
 }
 
+// --take BVH:AUDIO with Windows drive letters splits between the files, not at a drive's colon.
+TEST_F(CliCommands, TrainTakeSplitsBetweenWindowsPaths) {
+  for (const auto& [bvh, audio] : std::vector<std::pair<std::string, std::string>>{
+           {"C:\\takes\\a.bvh", "C:\\takes\\a.wav"}, {"d:/x.bvh", "e:/y.wav"}, {"rel.bvh", "C:\\y.wav"},
+           {"C:\\x.bvh", "rel.wav"}}) {
+    const Outcome r = run({"train", "--take", bvh + ":" + audio, "-o", dir_->file("m.cvb")});
+    EXPECT_EQ(r.code, kFailure) << r.err;
+    EXPECT_NE(r.err.find(bvh + ": cannot open BVH file"), std::string::npos) << bvh << " | " << r.err;
+  }
+  EXPECT_EQ(run({"train", "--take", "C:\\only.bvh", "-o", dir_->file("m.cvb")}).code, kUsage);
+}
+
 TEST_F(CliCommands, TrainAugmentsTheSpeechModelAndRefusesBadSpecs) {
   const std::string model = dir_->file("augmented.cvb");
   const std::string take = dir_->file("take.bvh") + ":" + dir_->file("take.wav");

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "crf/chain.h"
+#include "portable_random.h"
 
 using coverbal::crf::ChainInference;
 using coverbal::crf::ChainWeights;
@@ -23,7 +24,7 @@ struct Problem {
 };
 
 Problem random_problem(int T, int K, std::mt19937& rng, double scale = 2.0) {
-  std::normal_distribution<double> n(0.0, scale);
+  coverbal::testing::normal_distribution<double> n(0.0, scale);
   Problem p;
   p.unary.resize(T, K);
   for (int t = 0; t < T; ++t)

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "crf/train.h"
+#include "portable_random.h"
 
 using namespace coverbal::crf;
 
@@ -22,8 +23,8 @@ struct Data {
 };
 
 Data make_data(int sequences, int length, int K, std::mt19937& rng) {
-  std::normal_distribution<double> noise(0.0, 0.8);
-  std::uniform_int_distribution<int> run(5, 30), level(0, K - 1);
+  coverbal::testing::normal_distribution<double> noise(0.0, 0.8);
+  coverbal::testing::uniform_int_distribution<int> run(5, 30), level(0, K - 1);
   Data d;
   for (int n = 0; n < sequences; ++n) {
     Eigen::MatrixXd x(length, 2);
@@ -91,9 +92,9 @@ TEST(GestureAmount, ShiftedDecisionMatchesBruteForceOnShortChains) {
         const Prediction p = model.predict(x, amount);
         FrameMatrix unary = model.unary_scores(x);
         unary.rowwise() += p.gesture_bias * gesture_levels(K);
-        if (amount == 0) EXPECT_EQ(p.gesture_bias, 0);
-        if (amount > 0) EXPECT_GT(p.gesture_bias, 0);
-        if (amount < 0) EXPECT_LT(p.gesture_bias, 0);
+        if (amount == 0) { EXPECT_EQ(p.gesture_bias, 0); }
+        if (amount > 0) { EXPECT_GT(p.gesture_bias, 0); }
+        if (amount < 0) { EXPECT_LT(p.gesture_bias, 0); }
         const int T = static_cast<int>(x.rows());
         long paths = 1;
         for (int t = 0; t < T; ++t) paths *= K;
@@ -140,7 +141,9 @@ TEST(GestureAmount, ShiftedDecisionMatchesBruteForceOnShortChains) {
           }
         }
         const double target = amount > 0 ? e0 + amount * (1 - e0) : e0 * (1 + amount);
-        if (std::abs(p.gesture_bias) < kGestureAmountMaxBias - 1e-6) EXPECT_NEAR(e, target, 1e-6) << amount;
+        if (std::abs(p.gesture_bias) < kGestureAmountMaxBias - 1e-6) {
+          EXPECT_NEAR(e, target, 1e-6) << amount;
+        }
         // marginals of the shifted model: p(y_0 = k)
         for (int k = 0; k < K; ++k) {
           double m = 0;

@@ -8,6 +8,7 @@
 
 #include "crf/objective.h"
 #include "learn/optim/lbfgs.h"
+#include "portable_random.h"
 
 using namespace coverbal::crf;
 
@@ -19,8 +20,8 @@ struct Data {
 };
 
 Data make_random_data(const ObservationConfig& config, int K, std::vector<int> lengths, int D, std::mt19937& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  std::uniform_int_distribution<int> label(0, K - 1);
+  coverbal::testing::normal_distribution<double> n(0.0, 1.0);
+  coverbal::testing::uniform_int_distribution<int> label(0, K - 1);
   std::vector<Eigen::MatrixXd> raw;
   for (int T : lengths) {
     Eigen::MatrixXd x(T, D);
@@ -40,7 +41,7 @@ Data make_random_data(const ObservationConfig& config, int K, std::vector<int> l
 }
 
 Eigen::VectorXd random_point(Eigen::Index n, std::mt19937& rng, double scale) {
-  std::normal_distribution<double> d(0.0, scale);
+  coverbal::testing::normal_distribution<double> d(0.0, scale);
   Eigen::VectorXd x(n);
   for (Eigen::Index i = 0; i < n; ++i) x[i] = d(rng);
   return x;

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "crf/observation.h"
+#include "portable_random.h"
 
 using namespace coverbal::crf;
 
@@ -43,7 +44,7 @@ TEST(CrfObservation, StandardisesAndBinsByTrainingQuantiles) {
 
 TEST(CrfObservation, WindowScoresMatchMaterialisedWindow) {
   std::mt19937 rng(5);
-  std::normal_distribution<double> n(0.0, 1.0);
+  coverbal::testing::normal_distribution<double> n(0.0, 1.0);
   for (int lag : {-3, 0, 2, 9}) {
     for (int T : {1, 2, 6, 40}) {
       ObservationConfig config;

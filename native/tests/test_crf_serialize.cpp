@@ -1,7 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // CRF model persistence: exact round trips, and clear errors for truncated, foreign or future files.
-#include <unistd.h>
-
 #include <filesystem>
 #include <random>
 #include <vector>
@@ -11,6 +9,7 @@
 #include "common/error.h"
 #include "crf/serialize.h"
 #include "crf/train.h"
+#include "portable_random.h"
 
 using namespace coverbal::crf;
 using coverbal::InputError;
@@ -19,7 +18,7 @@ namespace {
 
 CrfModel small_trained_model(std::vector<Eigen::MatrixXd>& x) {
   std::mt19937 rng(17);
-  std::normal_distribution<double> n(0.0, 1.0);
+  coverbal::testing::normal_distribution<double> n(0.0, 1.0);
   std::vector<std::vector<int>> y;
   for (int s = 0; s < 3; ++s) {
     Eigen::MatrixXd f(50, 3);
@@ -72,7 +71,7 @@ TEST(CrfSerialize, ArraysRoundTripAndFiles) {
   broken.arrays.erase("bin_edges");
   EXPECT_THROW(from_arrays(broken), InputError);
 
-  const auto path = std::filesystem::temp_directory_path() / ("coverbal_crf_test_" + std::to_string(::getpid()) + ".crf");
+  const auto path = std::filesystem::temp_directory_path() / ("coverbal_crf_test_" + std::to_string(std::random_device{}()) + ".crf");
   save_crf_file(model, path.string());
   EXPECT_EQ(load_crf_file(path.string()).state_weights, model.state_weights);
   std::filesystem::remove(path);

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "crf/train.h"
+#include "portable_random.h"
 
 using namespace coverbal::crf;
 
@@ -21,8 +22,8 @@ struct LatchData {
 };
 
 LatchData make_latch(int sequences, int length, int K, std::mt19937& rng) {
-  std::normal_distribution<double> noise(0.0, 0.15);
-  std::uniform_int_distribution<int> segment(8, 40), other(1, K - 1);
+  coverbal::testing::normal_distribution<double> noise(0.0, 0.15);
+  coverbal::testing::uniform_int_distribution<int> segment(8, 40), other(1, K - 1);
   LatchData d;
   for (int n = 0; n < sequences; ++n) {
     Eigen::MatrixXd x(length, K);

@@ -14,6 +14,7 @@
 #include "learn/gp/gpdm.h"
 #include "learn/gp/gpdm_train.h"
 #include "learn/gp/pca.h"
+#include "portable_random.h"
 
 using namespace coverbal;
 using namespace coverbal::gp;
@@ -29,7 +30,7 @@ struct Synthetic {
 // Two takes along a closed 3-D curve (a trefoil-like loop), mapped into 30-D by a fixed random smooth map.
 Synthetic make_synthetic(int n1, int n2, unsigned seed) {
   std::mt19937 rng(seed);
-  std::normal_distribution<double> g(0.0, 1.0);
+  coverbal::testing::normal_distribution<double> g(0.0, 1.0);
   const int D = 30;
   Eigen::MatrixXd A(D, 3), B(D, 3);
   Eigen::VectorXd c(D);
@@ -74,7 +75,7 @@ GpdmConfig small_config() {
 
 TEST(GpdmModel, PcaLatentRecoversLinearSubspace) {
   std::mt19937 rng(4);
-  std::normal_distribution<double> g(0.0, 1.0);
+  coverbal::testing::normal_distribution<double> g(0.0, 1.0);
   Eigen::MatrixXd Z(50, 2), A(2, 6);
   for (Eigen::Index i = 0; i < Z.size(); ++i) Z.data()[i] = g(rng);
   for (Eigen::Index i = 0; i < A.size(); ++i) A.data()[i] = g(rng);

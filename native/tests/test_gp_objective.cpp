@@ -10,6 +10,7 @@
 #include "learn/gp/gpdm_objective.h"
 #include "learn/gp/kernels.h"
 #include "learn/optim/lbfgs.h"
+#include "portable_random.h"
 
 using namespace coverbal;
 using namespace coverbal::gp;
@@ -17,7 +18,7 @@ using namespace coverbal::gp;
 namespace {
 
 Eigen::MatrixXd random_matrix(Eigen::Index r, Eigen::Index c, std::mt19937& rng, double scale = 1.0) {
-  std::normal_distribution<double> n(0.0, scale);
+  coverbal::testing::normal_distribution<double> n(0.0, scale);
   Eigen::MatrixXd m(r, c);
   for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = n(rng);
   return m;

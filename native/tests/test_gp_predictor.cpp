@@ -9,6 +9,7 @@
 
 #include "learn/gp/latent_predictor.h"
 #include "learn/optim/lbfgs.h"
+#include "portable_random.h"
 
 using namespace coverbal;
 using namespace coverbal::gp;
@@ -31,7 +32,7 @@ Eigen::MatrixXd limit_cycle(int n, double r0, double phase) {
 
 TEST(LatentPredictor, HyperparameterGradientMatchesFiniteDifferences) {
   std::mt19937 rng(9);
-  std::normal_distribution<double> g(0.0, 1.0);
+  coverbal::testing::normal_distribution<double> g(0.0, 1.0);
   Eigen::MatrixXd U(25, 4), T(25, 2);
   for (Eigen::Index i = 0; i < U.size(); ++i) U.data()[i] = g(rng);
   for (Eigen::Index i = 0; i < T.size(); ++i) T.data()[i] = g(rng);

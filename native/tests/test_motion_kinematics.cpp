@@ -9,6 +9,7 @@
 #include "motion/kinematics.h"
 #include "motion/rotation.h"
 #include "test_support.h"
+#include "portable_random.h"
 
 using namespace coverbal::motion;
 
@@ -33,7 +34,7 @@ Motion chain_motion() {
 
 TEST(Rotation, EulerRoundTripEveryOrder) {
   std::mt19937 rng(7);
-  std::uniform_real_distribution<double> ang(-179.0, 179.0), mid(-85.0, 85.0);
+  coverbal::testing::uniform_real_distribution<double> ang(-179.0, 179.0), mid(-85.0, 85.0);
   const std::array<int, 3> orders[] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
   for (const auto& axes : orders) {
     for (int t = 0; t < 200; ++t) {
@@ -71,7 +72,7 @@ TEST(Rotation, EulerContinuityAcrossWrap) {
 
 TEST(Rotation, ExpMapRoundTripAndContinuity) {
   std::mt19937 rng(3);
-  std::normal_distribution<double> n(0, 1);
+  coverbal::testing::normal_distribution<double> n(0, 1);
   for (int t = 0; t < 100; ++t) {
     const Eigen::Vector3d v = Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized() * (0.1 + 3.0 * t / 100.0);
     const Eigen::Quaterniond q = expmap_to_quaternion(v);

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "synth/beat_warp.h"
+#include "portable_random.h"
 
 using namespace coverbal::synth;
 
@@ -41,7 +42,7 @@ void expect_valid_map(const std::vector<double>& u, const BeatWarpConfig& c) {
 TEST(BeatWarp, MatchesBruteForceEnumerationOfEveryMap) {
   // Every grid map (steps q - a .. q + a) that starts at 0, ends at n-1 and keeps to the band, enumerated.
   std::mt19937_64 rng(7);
-  std::normal_distribution<double> normal;
+  coverbal::testing::normal_distribution<double> normal;
   for (int trial = 0; trial < 20; ++trial) {
     const int n = 5 + trial % 4;
     BeatWarpConfig c;

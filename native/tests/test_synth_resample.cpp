@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "synth/resample.h"
+#include "portable_random.h"
 
 namespace coverbal::synth {
 namespace {
@@ -32,7 +33,7 @@ TEST(SynthResample, StraightLinesAreReproducedAtEveryRate) {
 
 TEST(SynthResample, CoincidingFramesAreExact) {
   std::mt19937_64 rng(3);
-  std::normal_distribution<double> normal;
+  coverbal::testing::normal_distribution<double> normal;
   Eigen::MatrixXd x(30, 4);
   for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = normal(rng);
   const Eigen::MatrixXd out = resample_latent(x, 15, 60, resampled_frame_count(30, 15, 60));
@@ -70,7 +71,7 @@ TEST(SynthResample, KnownSmoothSignalIsAccurate) {
 // Continuity of value and first derivative across source frames (where spans meet), on random data.
 TEST(SynthResample, ValueAndVelocityAreContinuousAtKnots) {
   std::mt19937_64 rng(11);
-  std::normal_distribution<double> normal;
+  coverbal::testing::normal_distribution<double> normal;
   Eigen::MatrixXd x(20, 3);
   for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = normal(rng);
   const double h = 1e-6;

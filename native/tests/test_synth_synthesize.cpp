@@ -15,6 +15,7 @@
 #include "common/error.h"
 #include "synth/resample.h"
 #include "synth/synthesize.h"
+#include "portable_random.h"
 
 namespace coverbal::synth {
 namespace {
@@ -22,7 +23,7 @@ namespace {
 // A smooth random latent path of `length` frames around `centre` (small steps, like real motion at 15 fps).
 void append_smooth_segment(std::vector<Eigen::VectorXd>& rows, const Eigen::VectorXd& centre, int length,
                            std::mt19937_64& rng) {
-  std::normal_distribution<double> normal;
+  coverbal::testing::normal_distribution<double> normal;
   Eigen::VectorXd x = centre, v = Eigen::VectorXd::Zero(centre.size());
   for (int t = 0; t < length; ++t) {
     for (Eigen::Index d = 0; d < v.size(); ++d) v(d) = 0.8 * v(d) + 0.05 * normal(rng);
@@ -40,7 +41,7 @@ Eigen::MatrixXd stack(const std::vector<Eigen::VectorXd>& rows) {
 // K labels, `per_label` segments each with random lengths in [min_len, max_len], label l centred at (l, 0).
 SegmentTable random_table(int labels, int per_label, int min_len, int max_len, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
-  std::uniform_int_distribution<int> len(min_len, max_len);
+  coverbal::testing::uniform_int_distribution<int> len(min_len, max_len);
   std::vector<Eigen::VectorXd> rows;
   SegmentTable table;
   for (int s = 0; s < per_label; ++s) {
@@ -57,7 +58,7 @@ SegmentTable random_table(int labels, int per_label, int min_len, int max_len, s
 }
 
 std::vector<int> random_labels(int frames, int classes, int max_run, std::mt19937_64& rng) {
-  std::uniform_int_distribution<int> run(1, max_run), cls(0, classes - 1);
+  coverbal::testing::uniform_int_distribution<int> run(1, max_run), cls(0, classes - 1);
   std::vector<int> labels;
   int current = cls(rng);
   while (static_cast<int>(labels.size()) < frames) {
@@ -483,7 +484,7 @@ TEST(SynthBeatTiming, RetimedPiecesFollowTheDriveAndKeepTheirSpans) {
   for (const MotionSegment& s : table.segments)  // speed inside each segment only, as training takes would give
     beat.training_speed.segment(s.start, s.length) = path_speed(table.latent.middleRows(s.start, s.length));
   beat.drive.resize(900);
-  std::uniform_real_distribution<double> u01(0, 1);
+  coverbal::testing::uniform_real_distribution<double> u01(0, 1);
   double level = -30;
   for (int t = 0; t < 900; ++t) {  // syllable-like loudness bursts every 3-6 frames
     if (u01(rng) < 0.25) level = -40 + 30 * u01(rng);

@@ -9,6 +9,7 @@
 
 #include "synth/latent_model.h"
 #include "synth/transition.h"
+#include "portable_random.h"
 
 namespace coverbal::synth {
 namespace {
@@ -122,7 +123,7 @@ class MixingPredictor final : public LatentPredictor {
 
 TEST(SynthTransition, MatchesLiteralOneBasedFormulaOnRandomCases) {
   std::mt19937_64 rng(7);
-  std::normal_distribution<double> normal;
+  coverbal::testing::normal_distribution<double> normal;
   const MixingPredictor f(0.3, 0.9), g(-0.2, 0.8);
   for (int trial = 0; trial < 200; ++trial) {
     const int q = 1 + trial % 5, m = 4 + trial % 20;
