@@ -77,6 +77,12 @@ if(CMAKE_CROSSCOMPILING)
   find_package(OpenBLAS CONFIG REQUIRED)
   target_link_libraries(coverbal_dep_lapack INTERFACE OpenBLAS::OpenBLAS)
   target_compile_definitions(coverbal_dep_lapack INTERFACE COVERBAL_BLAS_PREFIX=scipy_)
+  if(APPLE)
+    # OpenBLAS's install name is @rpath/libscipy_openblas.dylib; it ships beside the module (and the CLI), so the
+    # only run path is the binary's own folder, never this machine's build folder.
+    set(CMAKE_BUILD_WITH_INSTALL_RPATH ON)
+    set(CMAKE_INSTALL_RPATH "@loader_path")
+  endif()
   set(FFTW_FOUND FALSE)
 else()
   find_package(PkgConfig REQUIRED)

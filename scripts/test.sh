@@ -6,7 +6,10 @@
 #   3. Python tests of the _coverbal module and of scripts/ (pytest, in build/venv-tools: scripts/tools_venv.sh),
 #   4. Blender tests, each file in its own `blender --background` (fails on any Python traceback), then the same
 #      files on PyPI's bpy 4.2, 4.5, 5.0 and 5.3 (blender_tests/bpy_matrix.py; COVERBAL_SKIP_BPY=1 skips them),
-#   5. the libFuzzer targets (bvh, audio, model, labels), ${COVERBAL_FUZZ_SECONDS:-20} s each (scripts/fuzz.sh).
+#   5. the Windows and macOS builds (scripts/build_platforms.sh, zig): the Windows unit tests and coverbal.exe under
+#      Wine, every binary's imports, the modules' load under Wine, the extension zips (scripts/tests/test_platforms.py;
+#      COVERBAL_SKIP_PLATFORMS=1 skips them),
+#   6. the libFuzzer targets (bvh, audio, model, labels), ${COVERBAL_FUZZ_SECONDS:-20} s each (scripts/fuzz.sh).
 # Usage: scripts/test.sh            (CI and newcomers)
 #        COVERBAL_SKIP_ASAN=1 COVERBAL_FUZZ_SECONDS=0 scripts/test.sh    (faster local loop: no ASan, no fuzzing)
 # SPDX-License-Identifier: GPL-3.0-or-later
@@ -50,6 +53,17 @@ stage "Blender tests" /usr/bin/python3 "$root/blender_tests/run.py"
 if [[ "${COVERBAL_SKIP_BPY:-0}" != 1 ]]; then
   stage "Blender tests on PyPI bpy (4.2, 4.5, 5.0, 5.3)" /usr/bin/python3 "$root/blender_tests/bpy_matrix.py" \
     --build "$root/build"
+fi
+# Windows and macOS, cross-built here (toolchain, dependencies and builds cached in build/platforms/).
+platform_tests() {
+  local python
+  python="$("$root/scripts/tools_venv.sh" "$root/build")" || return 1
+  "$root/scripts/build_platforms.sh" --build-dir "$root/build" >/dev/null || return 1
+  COVERBAL_PLATFORMS_BUILD="$root/build" PYTHONPATH="$module_dir:$root/addon${PYTHONPATH:+:$PYTHONPATH}" \
+    "$python" -m pytest -q -p no:cacheprovider -rs "$root/scripts/tests/test_platforms.py"
+}
+if [[ "${COVERBAL_SKIP_PLATFORMS:-0}" != 1 ]]; then
+  stage "Windows and macOS builds (Windows tests under Wine, imports, zips)" platform_tests
 fi
 fuzz_seconds="${COVERBAL_FUZZ_SECONDS:-20}"
 if ((fuzz_seconds > 0)); then

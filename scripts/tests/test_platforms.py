@@ -1,0 +1,306 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Windows and macOS builds, checked on this Linux machine (docs/platforms.md says what runs where):
+
+- the core's and the CLI's GoogleTest programs for Windows, under Wine, through ctest;
+- coverbal.exe generate on assets/speech/jfk.flac with the demo model, under Wine: the same labels as the Linux
+  build and the same poses within 1e-4 rad;
+- every Windows and macOS binary against what it may import (scripts/platforms/check_binaries.py);
+- each Windows _coverbal .pyd loaded under Wine beside a stub pythonXY.dll of exactly the API its headers declare,
+  Wine's "No implementation" log treated as a failure;
+- the extension zips (scripts/build_extensions.py): each platform's zip holds its own wheels, one per Python,
+  and nothing compiled for another platform.
+
+The cross builds come from scripts/build_platforms.sh; COVERBAL_PLATFORMS_BUILD names the build folder holding
+platforms/<platform>/build (scripts/test.sh sets it). Without it these tests are skipped, saying so.
+"""
+import glob
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import tomllib
+import zipfile
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+PLATFORMS_DIR = os.path.join(ROOT, "scripts", "platforms")
+sys.path.insert(0, PLATFORMS_DIR)
+sys.path.insert(0, os.path.join(ROOT, "scripts"))
+import check_binaries  # noqa: E402
+
+BUILD = os.environ.get("COVERBAL_PLATFORMS_BUILD")
+PYTHONS = ["3.11", "3.13"]
+pytestmark = pytest.mark.skipif(
+    not BUILD or not os.path.isdir(os.path.join(BUILD or "", "platforms")),
+    reason="no cross builds: set COVERBAL_PLATFORMS_BUILD to the folder scripts/build_platforms.sh built "
+           "(scripts/test.sh does)")
+
+
+def top():
+    return os.path.join(BUILD, "platforms")
+
+
+def platform_build(platform):
+    path = os.path.join(top(), platform, "build")
+    if not os.path.isdir(path):
+        pytest.fail("%s was not built: scripts/build_platforms.sh --build-dir %s %s" % (platform, BUILD, platform))
+    return path
+
+
+def wine_run():
+    return os.path.join(top(), "bin", "windows-x64-run")
+
+
+def require_wine():
+    if not any(shutil.which(w) for w in ("wine", "wine64")) and not os.path.exists("/usr/lib/wine/wine64"):
+        pytest.fail("Wine is not installed (scripts/apt-packages-test.txt has it: apt-get install wine64)")
+
+
+def host_coverbal():
+    module_dir = os.environ.get("COVERBAL_MODULE_DIR", os.path.join(ROOT, "build", "native"))
+    exe = os.path.join(module_dir, "coverbal")
+    if not os.path.exists(exe):
+        pytest.fail("no Linux coverbal at %s to compare with" % exe)
+    return exe
+
+
+# ---- Windows, under Wine --------------------------------------------------------------------------------------
+
+def test_windows_unit_tests_pass_under_wine():
+    require_wine()
+    b = platform_build("windows-x64")
+    proc = subprocess.run(["ctest", "--test-dir", b, "--output-on-failure", "-j", str(os.cpu_count() or 2)],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace")
+    tail = proc.stdout[-6000:]
+    assert proc.returncode == 0, tail
+    m = re.search(r"(\d+)% tests passed, (\d+) tests failed out of (\d+)", proc.stdout)
+    assert m and int(m.group(2)) == 0 and int(m.group(3)) > 300, tail
+
+
+def read_bvh_motion(path):
+    """(channel kinds per column, frames [F][C]) of a BVH file."""
+    kinds, frames, in_motion = [], [], False
+    with open(path) as f:
+        for line in f:
+            words = line.split()
+            if not words:
+                continue
+            if words[0] == "CHANNELS":
+                kinds += words[2:2 + int(words[1])]
+            elif words[0] == "MOTION":
+                in_motion = True
+            elif in_motion and not words[0].startswith(("Frames", "Frame")):
+                frames.append([float(w) for w in words])
+    return kinds, frames
+
+
+def test_windows_generate_matches_linux():
+    require_wine()
+    exe = os.path.join(platform_build("windows-x64"), "native", "coverbal.exe")
+    speech = os.path.join(ROOT, "assets", "speech", "jfk.flac")
+    model = os.path.join(ROOT, "addon", "coverbal", "models", "demo.cvb")
+    with tempfile.TemporaryDirectory(prefix="coverbal_wine_") as tmp:
+        outs = {}
+        for name, cmd in (("linux", [host_coverbal()]), ("windows", [wine_run(), exe])):
+            bvh, labels = os.path.join(tmp, name + ".bvh"), os.path.join(tmp, name + ".csv")
+            proc = subprocess.run(cmd + ["generate", model, speech, "-o", bvh, "--labels-out", labels,
+                                         "--progress", "none"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                  text=True, errors="replace")
+            assert proc.returncode == 0, "%s: %s" % (name, proc.stdout[-3000:])
+            outs[name] = (bvh, labels)
+        rows = {}
+        for name, (_bvh, labels) in outs.items():
+            with open(labels) as f:
+                rows[name] = [line.rstrip("\r\n").split(",") for line in f if line.strip()]
+        assert len(rows["linux"]) == len(rows["windows"]) > 100
+        label_col = rows["linux"][0].index("label")
+        assert [r[label_col] for r in rows["linux"]] == [r[label_col] for r in rows["windows"]]
+        kinds, linux = read_bvh_motion(outs["linux"][0])
+        kinds_w, windows = read_bvh_motion(outs["windows"][0])
+        assert kinds == kinds_w and len(linux) == len(windows) > 100
+        worst_rad, worst_pos = 0.0, 0.0
+        for a, b in zip(linux, windows):
+            for k, x, y in zip(kinds, a, b):
+                if k.endswith("rotation"):
+                    worst_rad = max(worst_rad, math.radians(abs(x - y)))
+                else:
+                    worst_pos = max(worst_pos, abs(x - y))
+        print("largest difference: %.3g rad, %.3g position units" % (worst_rad, worst_pos))
+        assert worst_rad <= 1e-4
+        assert worst_pos <= 1e-3
+
+
+def stub_python_dll(version, folder):
+    """A pythonXY.dll exporting exactly the symbols version's headers declare (functions that do nothing, data
+    that is zero), so that the loader resolves every import a module may legitimately have."""
+    nodot = version.replace(".", "")
+    dev = os.path.join(top(), "python", "windows-x64", version)
+    api = [line.split() for line in open(os.path.join(dev, "api.txt")) if line.strip()]
+    src = os.path.join(folder, "stub.c")
+    with open(src, "w") as f:
+        for kind, name in api:
+            f.write("__declspec(dllexport) char %s[64];\n" % name if kind == "D" else
+                    "__declspec(dllexport) void %s(void) {}\n" % name)
+    dll = os.path.join(folder, "python%s.dll" % nodot)
+    subprocess.run([os.path.join(top(), "bin", "windows-x64-cc"), "-shared", "-w", "-o", dll, src], check=True)
+    return dll
+
+
+@pytest.mark.parametrize("version", PYTHONS)
+def test_windows_module_loads_with_only_declared_python_api(version):
+    require_wine()
+    nodot = version.replace(".", "")
+    pyd = os.path.join(platform_build("windows-x64"), "native", "_coverbal.cp%s-win_amd64.pyd" % nodot)
+    assert os.path.exists(pyd), pyd
+    with tempfile.TemporaryDirectory(prefix="coverbal_pyd_", dir=BUILD) as tmp:
+        stub_python_dll(version, tmp)
+        shutil.copy2(pyd, tmp)
+        shutil.copy2(os.path.join(top(), "windows-x64", "deps", "bin", "scipy_openblas.dll"), tmp)
+        loader = os.path.join(tmp, "pyd_load_check.exe")
+        subprocess.run([os.path.join(top(), "bin", "windows-x64-cc"), "-municode", "-o", loader,
+                        os.path.join(PLATFORMS_DIR, "pyd_load_check.c")], check=True)
+        env = dict(os.environ, WINEDEBUG="warn+module", WINEPATH="")
+        proc = subprocess.run([wine_run(), loader, os.path.join(tmp, os.path.basename(pyd)), "PyInit__coverbal"],
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace",
+                              env=env, cwd=tmp)
+        # The module's own imports and those of what it brings (OpenBLAS); the loader program's C runtime start-up
+        # imports a function this Wine lacks (RtlReportSilentProcessExit), which is not the module's business.
+        missing = [l for l in proc.stdout.splitlines() if "No implementation" in l and "pyd_load_check.exe" not in l]
+        assert not missing, "\n".join(missing[:20])
+        assert proc.returncode == 0 and "loaded" in proc.stdout, proc.stdout[-3000:]
+
+
+def test_the_stub_check_fails_on_an_undeclared_import():
+    """The load check above can fail: a module importing a symbol the stub lacks does not load."""
+    require_wine()
+    with tempfile.TemporaryDirectory(prefix="coverbal_pyd_", dir=BUILD) as tmp:
+        stub_python_dll("3.11", tmp)
+        src = os.path.join(tmp, "bad.c")
+        with open(src, "w") as f:
+            f.write("__declspec(dllimport) void PyCoverbal_NotInTheApi(void);\n"
+                    "__declspec(dllexport) void *PyInit__coverbal(void) { PyCoverbal_NotInTheApi(); return 0; }\n")
+        deffile = os.path.join(tmp, "python311.def")
+        with open(deffile, "w") as f:
+            f.write("LIBRARY python311.dll\nEXPORTS\n  PyCoverbal_NotInTheApi\n")
+        implib = os.path.join(tmp, "libfake.a")
+        subprocess.run([os.path.join(top(), "bin", "windows-x64-dlltool"), "-m", "i386:x86-64", "-d", deffile,
+                        "-l", implib], check=True)
+        pyd = os.path.join(tmp, "_coverbal.cp311-win_amd64.pyd")
+        subprocess.run([os.path.join(top(), "bin", "windows-x64-cc"), "-shared", "-o", pyd, src, implib], check=True)
+        loader = os.path.join(tmp, "pyd_load_check.exe")
+        subprocess.run([os.path.join(top(), "bin", "windows-x64-cc"), "-municode", "-o", loader,
+                        os.path.join(PLATFORMS_DIR, "pyd_load_check.c")], check=True)
+        env = dict(os.environ, WINEDEBUG="warn+module", WINEPATH="")
+        proc = subprocess.run([wine_run(), loader, pyd, "PyInit__coverbal"], stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True, errors="replace", env=env, cwd=tmp)
+        failed = proc.returncode != 0 or any("No implementation" in l and "pyd_load_check.exe" not in l
+                                             for l in proc.stdout.splitlines())
+        assert failed, proc.stdout
+
+
+# ---- imports of every binary ----------------------------------------------------------------------------------
+
+def binaries(platform):
+    b = platform_build(platform)
+    native = os.path.join(b, "native")
+    if platform == "windows-x64":
+        found = glob.glob(os.path.join(native, "*.exe")) + glob.glob(os.path.join(native, "*.pyd"))
+        found += glob.glob(os.path.join(native, "tests", "*.exe"))
+        found += [os.path.join(top(), platform, "deps", "bin", "scipy_openblas.dll")]
+    else:
+        found = [os.path.join(native, "coverbal")] + glob.glob(os.path.join(native, "_coverbal.*.so"))
+        found += [p for p in glob.glob(os.path.join(native, "tests", "test_*")) if os.access(p, os.X_OK)
+                  and not os.path.isdir(p)]
+        found += [os.path.join(top(), platform, "deps", "lib", "libscipy_openblas.dylib")]
+    return sorted(found)
+
+
+@pytest.mark.parametrize("platform", ["windows-x64", "macos-arm64", "macos-x64"])
+def test_binaries_import_only_the_system_python_and_what_is_bundled(platform):
+    files = binaries(platform)
+    modules = [f for f in files if "_coverbal." in os.path.basename(f)]
+    assert len(modules) == len(PYTHONS), modules
+    assert any(os.path.basename(f).startswith("coverbal") and "_coverbal" not in f for f in files), files
+    args = ["--bundled", "scipy_openblas.dll", "--bundled", "libscipy_openblas.dylib"]
+    for v in PYTHONS:
+        args += ["--python-api", "%s=%s" % (v, os.path.join(top(), "python", "windows-x64", v, "api.txt"))]
+    assert check_binaries.main(args + files) == 0
+
+
+def test_the_import_check_refuses_a_foreign_dll():
+    """check_binaries fails on what it must: a Windows program linking a MinGW runtime DLL."""
+    with tempfile.TemporaryDirectory(prefix="coverbal_imports_", dir=BUILD) as tmp:
+        src = os.path.join(tmp, "x.c")
+        with open(src, "w") as f:
+            f.write("__declspec(dllimport) int foreign(void);\nint main(void) { return foreign(); }\n")
+        deffile = os.path.join(tmp, "libwinpthread-1.def")
+        with open(deffile, "w") as f:
+            f.write("LIBRARY libwinpthread-1.dll\nEXPORTS\n  foreign\n")
+        implib = os.path.join(tmp, "libforeign.a")
+        subprocess.run([os.path.join(top(), "bin", "windows-x64-dlltool"), "-m", "i386:x86-64", "-d", deffile,
+                        "-l", implib], check=True)
+        exe = os.path.join(tmp, "x.exe")
+        subprocess.run([os.path.join(top(), "bin", "windows-x64-cc"), "-o", exe, src, implib], check=True)
+        assert check_binaries.main([exe]) == 1
+
+
+# ---- the extension zips ---------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def zips():
+    out = os.path.join(BUILD, "platforms", "dist")
+    shutil.rmtree(out, ignore_errors=True)
+    proc = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "build_extensions.py"), "--build", BUILD,
+                           "--skip-linux", "--out-dir", out, "--bpy-build", os.path.join(ROOT, "build")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                          text=True)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    return [l for l in proc.stdout.splitlines() if l.endswith(".zip")]
+
+
+TAGS = {"windows_x64": "win_amd64", "macos_arm64": "macosx_11_0_arm64", "macos_x64": "macosx_11_0_x86_64"}
+COMPILED = (".so", ".pyd", ".dll", ".dylib", ".exe")
+
+
+def test_each_platform_zip_holds_only_its_own_wheels(zips):
+    names = sorted(os.path.basename(z) for z in zips)
+    assert len(names) == 3 and all(any(p in n for n in names) for p in TAGS), names
+    for z in zips:
+        platform = next(p for p in TAGS if p in os.path.basename(z))
+        with zipfile.ZipFile(z) as f:
+            entries = f.namelist()
+            wheels = [e for e in entries if e.endswith(".whl")]
+            loose = [e for e in entries if e.endswith(COMPILED)]
+            assert not loose, "%s holds compiled files outside wheels: %s" % (z, loose)
+            assert sorted(re.search(r"-(cp\d+)-", w).group(1) for w in wheels) == ["cp311", "cp313"], wheels
+            for w in wheels:
+                assert w.endswith("-%s.whl" % TAGS[platform]), "%s holds %s" % (z, w)
+                with zipfile.ZipFile(f.open(w)) as wheel:
+                    inner = wheel.namelist()
+                    compiled = [e for e in inner if e.endswith(COMPILED)]
+                    want = ".pyd" if platform.startswith("windows") else "-darwin.so"
+                    assert sum(e.endswith(want) for e in compiled) == 1, compiled
+                    assert any("licenses/" in e and "sndfile" in e for e in inner), inner[:40]
+                    assert any("licenses/" in e and "openblas" in e.lower() for e in inner), inner[:40]
+            # Blender's builder appends the zip's own platform and wheels to its manifest ([build.generated]).
+            manifest = tomllib.loads(f.read("blender_manifest.toml").decode())
+            generated = manifest["build"]["generated"]
+            assert generated["platforms"] == [platform.replace("_", "-")], generated
+            assert sorted(os.path.basename(w) for w in generated["wheels"]) == sorted(
+                os.path.basename(w) for w in wheels), generated
+
+
+def test_a_zip_check_would_see_a_foreign_binary(zips, tmp_path):
+    """The zip check can fail: a copy of the Windows zip with a macOS wheel added is caught."""
+    win = next(z for z in zips if "windows_x64" in z)
+    mac = next(z for z in zips if "macos_arm64" in z)
+    bad = tmp_path / os.path.basename(win)
+    shutil.copy2(win, bad)
+    with zipfile.ZipFile(mac) as m, zipfile.ZipFile(bad, "a") as b:
+        w = next(e for e in m.namelist() if e.endswith(".whl"))
+        b.writestr(w.replace(w.split("/")[0], "coverbal", 1) if "/" in w else w, m.read(w))
+    with pytest.raises(AssertionError):
+        test_each_platform_zip_holds_only_its_own_wheels([str(bad), mac, next(z for z in zips if "macos_x64" in z)])
