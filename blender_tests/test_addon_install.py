@@ -19,6 +19,7 @@ has most of these libraries loaded, and the dynamic loader reuses a loaded sonam
 import glob
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -78,7 +79,14 @@ def installed_module(name):
 
 
 def build_zip(folder):
-    """The add-on zip of this build (scripts/build_addon.sh) in folder; SkipTest without a built module."""
+    """The add-on zip of this build (scripts/build_addon.sh) in folder; SkipTest without a built module.
+    COVERBAL_ADDON_ZIP names a zip built elsewhere instead (the Windows and macOS runs of
+    .github/workflows/platforms.yml install the zip scripts/build_extensions.py made for them)."""
+    given = os.environ.get("COVERBAL_ADDON_ZIP")
+    if given:
+        path = os.path.join(folder, os.path.basename(given))
+        shutil.copy2(given, path)
+        return path
     if not glob.glob(os.path.join(support.MODULE_DIR, "_coverbal*.so")):
         raise unittest.SkipTest("no built module in %s" % support.MODULE_DIR)
     path = os.path.join(folder, "coverbal.zip")

@@ -38,7 +38,26 @@ PLATFORMS = {
     "macos-arm64": ("macosx_11_0_arm64", ["lib/libscipy_openblas.dylib"]),
     "macos-x64": ("macosx_11_0_x86_64", ["lib/libscipy_openblas.dylib"]),
 }
-BUILDER_BPY = "4.5"  # the Blender whose extension builder makes the zips (an LTS of blender_pythons.txt)
+BUILDER_BPY = "4.5"
+# What the module holds besides Coverbal: (licence folder, source package, what, licence, how), the texts under
+# coverbal_native/licenses/NAME/:
+# the libraries of scripts/platforms/deps.sh linked in statically, OpenBLAS beside it, the header-only libraries
+# compiled into it. GoogleTest builds only the tests and is not shipped.
+BUNDLED = [
+    ("sndfile", "libsndfile", "libsndfile", "LGPL-2.1-or-later", "static"),
+    ("flac", "flac", "libFLAC", "BSD-3-Clause", "static"),
+    ("ogg", "libogg", "libogg", "BSD-3-Clause", "static"),
+    ("vorbis", "libvorbis", "libvorbis, libvorbisenc", "BSD-3-Clause", "static"),
+    ("opus", "opus", "libopus", "BSD-3-Clause", "static"),
+    ("mpg123", "mpg123", "libmpg123", "LGPL-2.1-only", "static"),
+    ("lame", "lame", "libmp3lame", "LGPL-2.0-or-later", "static"),
+    ("samplerate", "libsamplerate", "libsamplerate", "BSD-2-Clause", "static"),
+    ("openblas", "scipy_openblas32", "OpenBLAS (scipy-openblas32) with its Fortran runtime", "BSD-3-Clause; runtime exceptions",
+     "shared library beside the module"),
+    ("eigen3", "eigen3", "Eigen", "MPL-2.0", "header-only, compiled in"),
+    ("nlohmann_json", "nlohmann-json3", "nlohmann/json", "MIT", "header-only, compiled in"),
+    ("pybind11", "pybind11", "pybind11", "BSD-3-Clause", "header-only, compiled in"),
+]  # the Blender whose extension builder makes the zips (an LTS of blender_pythons.txt)
 
 
 def log(msg):
@@ -107,13 +126,63 @@ def platform_wheels(build, platform, version, out_dir):
         for l in lib_paths:
             if not os.path.isfile(l):
                 raise SystemExit("build_extensions: %s missing (scripts/platforms/deps.sh %s)" % (l, platform))
-        licenses = os.path.join(deps, "share", "licenses")
         cmd = [sys.executable, os.path.join(HERE, "platforms", "wheel.py"), "--module", mine[0], "--python", py,
-               "--tag", tag, "--version", version, "--licenses", licenses, "--out-dir", out_dir]
+               "--tag", tag, "--version", version, "--out-dir", out_dir,
+               "--notice", notice_file(build, platform, out_dir)]
+        for folder in license_folders(build, platform):
+            cmd += ["--licenses", folder]
         for l in lib_paths:
             cmd += ["--lib", l]
         wheels.append(subprocess.run(cmd, check=True, stdout=subprocess.PIPE, text=True).stdout.strip())
     return wheels
+
+
+def pybind11_dir(build):
+    found = sorted(glob.glob(os.path.join(build, "platforms", "pybind11-*", "pybind11-*.dist-info")))
+    if not found:
+        raise SystemExit("build_extensions: no pybind11 in %s/platforms (scripts/build_platforms.sh)" % build)
+    return found[-1]
+
+
+def license_folders(build, platform):
+    """One folder per bundled component, named as in BUNDLED, holding its licence and copyright files."""
+    licenses = os.path.join(build, "platforms", platform, "deps", "share", "licenses")
+    folders = []
+    for name, _source, _what, _licence, _how in BUNDLED:
+        path = pybind11_dir(build) if name == "pybind11" else os.path.join(licenses, name)
+        if not os.path.isdir(path) or not os.listdir(path):
+            raise SystemExit("build_extensions: no licence files for %s in %s" % (name, path))
+        if name == "pybind11":  # a folder named after the component, holding only the licence
+            tmp = tempfile.mkdtemp(prefix="coverbal_pybind11_")
+            os.makedirs(os.path.join(tmp, "pybind11"))
+            shutil.copy2(os.path.join(path, "LICENSE"), os.path.join(tmp, "pybind11", "LICENSE"))
+            path = os.path.join(tmp, "pybind11")
+        folders.append(path)
+    return folders
+
+
+def notice_file(build, platform, out_dir):
+    """NOTICE.txt of a platform's wheel: each bundled component, how, its licence, and its source."""
+    versions = os.path.join(build, "platforms", platform, "deps", "share", "coverbal-deps.txt")
+    sources = open(versions).read().splitlines() if os.path.exists(versions) else []
+    lines = ["Coverbal's compiled core for %s (GPL-3.0-or-later, the add-on's LICENSE) bundles:" % platform, ""]
+    pybind11 = os.path.basename(pybind11_dir(build)).replace(".dist-info", "").replace("-", " ")
+    for name, package, what, licence, how in BUNDLED:
+        source = [l for l in sources if re.search(r"(source %s |PyPI %s-)" % (re.escape(package), re.escape(package)), l)]
+        if name == "pybind11":
+            source = ["PyPI %s" % pybind11]
+        if not source:
+            raise SystemExit("build_extensions: %s is not in %s" % (package, versions))
+        lines.append("%-14s %s; %s; %s" % (name, what, licence, how))
+        lines.append("%-14s from %s" % ("", source[0]))
+    lines += ["", "Built with zig (PyPI ziglang; libc++ and compiler-rt linked in statically: Apache-2.0 WITH "
+              "LLVM-exception; on Windows the mingw-w64 start-up code: ZPL-2.1 and public domain).",
+              "Licence texts: licenses/<name>/. Debian source packages: https://snapshot.debian.org/."]
+    path = os.path.join(out_dir, "NOTICE-%s.txt" % platform)
+    os.makedirs(out_dir, exist_ok=True)
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    return path
 
 
 def stage_addon(stage, wheels, platforms):

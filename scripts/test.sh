@@ -5,7 +5,7 @@
 #   2. the same unit tests in the Release build,
 #   3. Python tests of the _coverbal module and of scripts/ (pytest, in build/venv-tools: scripts/tools_venv.sh),
 #   4. Blender tests, each file in its own `blender --background` (fails on any Python traceback), then the same
-#      files on PyPI's bpy 4.2, 4.5, 5.0 and 5.3 (blender_tests/bpy_matrix.py; COVERBAL_SKIP_BPY=1 skips them),
+#      files on PyPI's bpy 4.2, 4.5, 5.0, 5.2 and 5.3 (blender_tests/bpy_matrix.py; COVERBAL_SKIP_BPY=1 skips them),
 #   5. the Windows and macOS builds (scripts/build_platforms.sh, zig): the Windows unit tests and coverbal.exe under
 #      Wine, every binary's imports, the modules' load under Wine, the extension zips (scripts/tests/test_platforms.py;
 #      COVERBAL_SKIP_PLATFORMS=1 skips them),
@@ -48,10 +48,10 @@ py_tests() {
 }
 stage "Python tests (module, stub, scripts)" py_tests
 stage "Blender tests" /usr/bin/python3 "$root/blender_tests/run.py"
-# The same Blender tests on PyPI's bpy for each release of native/python/blender_pythons.txt (4.2, 4.5, 5.0, 5.3):
+# The same Blender tests on PyPI's bpy for each release of native/python/blender_pythons.txt (4.2, 4.5, 5.0, 5.2, 5.3):
 # venvs in build/bpy/<version>, wheels cached in build/bpy/wheels (about 1.5 GB once, 4 GB of venvs).
 if [[ "${COVERBAL_SKIP_BPY:-0}" != 1 ]]; then
-  stage "Blender tests on PyPI bpy (4.2, 4.5, 5.0, 5.3)" /usr/bin/python3 "$root/blender_tests/bpy_matrix.py" \
+  stage "Blender tests on PyPI bpy (4.2, 4.5, 5.0, 5.2, 5.3)" /usr/bin/python3 "$root/blender_tests/bpy_matrix.py" \
     --build "$root/build"
 fi
 # Windows and macOS, cross-built here (toolchain, dependencies and builds cached in build/platforms/).

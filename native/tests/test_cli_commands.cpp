@@ -14,6 +14,7 @@
 #include "cli_run.h"
 #include "cli/labels_csv.h"
 #include "motion/bvh.h"
+#include "test_support.h"
 #include "synthetic_takes.h"
 
 using namespace coverbal;
@@ -24,7 +25,7 @@ using coverbal::testing::TempDir;
 
 namespace {
 
-const std::string kDemoModel = std::string(COVERBAL_SOURCE_DIR) + "/addon/coverbal/models/demo.cvb";
+const std::string kDemoModel = coverbal::testing::source_dir() + "/addon/coverbal/models/demo.cvb";
 
 class CliCommands : public ::testing::Test {
  protected:
@@ -252,7 +253,7 @@ TEST_F(CliCommands, TrainAugmentsTheSpeechModelAndRefusesBadSpecs) {
 
 // Every `coverbal NAME ... --option` the README shows exists, and every command is in the README.
 TEST(CliReadme, DocumentedCommandsAndOptionsExist) {
-  std::ifstream in(std::string(COVERBAL_SOURCE_DIR) + "/README.md");
+  std::ifstream in(coverbal::testing::source_dir() + "/README.md");
   ASSERT_TRUE(in) << "README.md not found";
   std::stringstream text;
   text << in.rdbuf();

@@ -16,6 +16,13 @@ inline std::string shared_data_dir() {
   return COVERBAL_SHARED_DATA_DIR;
 }
 
+// The checkout (or $COVERBAL_SOURCE_DIR: a test program run away from the tree it was built in, e.g. on the
+// Windows and macOS runners of .github/workflows/platforms.yml).
+inline std::string source_dir() {
+  if (const char* env = std::getenv("COVERBAL_SOURCE_DIR")) return env;
+  return COVERBAL_SOURCE_DIR;
+}
+
 // Path of a file under shared data, or "" if it is absent.
 inline std::string shared_file(const std::string& relative) {
   const std::filesystem::path p = std::filesystem::path(shared_data_dir()) / relative;

@@ -10,7 +10,8 @@ finds the package there.
 The wheel is written reproducibly (sorted entries, fixed timestamps) and atomically.
 
 usage: wheel.py --module FILE --python X.Y --tag PLATFORM_TAG --version V [--lib FILE ...]
-                [--licenses DIR ...] --out-dir DIR
+                [--licenses DIR ...] [--notice FILE] --out-dir DIR
+A --licenses DIR lands as coverbal_native/licenses/<basename of DIR>/...; --notice as coverbal_native/NOTICE.txt.
 Prints the wheel's path.
 """
 import argparse
@@ -40,7 +41,7 @@ def record_line(name, data):
     return "%s,sha256=%s,%d" % (name, digest, len(data))
 
 
-def build(module, python, tag, version, libs, licenses, out_dir):
+def build(module, python, tag, version, libs, licenses, out_dir, notice=None):
     nodot = python.replace(".", "")
     if not re.match(r"^3\d+$", nodot):
         raise SystemExit("wheel: --python must be 3.X, not %r" % python)
@@ -53,6 +54,9 @@ def build(module, python, tag, version, libs, licenses, out_dir):
     for path in [module] + list(libs):
         with open(path, "rb") as f:
             files.append(("%s/%s" % (PACKAGE, os.path.basename(path)), f.read()))
+    if notice:
+        with open(notice, "rb") as f:
+            files.append(("%s/NOTICE.txt" % PACKAGE, f.read()))
     for folder in licenses:
         for root, dirs, names in os.walk(folder):
             dirs.sort()
@@ -96,9 +100,10 @@ def main(argv=None):
     ap.add_argument("--version", required=True)
     ap.add_argument("--lib", action="append", default=[])
     ap.add_argument("--licenses", action="append", default=[])
+    ap.add_argument("--notice")
     ap.add_argument("--out-dir", required=True)
     a = ap.parse_args(argv)
-    print(build(a.module, a.python, a.tag, a.version, a.lib, a.licenses, a.out_dir))
+    print(build(a.module, a.python, a.tag, a.version, a.lib, a.licenses, a.out_dir, a.notice))
     return 0
 
 
