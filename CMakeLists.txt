@@ -66,8 +66,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_library(coverbal_dep_sndfile INTERFACE)
 add_library(coverbal_dep_samplerate INTERFACE)
 add_library(coverbal_dep_lapack INTERFACE)
-if(CMAKE_CROSSCOMPILING)
-  # Cross builds (cmake/toolchains/zig.cmake, scripts/build_platforms.sh): libsndfile with its codecs and
+if(COVERBAL_PLATFORM)
+  # The zig cross builds (cmake/toolchains/zig.cmake, scripts/build_platforms.sh): libsndfile with its codecs and
   # libsamplerate built static from Debian's sources (scripts/platforms/deps.sh), OpenBLAS from PyPI's
   # scipy-openblas32, whose every symbol carries the prefix scipy_ (learn/gp/linalg.cpp).
   find_package(SndFile CONFIG REQUIRED)

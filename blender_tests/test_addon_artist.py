@@ -119,7 +119,13 @@ class ArtistOnInstalledPackage(unittest.TestCase):
 
     def test_bake_edit_resynthesize_nla_undo(self):
         native = install.installed_module("core.native").load()
-        self.assertTrue(native.__file__.startswith(self.installed), native.__file__)
+        # The Linux zip's module sits in the installed add-on; a Windows or macOS zip's comes from its wheel, which
+        # Blender installs into the extensions' own site-packages (.local).
+        homes = [self.installed]
+        if bpy.app.version >= (4, 2, 0):
+            homes.append(bpy.utils.user_resource('EXTENSIONS', path=".local"))
+        self.assertTrue(any(os.path.abspath(native.__file__).startswith(os.path.abspath(h)) for h in homes),
+                        (native.__file__, homes))
         obj = unseen_rig("Rig")
         strip = self.speech("Speech", 12)
         first, n = int(strip.frame_final_start), int(strip.frame_final_duration)

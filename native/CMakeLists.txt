@@ -55,25 +55,30 @@ configure_file(cli/embedded_plots.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli
 add_library(coverbal_cli OBJECT ${cli_srcs})
 target_include_directories(coverbal_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(coverbal_cli PUBLIC coverbal_core)
-target_compile_definitions(coverbal_cli PRIVATE COVERBAL_BUILD_ADDON_DIR="${PROJECT_SOURCE_DIR}/addon" COVERBAL_BUILD_MODULE_DIR="${CMAKE_CURRENT_BINARY_DIR}")  # coverbal bake
-# The Python that draws --plot (cli/plot.h): COVERBAL_PLOT_PYTHON if given, else the first of the distribution's
-# python3 and python3 on PATH that has numpy and matplotlib. PATH's python3 may be a venv or pyenv without them.
-if(NOT COVERBAL_PLOT_PYTHON)
-  find_program(_coverbal_path_python3 NAMES python3 NO_CACHE)
-  foreach(_py /usr/bin/python3 ${_coverbal_path_python3})
-    if(EXISTS "${_py}")
-      execute_process(COMMAND "${_py}" -c "import numpy, matplotlib" RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET)
-      if(_rc EQUAL 0)
-        set(COVERBAL_PLOT_PYTHON "${_py}" CACHE FILEPATH "Python with numpy and matplotlib for coverbal --plot")
-        break()
+# A build for this machine knows its own source tree (coverbal bake finds the add-on's driver there) and the Python
+# that draws --plot: COVERBAL_PLOT_PYTHON if given, else the first of the distribution's python3 and python3 on
+# PATH that has numpy and matplotlib (PATH's python3 may be a venv or pyenv without them). A build for another
+# platform (COVERBAL_PLATFORM) bakes in no path of this machine: it finds the add-on installed in Blender and
+# draws with python3 (python on Windows) on PATH, or COVERBAL_PYTHON.
+if(NOT COVERBAL_PLATFORM)
+  target_compile_definitions(coverbal_cli PRIVATE COVERBAL_BUILD_ADDON_DIR="${PROJECT_SOURCE_DIR}/addon" COVERBAL_BUILD_MODULE_DIR="${CMAKE_CURRENT_BINARY_DIR}")  # coverbal bake
+  if(NOT COVERBAL_PLOT_PYTHON)
+    find_program(_coverbal_path_python3 NAMES python3 NO_CACHE)
+    foreach(_py /usr/bin/python3 ${_coverbal_path_python3})
+      if(EXISTS "${_py}")
+        execute_process(COMMAND "${_py}" -c "import numpy, matplotlib" RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET)
+        if(_rc EQUAL 0)
+          set(COVERBAL_PLOT_PYTHON "${_py}" CACHE FILEPATH "Python with numpy and matplotlib for coverbal --plot")
+          break()
+        endif()
       endif()
-    endif()
-  endforeach()
-endif()
-if(COVERBAL_PLOT_PYTHON)
-  target_compile_definitions(coverbal_cli PRIVATE COVERBAL_PLOT_PYTHON="${COVERBAL_PLOT_PYTHON}")
-else()
-  message(STATUS "no Python with numpy and matplotlib found: coverbal --plot will use python3 on PATH")
+    endforeach()
+  endif()
+  if(COVERBAL_PLOT_PYTHON)
+    target_compile_definitions(coverbal_cli PRIVATE COVERBAL_PLOT_PYTHON="${COVERBAL_PLOT_PYTHON}")
+  else()
+    message(STATUS "no Python with numpy and matplotlib found: coverbal --plot will use python3 on PATH")
+  endif()
 endif()
 add_executable(coverbal cli/main.cpp)
 target_link_libraries(coverbal PRIVATE coverbal_cli)

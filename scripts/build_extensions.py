@@ -129,7 +129,7 @@ def platform_wheels(build, platform, version, out_dir):
         cmd = [sys.executable, os.path.join(HERE, "platforms", "wheel.py"), "--module", mine[0], "--python", py,
                "--tag", tag, "--version", version, "--out-dir", out_dir,
                "--notice", notice_file(build, platform, out_dir)]
-        for folder in license_folders(build, platform):
+        for folder in license_folders(build, platform, out_dir):
             cmd += ["--licenses", folder]
         for l in lib_paths:
             cmd += ["--lib", l]
@@ -144,8 +144,9 @@ def pybind11_dir(build):
     return found[-1]
 
 
-def license_folders(build, platform):
-    """One folder per bundled component, named as in BUNDLED, holding its licence and copyright files."""
+def license_folders(build, platform, scratch):
+    """One folder per bundled component, named as in BUNDLED, holding its licence and copyright files (the
+    pybind11 one is made in scratch)."""
     licenses = os.path.join(build, "platforms", platform, "deps", "share", "licenses")
     folders = []
     for name, _source, _what, _licence, _how in BUNDLED:
@@ -153,10 +154,10 @@ def license_folders(build, platform):
         if not os.path.isdir(path) or not os.listdir(path):
             raise SystemExit("build_extensions: no licence files for %s in %s" % (name, path))
         if name == "pybind11":  # a folder named after the component, holding only the licence
-            tmp = tempfile.mkdtemp(prefix="coverbal_pybind11_")
-            os.makedirs(os.path.join(tmp, "pybind11"))
-            shutil.copy2(os.path.join(path, "LICENSE"), os.path.join(tmp, "pybind11", "LICENSE"))
-            path = os.path.join(tmp, "pybind11")
+            dest = os.path.join(scratch, "licenses", "pybind11")
+            os.makedirs(dest, exist_ok=True)
+            shutil.copy2(os.path.join(path, "LICENSE"), os.path.join(dest, "LICENSE"))
+            path = dest
         folders.append(path)
     return folders
 

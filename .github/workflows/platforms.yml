@@ -4,10 +4,11 @@
 # reach only PyPI and Debian's mirror). What it does:
 #   1. build (Debian 12 container): scripts/setup.sh, scripts/build_platforms.sh and scripts/build_extensions.py,
 #      exactly as on the project's machines; uploads the three zips and the cross-built test programs.
-#   2. per platform (windows-latest x64, macos-14 arm64, macos-13 x64): downloads official Blender 4.2 LTS and
+#   2. per platform (windows-latest x64, macos-14 arm64, macos-15-intel x64): downloads official Blender 4.2 LTS and
 #      the newest 5.x, installs that platform's zip as an extension, runs the artist's whole path
-#      (blender_tests/test_addon_artist.py) headless with the zip's own native module, and runs the core's
-#      GoogleTest programs natively.
+#      (blender_tests/test_addon_artist.py) headless with the zip's own native module (from its wheel), and runs
+#      the core's GoogleTest programs natively. (test_addon_install.py checks the Linux zip's own layout and
+#      tools, ldd and /proc, so it stays on Linux.)
 name: platforms
 
 on:
@@ -69,7 +70,7 @@ jobs:
           $zip = (Get-ChildItem zips\*windows_x64.zip).FullName
           $env:COVERBAL_ADDON_ZIP = $zip
           $py = (Get-ChildItem "$(Split-Path $env:BLENDER)\*\python\bin\python.exe").FullName
-          & $py blender_tests/run.py --blender $env:BLENDER blender_tests/test_addon_install.py blender_tests/test_addon_artist.py
+          & $py blender_tests/run.py --blender $env:BLENDER blender_tests/test_addon_artist.py
       - name: Native tests
         shell: pwsh
         env:
@@ -82,7 +83,7 @@ jobs:
     needs: build
     strategy:
       matrix:
-        runner: [macos-14, macos-13]
+        runner: [macos-14, macos-15-intel]
         blender: ["4.2.23", "5.3.1"]
     runs-on: ${{ matrix.runner }}
     steps:
@@ -102,7 +103,7 @@ jobs:
         run: |
           export COVERBAL_ADDON_ZIP="$(ls "$PWD"/zips/*"$ZIP_PLATFORM".zip)"
           py="$(ls "$PWD"/Blender.app/Contents/Resources/*/python/bin/python3*)"
-          "$py" blender_tests/run.py --blender "$BLENDER" blender_tests/test_addon_install.py blender_tests/test_addon_artist.py
+          "$py" blender_tests/run.py --blender "$BLENDER" blender_tests/test_addon_artist.py
       - name: Native tests
         env:
           COVERBAL_SOURCE_DIR: ${{ github.workspace }}

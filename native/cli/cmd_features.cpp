@@ -15,6 +15,7 @@
 #include "cli/plot.h"
 #include "cli/progress_display.h"
 #include "common/atomic_file.h"
+#include "common/path.h"
 
 namespace coverbal::cli {
 namespace {
@@ -62,7 +63,7 @@ int run(const Args& args, Io& io) {
     io.out << csv;
   }
   if (args.has("plot")) {
-    const std::string title = std::filesystem::path(speech).filename().string();
+    const std::string title = path_to_utf8(path_from_utf8(speech).filename());
     run_plot(kFeaturesPlot, {{"features.csv", csv}, {"envelope.txt", waveform_envelope(speech, 3000)}},
              {args.get("plot"), title}, args.get("plot"));
   }

@@ -26,9 +26,13 @@ std::vector<double> number_list(const std::string& text) {
   return out;
 }
 
-// Where BVH:AUDIO splits: the last ':' that does not begin a Windows drive ("C:\\", "d:/"), so that
-// "C:\\takes\\a.bvh:C:\\takes\\a.wav" splits between the two files on every platform.
+// Where BVH:AUDIO splits: the last ':'; on Windows the last one that does not begin a drive ("C:\\", "d:/"), so
+// that "C:\\takes\\a.bvh:C:\\takes\\a.wav" splits between the two files (elsewhere "a:/data/a.wav" is the BVH file
+// "a" and the audio "/data/a.wav").
 size_t take_separator(const std::string& t) {
+#if !defined(_WIN32)
+  return t.rfind(':');
+#else
   for (size_t p = t.rfind(':'); p != std::string::npos && p > 0; p = t.rfind(':', p - 1)) {
     const bool drive = p >= 1 && std::isalpha(static_cast<unsigned char>(t[p - 1])) && (p == 1 || t[p - 2] == ':') &&
                        p + 1 < t.size() && (t[p + 1] == '\\' || t[p + 1] == '/');
@@ -36,6 +40,7 @@ size_t take_separator(const std::string& t) {
     if (p == 1) break;
   }
   return std::string::npos;
+#endif
 }
 
 int run(const Args& args, Io& io) {

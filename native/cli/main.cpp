@@ -17,14 +17,12 @@
 
 namespace {
 // The arguments as UTF-8 (file names included; common/path.h). On Windows argv is in the ANSI code page, so
-// they are read again from the UTF-16 command line, and the console is switched to UTF-8 for the messages.
+// they are read again from the UTF-16 command line.
 std::vector<std::string> utf8_arguments(int argc, char** argv) {
 #if defined(_WIN32)
-  (void)argc;
-  (void)argv;
-  ::SetConsoleOutputCP(CP_UTF8);
   int n = 0;
   wchar_t** wide = ::CommandLineToArgvW(::GetCommandLineW(), &n);
+  if (!wide) return std::vector<std::string>(argv + 1, argv + argc);  // the narrow ones, rather than none
   std::vector<std::string> out;
   for (int i = 1; wide && i < n; ++i) {
     const int bytes = ::WideCharToMultiByte(CP_UTF8, 0, wide[i], -1, nullptr, 0, nullptr, nullptr);
@@ -49,8 +47,17 @@ bool stderr_is_terminal() {
 }  // namespace
 
 int main(int argc, char** argv) {
+#if defined(_WIN32)
+  // UTF-8 messages on the console while we run; the user's code page is given back afterwards.
+  const UINT previous_cp = ::GetConsoleOutputCP();
+  ::SetConsoleOutputCP(CP_UTF8);
+#endif
   coverbal::cli::Io io{std::cout, std::cerr, stderr_is_terminal()};
   const int code = coverbal::cli::run_command_line(utf8_arguments(argc, argv), io);
   std::cout.flush();
+  std::cerr.flush();
+#if defined(_WIN32)
+  if (previous_cp != 0) ::SetConsoleOutputCP(previous_cp);
+#endif
   return code;
 }

@@ -21,8 +21,8 @@ extern char** environ;
 namespace coverbal::cli {
 
 std::string plot_python() {
-  const char* env_python = std::getenv("COVERBAL_PYTHON");
-  if (env_python && *env_python) return env_python;
+  const std::string env_python = env_utf8("COVERBAL_PYTHON");
+  if (!env_python.empty()) return env_python;
 #ifdef COVERBAL_PLOT_PYTHON
 #if defined(_WIN32)
   if (std::filesystem::exists(COVERBAL_PLOT_PYTHON)) return COVERBAL_PLOT_PYTHON;
@@ -31,16 +31,22 @@ std::string plot_python() {
 #endif
 #endif
 #if defined(_WIN32)
-  return "python";  // the python.org installer's name (and the py launcher's target); python3 is a Store stub
+  return "python";  // the python.org installer's name on PATH (where the Store's App Execution Alias may answer)
 #else
   return "python3";
 #endif
 }
 
 namespace {
-// A new private folder in the temporary folder (mkdtemp's contract, on every platform).
+// A new private folder in the temporary folder: mkdtemp (mode 0700) on POSIX; on Windows a fresh random name
+// in the user's own temporary folder (%TEMP% is private to the user there).
 std::filesystem::path make_temp_folder(const std::string& for_file) {
   namespace fs = std::filesystem;
+#if !defined(_WIN32)
+  std::string pattern = (fs::temp_directory_path() / "coverbal_plot_XXXXXX").string();
+  if (!::mkdtemp(pattern.data())) throw InputError(for_file, "cannot create a temporary folder for the plot");
+  return pattern;
+#else
   std::random_device rd;
   for (int attempt = 0; attempt < 100; ++attempt) {
     const fs::path dir = fs::temp_directory_path() / ("coverbal_plot_" + std::to_string(rd()));
@@ -48,6 +54,7 @@ std::filesystem::path make_temp_folder(const std::string& for_file) {
     if (fs::create_directory(dir, ec)) return dir;
   }
   throw InputError(for_file, "cannot create a temporary folder for the plot");
+#endif
 }
 
 // Runs argv[0] (searched on PATH) with the arguments and waits: its exit status, or -1 if it could not start.

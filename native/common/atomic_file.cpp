@@ -55,9 +55,19 @@ void write_file_atomically(const std::string& path, std::string_view contents) {
     throw InputError(path, "write failed: " + windows_error(err));
   }
   ::CloseHandle(h);
-  // MOVEFILE_REPLACE_EXISTING: std::rename does not replace an existing file on Windows.
-  if (!::MoveFileExW(wtmp.c_str(), wpath.c_str(), MOVEFILE_REPLACE_EXISTING | MOVEFILE_WRITE_THROUGH)) {
-    const DWORD err = ::GetLastError();
+  // MOVEFILE_REPLACE_EXISTING: std::rename does not replace an existing file on Windows. A virus scanner or an
+  // indexer may hold either file for a moment after it is closed (sharing violation, access denied): retried
+  // for about a second before giving up.
+  BOOL moved = FALSE;
+  DWORD err = 0;
+  for (int attempt = 0; attempt < 20; ++attempt) {
+    moved = ::MoveFileExW(wtmp.c_str(), wpath.c_str(), MOVEFILE_REPLACE_EXISTING | MOVEFILE_WRITE_THROUGH);
+    if (moved) break;
+    err = ::GetLastError();
+    if (err != ERROR_ACCESS_DENIED && err != ERROR_SHARING_VIOLATION && err != ERROR_LOCK_VIOLATION) break;
+    ::Sleep(50);
+  }
+  if (!moved) {
     ::DeleteFileW(wtmp.c_str());
     throw InputError(path, "cannot replace file: " + windows_error(err));
   }

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <filesystem>
+#include <cstdlib>
 #include <string>
 
 namespace coverbal {
@@ -24,6 +25,19 @@ inline std::string path_to_utf8(const std::filesystem::path& p) {
   return std::string(u8.begin(), u8.end());
 #else
   return p.string();
+#endif
+}
+
+// The environment variable `name` as UTF-8 (on Windows read as UTF-16: getenv gives the ANSI code page), or
+// empty when it is unset.
+inline std::string env_utf8(const char* name) {
+#if defined(_WIN32)
+  std::wstring wname(name, name + std::char_traits<char>::length(name));
+  const wchar_t* value = ::_wgetenv(wname.c_str());
+  return value ? path_to_utf8(std::filesystem::path(value)) : std::string();
+#else
+  const char* value = std::getenv(name);
+  return value ? std::string(value) : std::string();
 #endif
 }
 

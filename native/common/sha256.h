@@ -2,7 +2,7 @@
 // SHA-256 (FIPS 180-4), incremental: update() any number of times, then hex() once. Used for the model
 // container's integrity hash and the training manifest's file hashes; a small own implementation so that no
 // platform needs a crypto library (docs/platforms.md). Checked against the FIPS 180-4 / NIST CAVP test vectors
-// in native/tests/test_sha256.cpp.
+// in native/tests/test_common_sha256.cpp.
 #pragma once
 
 #include <array>

@@ -57,8 +57,8 @@ endfunction()
 set(COVERBAL_PYTHON_MODULES "")
 set(COVERBAL_PYTHONS_BUILT "")
 set(COVERBAL_PYTHONS_MISSING "")
-if(CMAKE_CROSSCOMPILING)
-  # Cross builds (scripts/build_platforms.sh): the headers, and on Windows the import library of pythonXY.dll,
+if(COVERBAL_PLATFORM)
+  # The zig cross builds (scripts/build_platforms.sh, cmake/toolchains/zig.cmake): the headers, and on Windows the import library of pythonXY.dll,
   # that scripts/platforms/python_dev.sh prepared in COVERBAL_PYTHON_DEV/X.Y; the module's name is the one that
   # platform's Python imports.
   set(COVERBAL_PYTHON_DEV "" CACHE PATH "Per-version Python headers for the target platform (python_dev.sh)")
@@ -166,17 +166,16 @@ foreach(_v IN LISTS COVERBAL_PYTHONS_BUILT)
   set(_target _coverbal_py${_vn})
   # A macOS module is linked as a dylib, not a bundle: zig's Mach-O linker crashes on -bundle (0.17.1), and
   # Python's dlopen takes either.
-  if(CMAKE_CROSSCOMPILING AND APPLE)
+  if(COVERBAL_PLATFORM AND APPLE)
     add_library(${_target} SHARED ${python_srcs})
   else()
     add_library(${_target} MODULE ${python_srcs})
   endif()
   target_include_directories(${_target} SYSTEM PRIVATE ${_python_${_vn}})
   target_link_libraries(${_target} PRIVATE coverbal_core pybind11::headers)
-  if(CMAKE_CROSSCOMPILING)
+  if(COVERBAL_PLATFORM)
     target_link_libraries(${_target} PRIVATE ${_link_${_vn}})
     if(CMAKE_SYSTEM_NAME STREQUAL "Windows")
-      target_compile_definitions(${_target} PRIVATE MS_WIN64)  # 3.11's PC/pyconfig.h sets it for MSVC only
     endif()
   else()
     target_link_libraries(${_target} PRIVATE pybind11::lto)

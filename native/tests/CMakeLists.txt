@@ -19,9 +19,11 @@ foreach(src ${test_srcs})
   endif()
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE coverbal_${concern} GTest::gtest GTest::gtest_main)
+  # The same test data on every compiler: no fused multiply-adds (native/tests/portable_random.h).
+  target_compile_options(${name} PRIVATE -ffp-contract=off)
   target_compile_definitions(${name} PRIVATE COVERBAL_SHARED_DATA_DIR="${shared_data}"
                              COVERBAL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-                             COVERBAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+                             COVERBAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COVERBAL_EXPECTED_FFT="${COVERBAL_FFT}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 DISCOVERY_MODE ${_discovery}
                        PROPERTIES ENVIRONMENT "COVERBAL_SHARED_DATA=${shared_data}")
 endforeach()
@@ -37,6 +39,8 @@ if(_other_fft STREQUAL "eigen" OR FFTW_FOUND)
   add_executable(test_audio_fft_${_other_fft} test_audio_fft.cpp ${PROJECT_SOURCE_DIR}/native/audio/fft_${_other_fft}.cpp)
   target_include_directories(test_audio_fft_${_other_fft} PRIVATE ${PROJECT_SOURCE_DIR}/native)
   target_link_libraries(test_audio_fft_${_other_fft} PRIVATE coverbal_options Eigen3::Eigen GTest::gtest GTest::gtest_main)
+  target_compile_definitions(test_audio_fft_${_other_fft} PRIVATE COVERBAL_EXPECTED_FFT="${_other_fft}")
+  target_compile_options(test_audio_fft_${_other_fft} PRIVATE -ffp-contract=off)
   if(_other_fft STREQUAL "fftw")
     target_link_libraries(test_audio_fft_${_other_fft} PRIVATE PkgConfig::FFTW)
   endif()

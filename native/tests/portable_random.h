@@ -11,7 +11,9 @@
 //   uniform_real_distribution a + (b - a) canonical
 //   normal_distribution       Marsaglia's polar method, the second value of each pair kept for the next call
 //   uniform_int_distribution  Lemire's multiply-shift with rejection (products twice the engine's width)
-// Engines of 32 bits (std::mt19937) and 64 bits (std::mt19937_64) are supported.
+// Engines of 32 bits (std::mt19937) and 64 bits (std::mt19937_64) are supported. The tests are compiled with
+// -ffp-contract=off (native/tests/CMakeLists.txt), so no compiler fuses these multiply-adds; std::log and
+// std::sqrt come from each platform's C library, correctly rounded or within an ulp of it.
 #pragma once
 
 #include <cmath>
@@ -95,7 +97,7 @@ class uniform_int_distribution {
   explicit uniform_int_distribution(T a = 0, T b = std::numeric_limits<T>::max()) : a_(a), b_(b) {}
   template <class Urbg>
   T operator()(Urbg& g) {
-    static_assert(sizeof(T) <= 4, "uniform_int_distribution: integers of at most 32 bits");
+    static_assert(sizeof(T) == 4, "uniform_int_distribution: 32-bit integers (narrower ones promote differently)");
     using U = typename std::make_unsigned<T>::type;
     const std::uint32_t range = static_cast<U>(static_cast<U>(b_) - static_cast<U>(a_));
     if (engine_bits<Urbg>() == 32) {

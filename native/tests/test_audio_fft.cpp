@@ -100,9 +100,8 @@ TEST(RealFft, RejectsSizesBelowTwo) {
   EXPECT_THROW(RealFft(0), std::invalid_argument);
 }
 
-TEST(RealFft, NamesItsBackend) {
-  const std::string b = RealFft::backend();
-  EXPECT_TRUE(b == "fftw" || b == "eigen") << b;
+TEST(RealFft, IsTheBackendThisProgramWasBuiltFor) {
+  EXPECT_STREQ(RealFft::backend(), COVERBAL_EXPECTED_FFT);  // native/tests/CMakeLists.txt says which
 }
 
 }  // namespace

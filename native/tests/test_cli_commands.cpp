@@ -216,6 +216,7 @@ TEST_F(CliCommands, TrainWritesAModelTheOtherCommandsRead) {
   EXPECT_FALSE(std::filesystem::exists(dir_->file("m.cvb")));
 }
 
+#if defined(_WIN32)
 // --take BVH:AUDIO with Windows drive letters splits between the files, not at a drive's colon.
 TEST_F(CliCommands, TrainTakeSplitsBetweenWindowsPaths) {
   for (const auto& [bvh, audio] : std::vector<std::pair<std::string, std::string>>{
@@ -227,6 +228,14 @@ TEST_F(CliCommands, TrainTakeSplitsBetweenWindowsPaths) {
   }
   EXPECT_EQ(run({"train", "--take", "C:\\only.bvh", "-o", dir_->file("m.cvb")}).code, kUsage);
 }
+#else
+// Elsewhere the last colon splits: "a:/data/a.wav" is the BVH file "a" and the audio "/data/a.wav".
+TEST_F(CliCommands, TrainTakeSplitsAtTheLastColon) {
+  const Outcome r = run({"train", "--take", dir_->file("none") + ":/data/a.wav", "-o", dir_->file("m.cvb")});
+  EXPECT_EQ(r.code, kFailure) << r.err;
+  EXPECT_NE(r.err.find(dir_->file("none") + ": cannot open BVH file"), std::string::npos) << r.err;
+}
+#endif
 
 TEST_F(CliCommands, TrainAugmentsTheSpeechModelAndRefusesBadSpecs) {
   const std::string model = dir_->file("augmented.cvb");

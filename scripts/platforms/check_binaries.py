@@ -12,6 +12,7 @@ Windows (.exe, .pyd, .dll; llvm-readobj --coff-imports)
   - any other DLL only if it sits in --bundled (what the package ships beside the binary).
 macOS (llvm-otool -L / -l)
   - libraries only /usr/lib/libSystem.B.dylib, /usr/lib/libc++.1.dylib and @rpath/@loader_path ones in --bundled;
+  - run paths (LC_RPATH) only @loader_path / @executable_path: never a folder of the build machine;
   - the minimum macOS (LC_BUILD_VERSION minos, or LC_VERSION_MIN_MACOSX) at most --macos-min (11.0);
   - on arm64, a code signature (LC_CODE_SIGNATURE): Apple silicon refuses to run unsigned code, even ad hoc.
     Intel Macs run unsigned code; zig signs arm64 only (docs/platforms.md), so x86_64 is not held to it.
@@ -113,6 +114,10 @@ def check_macos(path, bundled, macos_min):
             continue
         problems.append("%s links %s, which is neither macOS's own nor bundled" % (name, lib))
     loads = run([otool, "-l", path])
+    rpaths = re.findall(r"cmd LC_RPATH\s+cmdsize \d+\s+path (\S+)", loads)
+    foreign = [r for r in rpaths if r not in ("@loader_path", "@executable_path") and not r.startswith("/opt/gfortran")]
+    if foreign:  # (scipy-openblas's own dylib keeps harmless run paths of its build machine under /opt/gfortran)
+        problems.append("%s has run paths outside its own folder: %s" % (name, ", ".join(foreign)))
     minos = re.search(r"cmd LC_BUILD_VERSION.*?minos (\S+)", loads, re.S) or \
         re.search(r"cmd LC_VERSION_MIN_MACOSX.*?version (\S+)", loads, re.S)
     if not minos:

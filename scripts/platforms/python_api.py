@@ -5,7 +5,12 @@
 pythonXY.dll is made from this list (scripts/platforms/python_dev.sh), and check_binaries.py holds a .pyd's
 imports from pythonXY.dll to it. Comments and macro definitions are removed first; declarations may span lines.
 
-usage: python_api.py INCLUDE_DIR
+With --preprocessed FILE (the output of the target compiler's -E on `#include <Python.h>`), only the symbols
+that survive that platform's preprocessing count: a declaration inside `#ifdef HAVE_FORK`, `Py_REF_DEBUG` and the
+like is in the headers but not in that platform's pythonXY.dll. In the preprocessed text every one of them is
+marked dllimport (Py_IMPORTED_SYMBOL), which is what is looked for.
+
+usage: python_api.py INCLUDE_DIR [--preprocessed FILE]
 """
 import os
 import re
@@ -33,14 +38,41 @@ def declared(include_dir):
     return out
 
 
+# In preprocessed text: __attribute__((dllimport)) (or __declspec(dllimport)), then a declaration up to its first
+# '(' (a function) or ';' / '[' / '=' (data); the symbol is the last identifier before that.
+IMPORTED = re.compile(r"(?:__attribute__\s*\(\(\s*dllimport\s*\)\)|__declspec\s*\(\s*dllimport\s*\))([^;(\[=]*)")
+
+
+def imported(preprocessed_path):
+    with open(preprocessed_path, encoding="utf-8", errors="replace") as f:
+        text = re.sub(r"^#.*$", " ", f.read(), flags=re.M)  # line markers
+    names = set()
+    for decl in IMPORTED.findall(text):
+        words = re.findall(r"[A-Za-z_]\w*", decl)
+        if words:
+            names.add(words[-1])
+    return names
+
+
 def main(argv):
-    if len(argv) != 2 or not os.path.isdir(argv[1]):
-        sys.stderr.write("usage: python_api.py INCLUDE_DIR\n")
+    args = argv[1:]
+    preprocessed = None
+    if len(args) == 3 and args[1] == "--preprocessed":
+        preprocessed = args[2]
+        args = args[:1]
+    if len(args) != 1 or not os.path.isdir(args[0]):
+        sys.stderr.write("usage: python_api.py INCLUDE_DIR [--preprocessed FILE]\n")
         return 2
-    symbols = declared(argv[1])
+    symbols = declared(args[0])
+    if preprocessed:
+        kept = imported(preprocessed)
+        if len(kept) < 500:
+            sys.stderr.write("python_api: only %d dllimport declarations in %s\n" % (len(kept), preprocessed))
+            return 1
+        symbols = {name: kind for name, kind in symbols.items() if name in kept}
     if len(symbols) < 500:
         sys.stderr.write("python_api: only %d declarations in %s: not a CPython include folder?\n"
-                         % (len(symbols), argv[1]))
+                         % (len(symbols), args[0]))
         return 1
     for name in sorted(symbols):
         print(symbols[name], name)

@@ -8,8 +8,9 @@
 #                       macos-*      Debian's x86_64/aarch64 Linux pyconfig.h. macOS is LP64 like Linux: the
 #                                    sizes and the object layout the headers give an extension are the same; the
 #                                    HAVE_* feature macros that differ are read only inside CPython itself.
-#   api.txt           (windows-x64) every function and data symbol the headers declare (PyAPI_FUNC, PyAPI_DATA):
-#                     "F name" or "D name"; the check of scripts/platforms/check_binaries.py reads it
+#   api.txt           (windows-x64) every function and data symbol the headers declare (PyAPI_FUNC, PyAPI_DATA)
+#                     and Windows' preprocessing keeps (scripts/platforms/python_api.py): "F name" or "D name";
+#                     the check of scripts/platforms/check_binaries.py reads it
 #   libpythonXY.dll.a (windows-x64) import library of those symbols for pythonXY.dll (zig dlltool)
 # macOS modules need no library: they link with -undefined dynamic_lookup and bind to the Python that loads them.
 #   scripts/platforms/python_dev.sh PLATFORM X.Y [BUILD_DIR]     (default build dir: build); prints the folder
@@ -83,15 +84,25 @@ case "$platform" in
       die "no PC/pyconfig.h(.in) in $src"
     fi
     cp "$src/LICENSE" "$dest/LICENSE"
-    # The declared API, and the import library of it.
-    /usr/bin/python3 "$here/python_api.py" "$dest/include" > "$dest/api.txt" || die "listing the API of $dest/include failed"
+    # The declared API as Windows' preprocessing leaves it (no HAVE_FORK, no debug-build counters, ...), and the
+    # import library of it.
+    bin="$("$here/toolchain.sh" "$build")"
+    # Python.h, then every public header it does not include itself (frameobject.h, marshal.h, structmember.h...).
+    { echo '#include <Python.h>'
+      for h in "$dest"/include/*.h; do
+        case "$(basename "$h")" in py_curses.h) ;; *) echo "#include <$(basename "$h")>" ;; esac  # curses: not on Windows
+      done; } > "$dest/probe.c"
+    "$bin/windows-x64-cc" -E -I "$dest/include" "$dest/probe.c" > "$dest/preprocessed.i" ||
+      die "preprocessing Python.h for Windows failed"
+    /usr/bin/python3 "$here/python_api.py" "$dest/include" --preprocessed "$dest/preprocessed.i" > "$dest/api.txt" ||
+      die "listing the API of $dest/include failed"
+    rm -f "$dest/probe.c" "$dest/preprocessed.i"
     nodot="${version/./}"
     {
       echo "LIBRARY python$nodot.dll"
       echo "EXPORTS"
       awk '$1 == "F" {print "  " $2} $1 == "D" {print "  " $2 " DATA"}' "$dest/api.txt"
     } > "$dest/python$nodot.def"
-    bin="$("$here/toolchain.sh" "$build")"
     "$bin/windows-x64-dlltool" -m i386:x86-64 -d "$dest/python$nodot.def" -l "$dest/libpython$nodot.dll.a" ||
       die "zig dlltool could not make the import library of python$nodot.dll"
     ;;

@@ -216,6 +216,8 @@ def binaries(platform):
         found += [p for p in glob.glob(os.path.join(native, "tests", "test_*")) if os.access(p, os.X_OK)
                   and not os.path.isdir(p)]
         found += [os.path.join(top(), platform, "deps", "lib", "libscipy_openblas.dylib")]
+    missing = [f for f in found if not os.path.exists(f)]
+    assert not missing, "%s: not built: %s" % (platform, missing)
     return sorted(found)
 
 
@@ -294,13 +296,17 @@ def test_each_platform_zip_holds_only_its_own_wheels(zips):
 
 
 def test_a_zip_check_would_see_a_foreign_binary(zips, tmp_path):
-    """The zip check can fail: a copy of the Windows zip with a macOS wheel added is caught."""
+    """The zip check can fail: a copy of the Windows zip whose cp311 wheel is swapped for the macOS one (same count
+    of wheels, same Pythons) is caught by the platform tag alone."""
     win = next(z for z in zips if "windows_x64" in z)
     mac = next(z for z in zips if "macos_arm64" in z)
     bad = tmp_path / os.path.basename(win)
-    shutil.copy2(win, bad)
-    with zipfile.ZipFile(mac) as m, zipfile.ZipFile(bad, "a") as b:
-        w = next(e for e in m.namelist() if e.endswith(".whl"))
-        b.writestr(w.replace(w.split("/")[0], "coverbal", 1) if "/" in w else w, m.read(w))
-    with pytest.raises(AssertionError):
+    with zipfile.ZipFile(win) as w, zipfile.ZipFile(mac) as m, zipfile.ZipFile(bad, "w") as b:
+        mac_wheel = next(e for e in m.namelist() if e.endswith(".whl") and "-cp311-" in e)
+        for e in w.namelist():
+            if e.endswith(".whl") and "-cp311-" in e:
+                b.writestr(mac_wheel, m.read(mac_wheel))
+            else:
+                b.writestr(e, w.read(e))
+    with pytest.raises(AssertionError, match="holds"):
         test_each_platform_zip_holds_only_its_own_wheels([str(bad), mac, next(z for z in zips if "macos_x64" in z)])
