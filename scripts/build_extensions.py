@@ -34,7 +34,7 @@ sys.path.insert(0, os.path.join(ROOT, "blender_tests"))
 # One row per wheel platform: Blender's platform name, the wheel tag, the libraries bundled beside the module
 # (relative to the platform's deps prefix of scripts/platforms/deps.sh).
 PLATFORMS = {
-    "windows-x64": ("win_amd64", ["bin/scipy_openblas.dll"]),
+    "windows-x64": ("win_amd64", ["bin/coverbal_openblas.dll"]),  # scipy_openblas.dll renamed (deps.sh)
     "macos-arm64": ("macosx_11_0_arm64", ["lib/libscipy_openblas.dylib"]),
     "macos-x64": ("macosx_11_0_x86_64", ["lib/libscipy_openblas.dylib"]),
 }

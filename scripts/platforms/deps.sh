@@ -9,7 +9,8 @@
 #   Debian's source package of one fixed suite (SUITE below, whatever this machine runs, so that Debian 12 and
 #   13 hosts build the same versions);
 #   openblas: PyPI's scipy-openblas32 wheel for the platform (a shared library, symbols prefixed scipy_), with a
-#   MinGW import library made by zig dlltool for Windows and a CMake package OpenBLAS (OpenBLAS::OpenBLAS).
+#   MinGW import library made by zig dlltool for Windows (the DLL renamed coverbal_openblas.dll) and a CMake
+#   package OpenBLAS (OpenBLAS::OpenBLAS).
 # Sources are fetched once (apt-get source, through this machine's own mirror and keyring, with a private apt
 # state below the build folder: the system's apt lists are not touched) into BUILD_DIR/platforms/sources and
 # shared by the platforms. A library whose stamp (PREFIX/share/coverbal-deps/NAME) exists is skipped: delete it,
@@ -323,6 +324,12 @@ debian_lib eigen3 eigen3 -DEIGEN_BUILD_DOC=OFF -DEIGEN_BUILD_PKGCONFIG=ON -DEIGE
 debian_lib nlohmann_json nlohmann-json3 -DJSON_BuildTests=OFF -DJSON_Install=ON -DJSON_MultipleHeaders=ON
 
 # --- OpenBLAS from PyPI --------------------------------------------------------------------------------------
+# On Windows the DLL ships as coverbal_openblas.dll: Windows hands a module the already loaded DLL of the same
+# base name, so under the wheel's own name another add-on's scipy_openblas.dll (another version) could stand in.
+WINDOWS_OPENBLAS_DLL=coverbal_openblas.dll
+if [[ "$platform" == windows-* && -f "$stamps/openblas" && ! -f "$prefix/bin/$WINDOWS_OPENBLAS_DLL" ]]; then
+  rm -f "$stamps/openblas" "$prefix/bin/scipy_openblas.dll"  # installed under the wheel's name: redo
+fi
 if ! done_already openblas; then
   echo "deps: scipy-openblas32 $OPENBLAS_WHEEL_VERSION ($wheel_platform) from PyPI" >&2
   wheels="$top/wheels/$platform"
@@ -349,17 +356,17 @@ if ! done_already openblas; then
   if [[ "$platform" == windows-* ]]; then
     [[ -f "$pkg/lib/scipy_openblas.dll" ]] || die "no lib/scipy_openblas.dll in ${whl[0]}"
     mkdir -p "$prefix/bin"
-    cp "$pkg/lib/scipy_openblas.dll" "$prefix/bin/"
+    cp "$pkg/lib/scipy_openblas.dll" "$prefix/bin/$WINDOWS_OPENBLAS_DLL"
     # The wheel's scipy_openblas.lib is for MSVC; zig's linker gets a MinGW import library made from the
-    # DLL's own export table.
-    python3 "$here/pe_exports.py" def "$prefix/bin/scipy_openblas.dll" scipy_openblas.dll > "$work/scipy_openblas.def" ||
-      die "could not read the exports of scipy_openblas.dll"
-    "$bin/windows-x64-dlltool" -d "$work/scipy_openblas.def" -D scipy_openblas.dll \
+    # DLL's own export table, naming the DLL by its new name.
+    python3 "$here/pe_exports.py" def "$prefix/bin/$WINDOWS_OPENBLAS_DLL" "$WINDOWS_OPENBLAS_DLL" > "$work/scipy_openblas.def" ||
+      die "could not read the exports of $WINDOWS_OPENBLAS_DLL"
+    "$bin/windows-x64-dlltool" -d "$work/scipy_openblas.def" -D "$WINDOWS_OPENBLAS_DLL" \
       -l "$prefix/lib/libscipy_openblas.dll.a" || die "zig dlltool could not make libscipy_openblas.dll.a"
     cp "$work/scipy_openblas.def" "$prefix/lib/scipy_openblas.def"
-    location='${_openblas_prefix}/bin/scipy_openblas.dll'
+    location="\${_openblas_prefix}/bin/$WINDOWS_OPENBLAS_DLL"
     implib='${_openblas_prefix}/lib/libscipy_openblas.dll.a'
-    libname=scipy_openblas.dll
+    libname="$WINDOWS_OPENBLAS_DLL"
   else
     [[ -f "$pkg/lib/libscipy_openblas.dylib" ]] || die "no lib/libscipy_openblas.dylib in ${whl[0]}"
     cp "$pkg/lib/libscipy_openblas.dylib" "$prefix/lib/"

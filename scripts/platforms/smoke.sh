@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Checks one platform's cross toolchain and deps (scripts/platforms/toolchain.sh, deps.sh) with the small project
 # scripts/platforms/smoke: builds it with cmake/toolchains/zig.cmake into BUILD_DIR/platforms/PLATFORM/smoke, then
-#   windows-x64: checks that the programs import only Windows' own DLLs and scipy_openblas.dll, runs ctest and
+#   windows-x64: checks that the programs import only Windows' own DLLs and coverbal_openblas.dll, runs ctest and
 #                the program on AUDIO under Wine (Debian's wine64; a Wine prefix in the build folder), and compares
 #                the frame count and rate it prints with the FLAC file's own STREAMINFO;
 #   macos-*:     links only, then checks with llvm-otool that the programs load only /usr/lib/libSystem*,
@@ -54,8 +54,8 @@ if [[ "$platform" == windows-* ]]; then
     echo "smoke: $exe.exe imports: $(echo $imports)" >&2
     while read -r dll; do
       case "${dll,,}" in
-        kernel32.dll|ntdll.dll|advapi32.dll|user32.dll|shell32.dll|shlwapi.dll|ole32.dll|ws2_32.dll|bcrypt.dll|api-ms-win-*.dll|ucrtbase.dll|scipy_openblas.dll) ;;
-        *) die "$exe.exe imports $dll (expected only Windows' own DLLs and scipy_openblas.dll)" ;;
+        kernel32.dll|ntdll.dll|advapi32.dll|user32.dll|shell32.dll|shlwapi.dll|ole32.dll|ws2_32.dll|bcrypt.dll|api-ms-win-*.dll|ucrtbase.dll|coverbal_openblas.dll) ;;
+        *) die "$exe.exe imports $dll (expected only Windows' own DLLs and coverbal_openblas.dll)" ;;
       esac
     done <<< "$imports"
   done

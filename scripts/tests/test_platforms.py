@@ -77,8 +77,9 @@ def test_windows_unit_tests_pass_under_wine():
                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace")
     tail = proc.stdout[-6000:]
     assert proc.returncode == 0, tail
-    m = re.search(r"(\d+)% tests passed, (\d+) tests failed out of (\d+)", proc.stdout)
-    assert m and int(m.group(2)) == 0 and int(m.group(3)) > 300, tail
+    # "100% tests passed out of N" when all pass ("N% tests passed, K tests failed out of N" otherwise).
+    m = re.search(r"(\d+)% tests passed(?:, (\d+) tests failed)? out of (\d+)", proc.stdout)
+    assert m and int(m.group(2) or 0) == 0 and int(m.group(3)) > 300, tail
 
 
 def read_bvh_motion(path):
@@ -159,7 +160,7 @@ def test_windows_module_loads_with_only_declared_python_api(version):
     with tempfile.TemporaryDirectory(prefix="coverbal_pyd_", dir=BUILD) as tmp:
         stub_python_dll(version, tmp)
         shutil.copy2(pyd, tmp)
-        shutil.copy2(os.path.join(top(), "windows-x64", "deps", "bin", "scipy_openblas.dll"), tmp)
+        shutil.copy2(os.path.join(top(), "windows-x64", "deps", "bin", "coverbal_openblas.dll"), tmp)
         loader = os.path.join(tmp, "pyd_load_check.exe")
         subprocess.run([os.path.join(top(), "bin", "windows-x64-cc"), "-municode", "-o", loader,
                         os.path.join(PLATFORMS_DIR, "pyd_load_check.c")], check=True)
@@ -210,7 +211,7 @@ def binaries(platform):
     if platform == "windows-x64":
         found = glob.glob(os.path.join(native, "*.exe")) + glob.glob(os.path.join(native, "*.pyd"))
         found += glob.glob(os.path.join(native, "tests", "*.exe"))
-        found += [os.path.join(top(), platform, "deps", "bin", "scipy_openblas.dll")]
+        found += [os.path.join(top(), platform, "deps", "bin", "coverbal_openblas.dll")]
     else:
         found = [os.path.join(native, "coverbal")] + glob.glob(os.path.join(native, "_coverbal.*.so"))
         found += [p for p in glob.glob(os.path.join(native, "tests", "test_*")) if os.access(p, os.X_OK)
@@ -227,7 +228,7 @@ def test_binaries_import_only_the_system_python_and_what_is_bundled(platform):
     modules = [f for f in files if "_coverbal." in os.path.basename(f)]
     assert len(modules) == len(PYTHONS), modules
     assert any(os.path.basename(f).startswith("coverbal") and "_coverbal" not in f for f in files), files
-    args = ["--bundled", "scipy_openblas.dll", "--bundled", "libscipy_openblas.dylib"]
+    args = ["--bundled", "coverbal_openblas.dll", "--bundled", "libscipy_openblas.dylib"]
     for v in PYTHONS:
         args += ["--python-api", "%s=%s" % (v, os.path.join(top(), "python", "windows-x64", v, "api.txt"))]
     assert check_binaries.main(args + files) == 0
