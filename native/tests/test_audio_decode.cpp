@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <stdexcept>
 
 #include "audio/decode.h"
 #include "audio/features.h"
@@ -19,10 +20,26 @@ using namespace coverbal::audio;
 
 namespace {
 
-std::filesystem::path temp_dir() {
-  const auto dir = std::filesystem::temp_directory_path() / ("coverbal_test_audio_" + std::to_string(std::random_device{}()));
-  std::filesystem::create_directories(dir);
-  return dir;
+// One fresh folder per test program, removed (with what the tests wrote there) when the program ends.
+const std::filesystem::path& temp_dir() {
+  struct Folder {
+    std::filesystem::path path;
+    Folder() {
+      std::random_device rd;
+      for (int attempt = 0; attempt < 100 && path.empty(); ++attempt) {
+        const auto p = std::filesystem::temp_directory_path() / ("coverbal_test_audio_" + std::to_string(rd()));
+        std::error_code ec;
+        if (std::filesystem::create_directory(p, ec)) path = p;
+      }
+      if (path.empty()) throw std::runtime_error("cannot create a temporary folder");
+    }
+    ~Folder() {
+      std::error_code ec;
+      std::filesystem::remove_all(path, ec);
+    }
+  };
+  static const Folder folder;
+  return folder.path;
 }
 
 // Writes `frames` of a stereo 440 Hz tone (left 0.6, right 0.4: the mix-down is 0.5) at `rate`.
