@@ -11,7 +11,8 @@
                                         each zip keeps only its own platform's wheels. Blender 4.2+ only.
 
 The Windows and macOS modules come from scripts/build_platforms.sh (run here if a platform's build is missing).
-Blender's builder and validator run from PyPI's bpy (blender_tests/bpy_matrix.py's venv of the newest 4.x LTS):
+Blender's builder and validator run from PyPI's bpy (blender_tests/bpy_matrix.py's venv of 4.5 LTS, or 5.2 LTS
+where this machine has no Python 3.11):
 bpy has no `blender --command`, so its handler (bl_pkg.cli_extension) is called, as the tests do. Every zip
 is validated the same way.
 
@@ -38,7 +39,9 @@ PLATFORMS = {
     "macos-arm64": ("macosx_11_0_arm64", ["lib/libscipy_openblas.dylib"]),
     "macos-x64": ("macosx_11_0_x86_64", ["lib/libscipy_openblas.dylib"]),
 }
-BUILDER_BPY = "4.5"
+# The Blenders whose extension builder may make the zips, in order of preference (LTSes of blender_pythons.txt):
+# the first whose Python this machine has (Debian 13 has no 3.11; Debian 12 no 3.13 but pyenv's).
+BUILDER_BPY = ("4.5", "5.2")
 # What the module holds besides Coverbal: (licence folder, source package, what, licence, how), the texts under
 # coverbal_native/licenses/NAME/:
 # the libraries of scripts/platforms/deps.sh linked in statically, OpenBLAS beside it, the header-only libraries
@@ -84,11 +87,14 @@ def python_versions():
 def builder_python(build):
     """The python of the bpy venv whose bl_pkg builds and validates the zips."""
     import bpy_matrix
-    for row in open(os.path.join(ROOT, "native", "python", "blender_pythons.txt")):
-        cols = row.split()
-        if cols and cols[0] == BUILDER_BPY:
+    rows = {cols[0]: cols for cols in (r.split() for r in open(os.path.join(ROOT, "native", "python",
+                                                                          "blender_pythons.txt"))) if cols}
+    for series in BUILDER_BPY:
+        cols = rows.get(series)
+        if cols and bpy_matrix.find_python(cols[1]):
             return bpy_matrix.ensure_venv(build, cols[2], cols[1], log=log)
-    raise SystemExit("build_extensions: Blender %s is not in blender_pythons.txt" % BUILDER_BPY)
+    raise SystemExit("build_extensions: no Python for any of bpy %s on this machine (blender_pythons.txt; "
+                     "pyenv provides them)" % ", ".join(BUILDER_BPY))
 
 
 def run_bl_pkg(python, args):

@@ -60,6 +60,36 @@ def require_wine():
         pytest.fail("Wine is not installed (scripts/apt-packages-test.txt has it: apt-get install wine64)")
 
 
+def wineserver():
+    for w in (shutil.which("wineserver"), "/usr/lib/wine/wineserver64", "/usr/lib/wine/wineserver"):
+        if w and os.path.exists(w):
+            return w
+    return None
+
+
+@pytest.fixture(scope="module", autouse=True)
+def persistent_wineserver():
+    """One wineserver for the whole module. By default it exits a moment after its last program, and a program
+    starting just then loses it ("wine client error: recvmsg: Connection reset by peer"), which a busy machine
+    running hundreds of short test programs hits now and then."""
+    server = wineserver() if BUILD else None
+    if not server:
+        yield
+        return
+    env = dict(os.environ, WINEPREFIX=os.environ.get("WINEPREFIX", os.path.join(top(), "wine")))
+    os.makedirs(env["WINEPREFIX"], exist_ok=True)
+    subprocess.run([server, "-p"], env=env, check=False)  # -p: persistent until killed; returns once started
+    # Wine's own services (winedevice.exe and the like) start with the first program and live as long as the
+    # server: started here with no output, or they would hold ctest's output pipe open and ctest would wait for
+    # its end forever.
+    subprocess.run([wine_run(), "cmd", "/c", "exit"], env=env, stdin=subprocess.DEVNULL,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+    try:
+        yield
+    finally:
+        subprocess.run([server, "-k"], env=env, check=False)
+
+
 def host_coverbal():
     module_dir = os.environ.get("COVERBAL_MODULE_DIR", os.path.join(ROOT, "build", "native"))
     exe = os.path.join(module_dir, "coverbal")
@@ -73,7 +103,10 @@ def host_coverbal():
 def test_windows_unit_tests_pass_under_wine():
     require_wine()
     b = platform_build("windows-x64")
-    proc = subprocess.run(["ctest", "--test-dir", b, "--output-on-failure", "-j", str(os.cpu_count() or 2)],
+    # A failing test is run again, up to three runs: under load Wine now and then loses a program as it starts
+    # (no output at all, or "wine client error"); a real failure fails every run.
+    proc = subprocess.run(["ctest", "--test-dir", b, "--output-on-failure", "-j", str(os.cpu_count() or 2),
+                           "--repeat", "until-pass:3"],
                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace")
     tail = proc.stdout[-6000:]
     assert proc.returncode == 0, tail
