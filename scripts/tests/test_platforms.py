@@ -184,6 +184,25 @@ def stub_python_dll(version, folder):
     return dll
 
 
+def import_library(folder, dll, symbols):
+    """A MinGW import library of `dll` exporting `symbols` (zig dlltool), for the checks' own counter-examples."""
+    deffile = os.path.join(folder, dll.rsplit(".", 1)[0] + ".def")
+    with open(deffile, "w") as f:
+        f.write("LIBRARY %s\nEXPORTS\n%s" % (dll, "".join("  %s\n" % s for s in symbols)))
+    implib = os.path.join(folder, "lib%s.a" % dll.rsplit(".", 1)[0])
+    subprocess.run([os.path.join(top(), "bin", "windows-x64-dlltool"), "-m", "i386:x86-64", "-d", deffile,
+                    "-l", implib], check=True)
+    return implib
+
+
+def pyd_loader(folder):
+    """scripts/platforms/pyd_load_check.c built for Windows in folder."""
+    loader = os.path.join(folder, "pyd_load_check.exe")
+    subprocess.run([os.path.join(top(), "bin", "windows-x64-cc"), "-municode", "-o", loader,
+                    os.path.join(PLATFORMS_DIR, "pyd_load_check.c")], check=True)
+    return loader
+
+
 @pytest.mark.parametrize("version", PYTHONS)
 def test_windows_module_loads_with_only_declared_python_api(version):
     require_wine()
@@ -194,9 +213,7 @@ def test_windows_module_loads_with_only_declared_python_api(version):
         stub_python_dll(version, tmp)
         shutil.copy2(pyd, tmp)
         shutil.copy2(os.path.join(top(), "windows-x64", "deps", "bin", "coverbal_openblas.dll"), tmp)
-        loader = os.path.join(tmp, "pyd_load_check.exe")
-        subprocess.run([os.path.join(top(), "bin", "windows-x64-cc"), "-municode", "-o", loader,
-                        os.path.join(PLATFORMS_DIR, "pyd_load_check.c")], check=True)
+        loader = pyd_loader(tmp)
         env = dict(os.environ, WINEDEBUG="warn+module", WINEPATH="")
         proc = subprocess.run([wine_run(), loader, os.path.join(tmp, os.path.basename(pyd)), "PyInit__coverbal"],
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace",
@@ -217,17 +234,10 @@ def test_the_stub_check_fails_on_an_undeclared_import():
         with open(src, "w") as f:
             f.write("__declspec(dllimport) void PyCoverbal_NotInTheApi(void);\n"
                     "__declspec(dllexport) void *PyInit__coverbal(void) { PyCoverbal_NotInTheApi(); return 0; }\n")
-        deffile = os.path.join(tmp, "python311.def")
-        with open(deffile, "w") as f:
-            f.write("LIBRARY python311.dll\nEXPORTS\n  PyCoverbal_NotInTheApi\n")
-        implib = os.path.join(tmp, "libfake.a")
-        subprocess.run([os.path.join(top(), "bin", "windows-x64-dlltool"), "-m", "i386:x86-64", "-d", deffile,
-                        "-l", implib], check=True)
+        implib = import_library(tmp, "python311.dll", ["PyCoverbal_NotInTheApi"])
         pyd = os.path.join(tmp, "_coverbal.cp311-win_amd64.pyd")
         subprocess.run([os.path.join(top(), "bin", "windows-x64-cc"), "-shared", "-o", pyd, src, implib], check=True)
-        loader = os.path.join(tmp, "pyd_load_check.exe")
-        subprocess.run([os.path.join(top(), "bin", "windows-x64-cc"), "-municode", "-o", loader,
-                        os.path.join(PLATFORMS_DIR, "pyd_load_check.c")], check=True)
+        loader = pyd_loader(tmp)
         env = dict(os.environ, WINEDEBUG="warn+module", WINEPATH="")
         proc = subprocess.run([wine_run(), loader, pyd, "PyInit__coverbal"], stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT, text=True, errors="replace", env=env, cwd=tmp)
@@ -273,12 +283,7 @@ def test_the_import_check_refuses_a_foreign_dll():
         src = os.path.join(tmp, "x.c")
         with open(src, "w") as f:
             f.write("__declspec(dllimport) int foreign(void);\nint main(void) { return foreign(); }\n")
-        deffile = os.path.join(tmp, "libwinpthread-1.def")
-        with open(deffile, "w") as f:
-            f.write("LIBRARY libwinpthread-1.dll\nEXPORTS\n  foreign\n")
-        implib = os.path.join(tmp, "libforeign.a")
-        subprocess.run([os.path.join(top(), "bin", "windows-x64-dlltool"), "-m", "i386:x86-64", "-d", deffile,
-                        "-l", implib], check=True)
+        implib = import_library(tmp, "libwinpthread-1.dll", ["foreign"])
         exe = os.path.join(tmp, "x.exe")
         subprocess.run([os.path.join(top(), "bin", "windows-x64-cc"), "-o", exe, src, implib], check=True)
         assert check_binaries.main([exe]) == 1
