@@ -12,17 +12,20 @@
 # nothing is installed outside it except Debian packages (wine for the Windows checks: scripts/apt-packages-test.txt).
 # docs/platforms.md says what each dependency is and why.
 #
-# usage: scripts/build_platforms.sh [--build-dir DIR] [PLATFORM ...]     (default: build, all three platforms)
+# usage: scripts/build_platforms.sh [--build-dir DIR] [--no-tests] [PLATFORM ...]   (default: build, all three)
+#   --no-tests   leave out the GoogleTest programs (the test command runs them for Windows only, under Wine)
 # Prints each platform's build folder on stdout.
 # SPDX-License-Identifier: GPL-3.0-or-later
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="$root/build"
 platforms=()
+tests=ON
 while (($#)); do
   case "$1" in
     --build-dir) build="${2:?--build-dir needs a folder}"; shift 2 ;;
-    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    --no-tests) tests=OFF; shift ;;
+    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
     windows-x64|macos-arm64|macos-x64) platforms+=("$1"); shift ;;
     *) echo "build_platforms: unknown argument '$1' (platforms: windows-x64 macos-arm64 macos-x64)" >&2; exit 2 ;;
   esac
@@ -65,7 +68,7 @@ for platform in "${platforms[@]}"; do
   if ! cmake -S "$root" -B "$out" -G "$generator" --toolchain "$root/cmake/toolchains/zig.cmake" \
       -DCOVERBAL_PLATFORM="$platform" -DCOVERBAL_PLATFORM_BIN="$bin" -DCMAKE_BUILD_TYPE=Release \
       -DCOVERBAL_PYTHON_DEV="$top/python/$platform" -Dpybind11_DIR="$pybind11/pybind11/share/cmake/pybind11" \
-      -DCOVERBAL_BUILD_BENCH=OFF "${isa[@]}" > "$log" 2>&1; then
+      -DCOVERBAL_BUILD_BENCH=OFF -DCOVERBAL_BUILD_TESTS="$tests" "${isa[@]}" > "$log" 2>&1; then
     tail -n 30 "$log" >&2
     die "configuring $platform failed (log: $log)"
   fi

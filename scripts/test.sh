@@ -19,13 +19,16 @@ cd "$root"
 jobs=$(nproc)
 
 COVERBAL_TEST_PACKAGES=1 "$root/scripts/setup.sh" "$root/build" || exit 1
+setup_seconds=$SECONDS
 
 failed_stages=()
 passed_stages=0
+timings=()
 stage() {  # stage NAME CMD...
-  local name="$1"; shift
+  local name="$1" start=$SECONDS; shift
   echo "=== $name"
   if "$@"; then passed_stages=$((passed_stages + 1)); else failed_stages+=("$name"); fi
+  timings+=("$(printf '%5d s  %s' $((SECONDS - start)) "$name")")
 }
 
 if [[ "${COVERBAL_SKIP_ASAN:-0}" != 1 ]]; then
@@ -58,7 +61,9 @@ fi
 platform_tests() {
   local python
   python="$("$root/scripts/tools_venv.sh" "$root/build")" || return 1
-  "$root/scripts/build_platforms.sh" --build-dir "$root/build" >/dev/null || return 1
+  # The unit tests run for Windows only (under Wine; nothing here runs macOS code), so macOS builds without them.
+  "$root/scripts/build_platforms.sh" --build-dir "$root/build" windows-x64 >/dev/null || return 1
+  "$root/scripts/build_platforms.sh" --build-dir "$root/build" --no-tests macos-arm64 macos-x64 >/dev/null || return 1
   COVERBAL_PLATFORMS_BUILD="$root/build" PYTHONPATH="$module_dir:$root/addon${PYTHONPATH:+:$PYTHONPATH}" \
     "$python" -m pytest -q -p no:cacheprovider -rs "$root/scripts/tests/test_platforms.py"
 }
@@ -71,7 +76,8 @@ if ((fuzz_seconds > 0)); then
 fi
 
 echo
-echo "=== summary"
+echo "=== summary (setup and build: ${setup_seconds} s; whole command: ${SECONDS} s)"
+printf '%s\n' "${timings[@]}"
 total=$((passed_stages + ${#failed_stages[@]}))
 for s in "${failed_stages[@]}"; do echo "FAILED: $s"; done
 echo "stages: ${passed_stages} passed, ${#failed_stages[@]} failed"
