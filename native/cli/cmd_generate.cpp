@@ -30,6 +30,13 @@ int run(const Args& args, Io& io) {
   if (seed < 0) throw UsageError("--seed must be >= 0");
   opt.synthesis.seed = static_cast<std::uint64_t>(seed);
   opt.synthesis.beat_timing = args.has("beat-timing");
+  if (args.has("decoding")) {
+    try {
+      opt.decoding = synth::parse_decoding(args.get("decoding"));
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--decoding: ") + e.what());
+    }
+  }
   if (args.has("gesture-amount")) {
     if (labels_in) throw UsageError("--gesture-amount shifts the speech model's labels: it has no effect with --labels-in");
     opt.gesture_amount = args.get_double("gesture-amount", 0);
@@ -90,7 +97,7 @@ const CommandRegistration reg({
     "generate",
     "speech in, gesture BVH out",
     "MODEL SPEECH.(wav|flac|ogg|mp3) -o OUT.bvh [--fps 30] [--seed N] [--labels-out labels.csv]\n"
-    "                         [--labels-in edited.csv] [--beat-timing] [--gesture-amount X]",
+    "                         [--labels-in edited.csv] [--beat-timing] [--gesture-amount X] [--decoding D]",
     "Labels the speech gesture/non-gesture with the model's CRF, picks and joins motion segments in the\n"
     "GPDM latent space and writes the motion, as long as the audio, on the training skeleton. With\n"
     "--labels-in the speech model is skipped (SPEECH then only sets the duration and may be left out).",
@@ -104,6 +111,12 @@ const CommandRegistration reg({
                                          "the speech's loudness (docs/synthesis.md)", ""},
         {"gesture-amount", 0, true, false, "more (up to 1) or fewer (down to -1) gesture frames than the speech "
                                            "model's own decision (0; a bias on its gesture labels, crf/model.h)", "X"},
+        {"decoding", 0, true, false,
+         "how poses come from the motion model: " + synth::decoding_names(", ") +
+             " (default " + synth::decoding_name(synth::kDefaultDecoding) +
+             ": the pieces play the captured training frames, transitions are joined to them; gp-mean: the "
+             "paper's GP mean for every frame; synth/pose_decoding.h)",
+         "D"},
         progress_option(),
     },
     &run,

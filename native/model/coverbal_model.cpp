@@ -147,6 +147,7 @@ Container CoverbalModel::to_container() const {
   c.put("segments.length", sln);
   c.put("frames.label", frame_labels);
   c.put("frames.sequence", frame_sequence);
+  if (training_poses.size() > 0) c.put("frames.poses", training_poses);
   if (has_speech_model) {
     const crf::CrfArrays ca = crf::to_arrays(crf);
     for (const auto& [k, v] : ca.arrays) c.put("crf." + k, v);
@@ -221,6 +222,14 @@ CoverbalModel CoverbalModel::from_container(const Container& c) {
   }
   m.frame_labels = c.ints("frames.label");
   m.frame_sequence = c.ints("frames.sequence");
+  if (c.has("frames.poses")) {
+    m.training_poses = c.matrix("frames.poses");
+    if (m.training_poses.rows() != m.gpdm.X.rows() || m.training_poses.cols() != m.gpdm.pose_dim())
+      throw InputError(src, "training poses are " + std::to_string(m.training_poses.rows()) + "x" +
+                                std::to_string(m.training_poses.cols()) + " for " + std::to_string(m.gpdm.X.rows()) +
+                                " frames of " + std::to_string(m.gpdm.pose_dim()) + " pose values");
+    if (!m.training_poses.allFinite()) throw InputError(src, "training poses are not finite");
+  }
   const int K = static_cast<int>(m.label_names.size());
   for (const auto& s : m.segments.segments)
     if (s.label < 0 || s.label >= K) throw InputError(src, "segment label outside the model's labels");

@@ -68,6 +68,9 @@ class CoverbalModel {
   synth::SegmentTable segments;          // latent = gpdm.X
   std::vector<int> frame_labels;         // [N] training labels (for the manifold plot)
   std::vector<int> frame_sequence;       // [N] training take of every frame
+  // [N][D] the training frames' pose vectors (the rows of gpdm.X): what `capture` decoding plays
+  // (synth/pose_decoding.h). Empty in models written before they were stored (those decode by the GP mean).
+  Eigen::MatrixXd training_poses;
   // ---- speech side ----
   bool has_speech_model = false;
   CrfInput crf_input = CrfInput::kRelativeAndSpeaking;

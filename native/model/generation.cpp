@@ -100,8 +100,9 @@ Eigen::VectorXd speech_drive(const audio::FeatureTrack& features, long frames) {
   return drive;
 }
 
-Eigen::VectorXd training_wrist_speed(const CoverbalModel& model) {
-  const Eigen::MatrixXd& fitted = model.gpdm.fitted;
+Eigen::VectorXd training_wrist_speed(const CoverbalModel& model, synth::Decoding decoding) {
+  const bool captured = decoding == synth::Decoding::kCapture && model.training_poses.size() > 0;
+  const Eigen::MatrixXd& fitted = captured ? model.training_poses : model.gpdm.fitted;
   Eigen::VectorXd speed(fitted.rows());
   motion::AnnotationConfig annotation = model.annotation;
   annotation.scheme = motion::AnnotationScheme::kWristHeight;  // only the speed track is wanted
@@ -145,7 +146,7 @@ Generated generate_from_labels(const CoverbalModel& model, const std::vector<int
       throw std::invalid_argument("generate: speech features are at " + std::to_string(features->fps) +
                                   " fps, the model runs at " + std::to_string(model.fps));
     beat.drive = speech_drive(*features, static_cast<long>(labels.size()));
-    beat.training_speed = training_wrist_speed(model);
+    beat.training_speed = training_wrist_speed(model, options.decoding);
   }
   g.synthesis = synth::synthesize(labels, model.segments, f, b, options.synthesis, progress.sub(0.0, 0.8),
                                   options.synthesis.beat_timing ? &beat : nullptr);
@@ -153,8 +154,16 @@ Generated generate_from_labels(const CoverbalModel& model, const std::vector<int
   const long frames_out = std::max(1L, std::lround(g.duration_s * options.fps));
   progress.update(0.85, "decoding poses");
   const GpdmDecoder decoder(model.gpdm);
-  g.motion = motion_from_poses(model, synth::decode_resampled(decoder, g.latent, model.fps, options.fps, frames_out),
-                               options.fps);
+  g.decoding = options.decoding;
+  if (g.decoding == synth::Decoding::kCapture && model.training_poses.size() == 0) {
+    g.decoding = synth::Decoding::kGpMean;
+    g.warnings.push_back("the model was written before Coverbal stored its training poses: decoded by the GP mean "
+                         "(retrain it for motion played from the capture)");
+  }
+  const synth::CaptureData capture{&model.training_poses, &model.gpdm.sequence_lengths};
+  g.motion = motion_from_poses(
+      model, synth::decode_synthesis(decoder, g.synthesis, g.decoding, capture, model.fps, options.fps, frames_out),
+      options.fps);
   progress.update(1.0, "done");
   return g;
 }
@@ -166,7 +175,7 @@ Generated generate_from_features(const CoverbalModel& model, const audio::Featur
   Generated g = generate_from_labels(model, p.labels, features.duration_s, options, progress.sub(0.1, 1.0), &features);
   g.marginals = p.marginals;
   g.speaking = features.speaking;
-  g.warnings = features.source.warnings;
+  g.warnings.insert(g.warnings.begin(), features.source.warnings.begin(), features.source.warnings.end());
   return g;
 }
 

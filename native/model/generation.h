@@ -4,7 +4,8 @@
 //   speech_features        audio (a file, or samples in memory) -> features at the model rate
 //   predict_labels         features -> CRF labels [T] and marginals [T][K]
 //   generate_from_labels   labels (the CRF's or an artist's) -> segments joined in latent space (synth/) ->
-//                          latent path resampled to the output rate -> GP mean poses -> Motion
+//                          poses (synth/pose_decoding.h: the captured frames the pieces copy, transitions from
+//                          the GP mean joined to them; or the paper's GP mean throughout) -> Motion
 //   generate_*             the chain from features, a file or samples
 #pragma once
 
@@ -20,6 +21,7 @@
 #include "crf/model.h"
 #include "model/coverbal_model.h"
 #include "motion/skeleton.h"
+#include "synth/pose_decoding.h"
 #include "synth/synthesize.h"
 
 namespace coverbal::model {
@@ -28,6 +30,9 @@ struct GenerateOptions {
   double fps = 30;                      // output BVH frame rate (any, e.g. 29.97)
   double gesture_amount = 0;            // shift of the speech model's decision, [-1, 1] (crf/model.h); 0: its own
   synth::SynthesisConfig synthesis;     // seed, selection, transition and beat-timing parameters
+  // How poses come from the synthesized path. `capture` needs the model's training poses; a model written before
+  // they were stored decodes by the GP mean and says so in Generated::warnings.
+  synth::Decoding decoding = synth::kDefaultDecoding;
   void check() const;                   // throws std::invalid_argument
 };
 
@@ -38,7 +43,8 @@ struct Generated {
   Eigen::MatrixXd latent;               // [T][Q] at the model rate
   std::vector<uint8_t> speaking;        // [T] speech activity (empty when labels were given)
   double duration_s = 0;                // audio duration the output covers
-  std::vector<std::string> warnings;    // what reading the speech worked around (e.g. a truncated file)
+  std::vector<std::string> warnings;    // what reading the speech or decoding worked around (e.g. a truncated file)
+  synth::Decoding decoding = synth::kDefaultDecoding;  // the decoding used
   synth::SynthesisResult synthesis;
 };
 
@@ -78,8 +84,8 @@ motion::Motion motion_from_poses(const CoverbalModel& model, const Eigen::Matrix
 // (silence and breath noise carry no timing), then a centred 0.2 s moving average. Padded with its last value
 // (or truncated) to `frames`.
 Eigen::VectorXd speech_drive(const audio::FeatureTrack& features, long frames);
-// Wrist speed [N] of the model's own reconstruction of every training frame (GP mean of gpdm.X, per take; the
-// annotation's definition, motion/annotation.h): what the synthesis actually plays back.
-Eigen::VectorXd training_wrist_speed(const CoverbalModel& model);
+// Wrist speed [N] of every training frame as the decoding plays it back (the annotation's definition,
+// motion/annotation.h): the captured poses for `capture` (when the model has them), else the GP mean of gpdm.X.
+Eigen::VectorXd training_wrist_speed(const CoverbalModel& model, synth::Decoding decoding = synth::kDefaultDecoding);
 
 }  // namespace coverbal::model

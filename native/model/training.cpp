@@ -223,6 +223,7 @@ void train_motion(const TrainingData& data, const TrainOptions& options, Coverba
   model.segments = synth::build_segment_table(model.gpdm.X, data.frame_labels, data.frame_sequence);
   model.frame_labels = data.frame_labels;
   model.frame_sequence = data.frame_sequence;
+  model.training_poses = Y;
   say(log, "segments: " + std::to_string(model.segments.segments.size()));
 }
 
@@ -281,6 +282,7 @@ CoverbalModel train_model(const std::vector<TakeSpec>& takes, const TrainOptions
     model.segments = k.segments;
     model.frame_labels = k.frame_labels;
     model.frame_sequence = k.frame_sequence;
+    model.training_poses = k.training_poses;
   }
 
   model.features = options.features;  // replaced by the kept speech half's below, if one is kept

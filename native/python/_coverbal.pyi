@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy
 import pybind11_stubgen.typing_ext
 import typing
-__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PoseConfig', 'PredictorConfig', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
+__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DECODINGS', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PoseConfig', 'PredictorConfig', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'decode_synthesis', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'join_generated_runs', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
 class InputError(ValueError):
     pass
 class Cancelled(KeyboardInterrupt):
@@ -1219,6 +1219,14 @@ class GenerateOptions:
     def __repr__(self) -> str:
         ...
     @property
+    def decoding(self) -> str:
+        """
+        how poses come from the synthesized path: capture, gp-mean (the first is the default; synth/pose_decoding.h)
+        """
+    @decoding.setter
+    def decoding(self, arg1: str) -> None:
+        ...
+    @property
     def fps(self) -> float:
         """
         output frame rate (any, e.g. 29.97)
@@ -1405,6 +1413,11 @@ class Model:
         """
         the training skeleton with its base pose, as a one-frame Motion
         """
+    @property
+    def training_poses(self) -> typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n')]:
+        """
+        [N][D] pose vectors of the training frames ([0][D] in models written before they were stored)
+        """
 def active_speech_power(samples: typing.Any, sample_rate: float) -> float:
     """
     Mean power of the 20-ms frames within 40 dB of the loudest (the level noise SNRs are set against).
@@ -1462,6 +1475,12 @@ def crf_train(features: list, labels: list, label_names: list[str] = ['non-gestu
     is called per iteration. Returns (CrfModel, info dict with log, stop_reason, best_iteration, converged,
     seconds, training_frames, heldout_frames). progress may return False to cancel (raises Cancelled).
     """
+def decode_synthesis(model: Model, latent: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], source: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 1)], fps: float, frames: int, decoding: str | None = None) -> typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n')]:
+    """
+    A synthesized path (synthesize()'s latent [T][Q] and source [T] at the model rate) -> pose vectors
+    [frames][D] at fps, as generate decodes it (decoding: one of DECODINGS, default the first; 'capture'
+    needs a model with training_poses). synth/pose_decoding.h.
+    """
 def degrade_samples(samples: typing.Any, sample_rate: float, degradation: str, seed: int = 0) -> typing.Annotated[numpy.ndarray, numpy.float32]:
     """
     A degraded copy (float32) of mono samples [n], as training augmentation makes it: degradation is one name
@@ -1473,7 +1492,8 @@ def format_bvh(motion: Motion, precision: int = 6) -> str:
 def generate(model: Model, path: str, fps: float | None = None, seed: int | None = None, progress: typing.Any = None, beat_timing: bool | None = None, options: GenerateOptions | None = None, gesture_amount: float | None = None) -> dict:
     """
     Speech file -> gestures. Returns dict(motion: Motion at fps on the training skeleton, labels [T] and marginals [T][K] at the model
-    rate, latent [T][Q], speaking [T], duration_s, warnings: list of str, e.g. a truncated file read as far as it goes). options: GenerateOptions; fps, seed and beat_timing
+    rate, latent [T][Q], speaking [T], duration_s, warnings: list of str, e.g. a truncated file read as far as it goes,
+    decoding: the one used). options: GenerateOptions; fps, seed and beat_timing
     override its fields where given (beat_timing: re-time segments to the speech's loudness); so does gesture_amount
     where the speech model labels the frames (GESTURE_AMOUNT_MIN..MAX, 0: the model's own decision).
     """
@@ -1481,7 +1501,8 @@ def generate_from_labels(model: Model, labels: list[int], duration_s: float = 0.
     """
     Label track at the model rate (e.g. edited by an artist) -> gestures, skipping the speech model.
     beat_timing needs the speech: audio_samples [n] or [n][channels] at sample_rate. Returns dict(motion: Motion at fps on the training skeleton, labels [T] and marginals [T][K] at the model
-    rate, latent [T][Q], speaking [T], duration_s, warnings: list of str, e.g. a truncated file read as far as it goes). options: GenerateOptions; fps, seed and beat_timing
+    rate, latent [T][Q], speaking [T], duration_s, warnings: list of str, e.g. a truncated file read as far as it goes,
+    decoding: the one used). options: GenerateOptions; fps, seed and beat_timing
     override its fields where given (beat_timing: re-time segments to the speech's loudness); so does gesture_amount
     where the speech model labels the frames (GESTURE_AMOUNT_MIN..MAX, 0: the model's own decision).
     """
@@ -1489,9 +1510,15 @@ def generate_samples(model: Model, samples: typing.Any, sample_rate: float, fps:
     """
     As generate, for samples in memory (e.g. decoded by Blender's aud): [n] (mono) or [n][channels]
     (rows are sample frames), any real dtype, at sample_rate Hz. Returns dict(motion: Motion at fps on the training skeleton, labels [T] and marginals [T][K] at the model
-    rate, latent [T][Q], speaking [T], duration_s, warnings: list of str, e.g. a truncated file read as far as it goes). options: GenerateOptions; fps, seed and beat_timing
+    rate, latent [T][Q], speaking [T], duration_s, warnings: list of str, e.g. a truncated file read as far as it goes,
+    decoding: the one used). options: GenerateOptions; fps, seed and beat_timing
     override its fields where given (beat_timing: re-time segments to the speech's loudness); so does gesture_amount
     where the speech model labels the frames (GESTURE_AMOUNT_MIN..MAX, 0: the model's own decision).
+    """
+def join_generated_runs(mean: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], known_poses: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], known: list[bool]) -> typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n')]:
+    """
+    capture decoding's join step (synth/pose_decoding.h): known_poses [T][D] where known [T] is true, elsewhere
+    mean [T][D] plus the correction that continues the known frames' position and velocity on both sides.
     """
 def latent_path_statistics(X: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n')], sequence_lengths: list[int]) -> dict:
     """
@@ -1602,6 +1629,7 @@ def write_bvh(path: str, motion: Motion, precision: int = 6) -> None:
     """
     Writes a BVH file atomically.
     """
+DECODINGS: tuple = ('capture', 'gp-mean')
 DEFAULT_EARLY_STOPPING_POSES: int = 300
 GESTURE_AMOUNT_MAX: float = 1.0
 GESTURE_AMOUNT_MIN: float = -1.0

@@ -8,6 +8,8 @@
 
 namespace coverbal::python {
 
+inline py::object decoding_text(const synth::Decoding& d) { return py::str(synth::decoding_name(d)); }
+
 template <>
 struct Fields<model::Generated> {
   static auto list() {
@@ -15,7 +17,7 @@ struct Fields<model::Generated> {
     return std::make_tuple(field("motion", &T::motion), field("labels", &T::labels, int_array),
                            field("marginals", &T::marginals), field("latent", &T::latent),
                            field("speaking", &T::speaking), field("duration_s", &T::duration_s),
-                           field("warnings", &T::warnings));
+                           field("warnings", &T::warnings), field("decoding", &T::decoding, decoding_text));
   }
 };
 
@@ -38,7 +40,8 @@ model::GenerateOptions generate_options(const OptionalOptions& options, const st
 
 constexpr const char* kGeneratedDoc =
     "Returns dict(motion: Motion at fps on the training skeleton, labels [T] and marginals [T][K] at the model\n"
-    "rate, latent [T][Q], speaking [T], duration_s, warnings: list of str, e.g. a truncated file read as far as it goes). options: GenerateOptions; fps, seed and beat_timing\n"
+"rate, latent [T][Q], speaking [T], duration_s, warnings: list of str, e.g. a truncated file read as far as it goes,\n"
+    "decoding: the one used). options: GenerateOptions; fps, seed and beat_timing\n"
     "override its fields where given (beat_timing: re-time segments to the speech's loudness); so does gesture_amount\n"
     "where the speech model labels the frames (GESTURE_AMOUNT_MIN..MAX, 0: the model's own decision).";
 
@@ -50,7 +53,15 @@ void bind_model_settings(py::module_& m) {
                      "shift of the speech model's decision, GESTURE_AMOUNT_MIN..MAX (0: the model's own): a\n"
                      "bias on the gesture labels that moves the expected gesture share from the model's own e0\n"
                      "to e0 + a (1 - e0) (a > 0) or e0 (1 + a) (a < 0); crf/model.h")
-      .def_readwrite("synthesis", &GenerateOptions::synthesis);
+      .def_readwrite("synthesis", &GenerateOptions::synthesis)
+      .def_property(
+          "decoding", [](const GenerateOptions& o) { return std::string(synth::decoding_name(o.decoding)); },
+          [](GenerateOptions& o, const std::string& s) { o.decoding = synth::parse_decoding(s); },
+          ("how poses come from the synthesized path: " + synth::decoding_names() +
+           " (the first is the default; synth/pose_decoding.h)").c_str());
+  py::list decodings;  // the default first
+  for (synth::Decoding d : synth::all_decodings()) decodings.append(synth::decoding_name(d));
+  m.attr("DECODINGS") = py::tuple(decodings);
   using model::TrainOptions;
   bind_settings<TrainOptions>(m, "TrainOptions", "Model training settings (model/training.h)")
       .def_readwrite("fps", &TrainOptions::fps, "model frame rate (the paper's 15)")
@@ -108,6 +119,8 @@ void bind_model(py::module_& m) {
       .def_property_readonly("latent", [](const CoverbalModel& mo) { return RowMatrix(mo.gpdm.X); }, "[N][Q] training latent points")
       .def_readonly("frame_labels", &CoverbalModel::frame_labels, "[N] training label of every latent point")
       .def_readonly("frame_sequence", &CoverbalModel::frame_sequence, "[N] training take of every latent point")
+      .def_property_readonly("training_poses", [](const CoverbalModel& mo) { return RowMatrix(mo.training_poses); },
+                             "[N][D] pose vectors of the training frames ([0][D] in models written before they were stored)")
       .def("save", &CoverbalModel::save, py::arg("path"), py::call_guard<py::gil_scoped_release>(),
            "Writes the model file atomically.");
   m.def("load_model", [](const std::string& path) {
@@ -175,6 +188,31 @@ void bind_model(py::module_& m) {
         py::arg("seed") = py::none(), py::arg("progress") = py::none(), py::arg("beat_timing") = py::none(),
         py::arg("audio_samples") = py::none(), py::arg("sample_rate") = 0.0, py::arg("options") = py::none(),
         labels_doc.c_str());
+
+  m.def("decode_synthesis", [](const CoverbalModel& mo, const Eigen::Ref<const RowMatrix>& latent,
+                               const Eigen::Ref<const Eigen::VectorXd>& source, double fps, long frames,
+                               const std::optional<std::string>& decoding) {
+    synth::SynthesisResult r;
+    r.latent = latent;
+    r.source = source;
+    const synth::Decoding d = decoding ? synth::parse_decoding(*decoding) : synth::kDefaultDecoding;
+    struct Decoder final : synth::PoseDecoder {
+      const gp::GpdmModel& g;
+      explicit Decoder(const gp::GpdmModel& gpdm) : g(gpdm) {}
+      Eigen::MatrixXd decode(const Eigen::MatrixXd& X) const override { return g.predict_mean(X); }
+    } decoder(mo.gpdm);
+    const synth::CaptureData capture{&mo.training_poses, &mo.gpdm.sequence_lengths};
+    Eigen::MatrixXd poses;
+    {
+      py::gil_scoped_release nogil;
+      poses = synth::decode_synthesis(decoder, r, d, capture, mo.fps, fps, frames);
+    }
+    return RowMatrix(poses);
+  }, py::arg("model"), py::arg("latent"), py::arg("source"), py::arg("fps"), py::arg("frames"),
+        py::arg("decoding") = py::none(),
+        "A synthesized path (synthesize()'s latent [T][Q] and source [T] at the model rate) -> pose vectors\n"
+        "[frames][D] at fps, as generate decodes it (decoding: one of DECODINGS, default the first; 'capture'\n"
+        "needs a model with training_poses). synth/pose_decoding.h.");
 
   m.def("train_model", [](const std::vector<std::pair<std::string, std::string>>& takes,
                           const std::optional<model::TrainOptions>& options,

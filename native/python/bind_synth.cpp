@@ -4,6 +4,7 @@
 #include "python/bindings.h"
 #include "python/support.h"
 #include "synth/latent_model.h"
+#include "synth/pose_decoding.h"
 #include "synth/resample.h"
 #include "synth/segments.h"
 #include "synth/synthesize.h"
@@ -36,7 +37,8 @@ template <>
 struct Fields<synth::SynthesisResult> {
   static auto list() {
     using T = synth::SynthesisResult;
-    return std::make_tuple(field("latent", &T::latent), field("chosen_segments", &T::chosen_segments),
+    return std::make_tuple(field("latent", &T::latent), field("source", &T::source),
+                           field("chosen_segments", &T::chosen_segments),
                            field("pieces", &T::pieces), field("transitions", &T::transitions),
                            field("transition_threshold", &T::transition_threshold));
   }
@@ -190,6 +192,21 @@ void bind_synth(py::module_& m) {
       py::arg("latent"), py::arg("fps_in"), py::arg("fps_out"), py::arg("frame_count") = -1,
       "Catmull-Rom resampling of a latent path [T][Q] from fps_in to fps_out; frame_count < 0 means\n"
       "round(T * fps_out / fps_in). Output frame j is at time j / fps_out.");
+  m.def(
+      "join_generated_runs",
+      [](const Eigen::Ref<const RowMatrix>& mean, const Eigen::Ref<const RowMatrix>& known_poses,
+         const std::vector<bool>& known) {
+        const Eigen::MatrixXd mu = mean, y = known_poses;
+        Eigen::MatrixXd out;
+        {
+          py::gil_scoped_release release;
+          out = synth::join_generated_runs(mu, y, known);
+        }
+        return RowMatrix(out);
+      },
+      py::arg("mean"), py::arg("known_poses"), py::arg("known"),
+      "capture decoding's join step (synth/pose_decoding.h): known_poses [T][D] where known [T] is true, elsewhere\n"
+      "mean [T][D] plus the correction that continues the known frames' position and velocity on both sides.");
   m.def(
       "build_segment_table",
       [](const std::vector<int>& frame_labels, const std::vector<int>& frame_sequence) {

@@ -8,7 +8,7 @@
 
 namespace coverbal::synth {
 
-Eigen::VectorXd catmull_rom_at(const Eigen::MatrixXd& samples, double u) {
+Eigen::VectorXd catmull_rom_at(const Eigen::Ref<const Eigen::MatrixXd>& samples, double u) {
   const Eigen::Index count = samples.rows();
   if (count < 1) throw std::invalid_argument("catmull_rom_at: no samples");
   if (!std::isfinite(u)) throw std::invalid_argument("catmull_rom_at: non-finite position");

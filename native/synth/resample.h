@@ -16,7 +16,7 @@ namespace coverbal::synth {
 
 // Value of the Catmull-Rom spline through the rows of samples [S][Q] at fractional row index u
 // (clamped to [0, S-1]). Returns [Q]. S >= 1 (S = 1 gives that row).
-Eigen::VectorXd catmull_rom_at(const Eigen::MatrixXd& samples, double u);
+Eigen::VectorXd catmull_rom_at(const Eigen::Ref<const Eigen::MatrixXd>& samples, double u);
 
 // Resamples latent [T][Q] sampled at fps_in to frame_count_out frames at fps_out: output row j is the spline
 // at input index j * fps_in / fps_out (held at the last input frame past the end). T >= 1 unless

@@ -107,6 +107,7 @@ class Synthesizer {
     search_.threshold = transition_threshold(table, config);
     result_.transition_threshold = search_.threshold;
     result_.latent = Eigen::MatrixXd::Zero(frames_, table.dimension());
+    result_.source = Eigen::VectorXd::Constant(frames_, std::numeric_limits<double>::quiet_NaN());
   }
 
   SynthesisResult run(const Progress& progress) {
@@ -153,6 +154,10 @@ class Synthesizer {
     }                          // else: whole segment, chain another for the rest
     result_.latent.middleRows(position, out_length) =
         time_warp_clip(table_.latent.middleRows(seg.start, used), out_length);
+    // The training rows the frames play, warped by the same spline: Catmull-Rom reproduces a straight line exactly,
+    // so source[t] is the fractional row whose latent point row t holds.
+    const Eigen::VectorXd rows = Eigen::VectorXd::LinSpaced(used, seg.start, seg.start + used - 1);
+    result_.source.segment(position, out_length) = time_warp_clip(rows, out_length).col(0);
 
     SynthesisPiece piece;
     if (training_speed_) {
@@ -160,6 +165,8 @@ class Synthesizer {
       const BeatWarp w = beat_warp(speed, lagged_drive_.segment(position, out_length), beat_config_);
       const Eigen::MatrixXd fitted = result_.latent.middleRows(position, out_length);
       result_.latent.middleRows(position, out_length) = apply_time_map(fitted, w.source_time);
+      const Eigen::MatrixXd fitted_rows = result_.source.segment(position, out_length);
+      result_.source.segment(position, out_length) = apply_time_map(fitted_rows, w.source_time).col(0);
       for (int t = 0; t < out_length; ++t)
         piece.beat_offset = std::max(piece.beat_offset, std::abs(w.source_time[static_cast<size_t>(t)] - t));
     }
@@ -189,6 +196,7 @@ class Synthesizer {
       // A 1-frame first run: there are no two frames to transition from, and free-running f from one frame would
       // freeze through the whole new piece. Hold the new piece's first frame over that frame instead.
       x.row(0) = x.row(b);
+      result_.source(0) = result_.source(b);
       result_.pieces[static_cast<std::size_t>(index - 1)].dropped = true;
       result_.chosen_segments[static_cast<std::size_t>(index - 1)] = -1;
       record.held_start = true;
@@ -230,13 +238,17 @@ class Synthesizer {
     if (found.tries > 0) record.output_start = b - left - 2;
     if (found.accepted) {
       const int first = b - left - 2;
-      for (int k = 2; k <= found.length - 3; ++k) x.row(first + k) = found.path.path.row(k);
+      for (int k = 2; k <= found.length - 3; ++k) {
+        x.row(first + k) = found.path.path.row(k);
+        result_.source(first + k) = std::numeric_limits<double>::quiet_NaN();
+      }
       free_from_ = b + right;
     } else {
       // Fallback: drop the piece and continue from the previous one with f alone over its frames.
       piece.dropped = true;
       result_.chosen_segments.back() = -1;
       x.middleRows(b, n) = roll_forward(x.row(b - 2).transpose(), x.row(b - 1).transpose(), n, forward_);
+      result_.source.segment(b, n).setConstant(std::numeric_limits<double>::quiet_NaN());
     }
     result_.transitions.push_back(record);
   }

@@ -109,6 +109,11 @@ struct TransitionRecord {
 
 struct SynthesisResult {
   Eigen::MatrixXd latent;                // [T][Q], T = labels.size()
+  // [T] where each output frame comes from in the training data: a fractional row of SegmentTable::latent (the
+  // piece's time warp and beat timing applied, so row t of `latent` is the spline of the training latent path at
+  // source[t]), or NaN where the frame was generated (transition frames, the fallback's free run). What
+  // synth/pose_decoding.h plays back from the capture.
+  Eigen::VectorXd source;
   std::vector<int> chosen_segments;      // per piece: segment index, -1 where the fallback dropped it
   std::vector<SynthesisPiece> pieces;
   std::vector<TransitionRecord> transitions;

@@ -474,3 +474,51 @@ TEST_F(SyntheticModel, CancellingWhileAugmentingStopsTheTraining) {
   for (const auto& s : stages) augmenting |= s.find("augmenting") != std::string::npos;
   EXPECT_TRUE(augmenting);
 }
+
+TEST_F(SyntheticModel, CaptureDecodingPlaysTheStoredTrainingPosesAndOldModelsFallBackToTheGpMean) {
+  ASSERT_EQ(model_->training_poses.rows(), model_->gpdm.X.rows());
+  ASSERT_EQ(model_->training_poses.cols(), model_->gpdm.pose_dim());
+  const std::string path = dir_->file("poses.cvb");
+  model_->save(path);
+  const model::CoverbalModel back = model::CoverbalModel::load(path);
+  EXPECT_EQ(back.training_poses, model_->training_poses);  // bit for bit
+
+  std::vector<int> labels(90, 0);
+  for (int t = 30; t < 70; ++t) labels[static_cast<size_t>(t)] = 1;
+  model::GenerateOptions opt;
+  opt.fps = model_->fps;  // the model rate: output frame t is synthesis frame t
+  const model::Generated g = model::generate_from_labels(back, labels, 0, opt);
+  EXPECT_EQ(g.decoding, synth::Decoding::kCapture);
+  EXPECT_TRUE(g.warnings.empty());
+  const Eigen::MatrixXd Y = motion::to_pose_vectors(g.motion.skeleton, motion::decode(g.motion), back.layout());
+  int whole_rows = 0;
+  for (Eigen::Index t = 0; t < g.synthesis.source.size(); ++t) {
+    const double s = g.synthesis.source(t);
+    if (!std::isfinite(s) || std::abs(s - std::round(s)) > 1e-9) continue;
+    ++whole_rows;  // a frame playing a whole training row is that captured pose (to the BVH's rounding)
+    EXPECT_LT((Y.row(t) - back.training_poses.row(static_cast<Eigen::Index>(std::round(s)))).cwiseAbs().maxCoeff(), 1e-6)
+        << "frame " << t;
+  }
+  EXPECT_GT(whole_rows, 5);  // most pieces are time-warped to their runs; some frames still land on whole rows
+
+  model::CoverbalModel old = back;  // as a model file written before the poses were stored
+  old.training_poses.resize(0, 0);
+  old.save(dir_->file("old.cvb"));
+  const model::Generated o = model::generate_from_labels(model::CoverbalModel::load(dir_->file("old.cvb")), labels, 0, opt);
+  EXPECT_EQ(o.decoding, synth::Decoding::kGpMean);
+  ASSERT_EQ(o.warnings.size(), 1u);
+  EXPECT_NE(o.warnings[0].find("GP mean"), std::string::npos);
+  opt.decoding = synth::Decoding::kGpMean;
+  EXPECT_EQ(o.motion.channels, model::generate_from_labels(back, labels, 0, opt).motion.channels);
+  EXPECT_NE(o.motion.channels, g.motion.channels);
+
+  model::CoverbalModel bad = back;  // poses of the wrong shape are refused by name
+  bad.training_poses.conservativeResize(bad.training_poses.rows() - 1, Eigen::NoChange);
+  bad.save(dir_->file("bad.cvb"));
+  try {
+    model::CoverbalModel::load(dir_->file("bad.cvb"));
+    FAIL() << "a model with mis-shaped training poses loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("training poses"), std::string::npos) << e.what();
+  }
+}
