@@ -4,9 +4,12 @@
 aligned ZEGGS takes 001_Neutral_0 and 003_Neutral_2), runs every system on the test take's speech, computes the
 metrics of scripts/eval/metrics.py and writes a Markdown + HTML report with plots under out/eval/.
 
-Systems: ground truth (the held-out mocap), our full pipeline, random segment selection (labels ignored),
-linear-blend transitions, direct mapping (ridge regression speech -> poses). See scripts/eval/baselines.py and
-docs/evaluation.md for exactly what each one does.
+Systems: ground truth (the held-out mocap), our full pipeline (the default `capture` decoding), the same with the
+paper's GP-mean decoding, the pipeline driven by the held-out take's true labels (both decodings), random segment
+selection (labels ignored), linear-blend transitions, direct mapping (ridge regression speech -> poses). See
+scripts/eval/baselines.py and docs/evaluation.md for exactly what each one does. Smoothness (jerk, acceleration,
+wrist speed, 4-15 Hz wrist-velocity power) is reported as ratios to the held-out capture, all measured on
+glitch-free frames (scripts/eval/metrics.py, glitch_free).
 
 Usage: python3 scripts/evaluate.py [--out out/eval] [--iterations 150] [--inducing 200] [--reuse-models]
                                            [--early-stopping N]
@@ -29,10 +32,14 @@ ROOT = repo.ROOT
 
 from eval import metrics as M  # noqa: E402
 from eval import baselines as B  # noqa: E402
+from eval import gaps as G  # noqa: E402
 from eval.audio import audio_onsets  # noqa: E402
 
 EVAL_JOINTS = ["RightHand", "LeftHand", "RightForeArm", "LeftForeArm"]  # wrists, elbows (joint origins)
-SYSTEMS = ["ground truth", "full pipeline", "random selection", "linear blend", "direct mapping"]
+SYSTEMS = ["ground truth", "full pipeline", "GP-mean decoding", "true labels", "true labels, GP-mean decoding",
+           "random selection", "linear blend", "direct mapping"]
+PIPELINES = {"full pipeline", "GP-mean decoding", "true labels", "true labels, GP-mean decoding", "random selection",
+             "linear blend"}  # systems made by synthesis: their transition windows are known
 SPEED_BIN = 5.0      # cm/s, speed histogram bin width
 SPEED_MAX = 400.0    # cm/s, last edge (faster frames fall in the last bin)
 BEAT_SIGMA = 0.3     # s, BEAT/EMAGE
@@ -98,20 +105,22 @@ def run_direction(cb, args, train, test, log):
     replay_error = float(np.abs(np.asarray(syn["latent"]) - np.asarray(g["latent"])).max())
     if replay_error > 1e-9:
         raise RuntimeError(f"re-running synthesize does not reproduce generate's latent path (max error {replay_error})")
-    Y_full = B.decode(cb, parts, syn["latent"], model.fps, fps, frames_out)
+    Y_full = B.decode(cb, parts, syn, fps, frames_out)
     Y_generated, _ = cb.pose_vectors(g["motion"], joints)
     decode_error = float(np.abs(np.asarray(Y_generated) - Y_full).max())
     mask, windows = B.transition_windows(syn, model.fps, fps, frames_out)
 
-    motions = {"full pipeline": cb.motion_from_pose_vectors(model.skeleton, Y_full, joints, fps)}
-    masks = {"full pipeline": mask}
+    motions = {"full pipeline": cb.motion_from_pose_vectors(model.skeleton, Y_full, joints, fps),
+               "GP-mean decoding": cb.motion_from_pose_vectors(
+                   model.skeleton, B.decode(cb, parts, syn, fps, frames_out, "gp-mean"), joints, fps)}
+    masks = {"full pipeline": mask, "GP-mean decoding": mask}
     # linear blend: same selection, transitions replaced
     motions["linear blend"] = cb.motion_from_pose_vectors(model.skeleton, B.linear_blend(Y_full, windows), joints, fps)
     masks["linear blend"] = mask
     # random selection: label-shuffled segment table
     syn_r = B.synthesize(cb, parts, labels, seed=args.seed,
                          segments=B.shuffled_segment_labels(parts.segments, seed=args.seed + 1))
-    Y_rand = B.decode(cb, parts, syn_r["latent"], model.fps, fps, frames_out)
+    Y_rand = B.decode(cb, parts, syn_r, fps, frames_out)
     motions["random selection"] = cb.motion_from_pose_vectors(model.skeleton, Y_rand, joints, fps)
     masks["random selection"] = B.transition_windows(syn_r, model.fps, fps, frames_out)[0]
 
@@ -126,6 +135,19 @@ def run_direction(cb, args, train, test, log):
     motions["direct mapping"] = cb.resample(dm_motion15, fps)
     timings["direct_mapping_s"] = time.time() - t0
     motions["ground truth"] = gt_motion
+    gt_labels = np.asarray(cb.annotate(cb.resample(gt_motion, model.fps))["labels"])
+
+    # ---- the pipeline driven by the held-out take's own annotation (no speech model) ----
+    true_labels = np.zeros(len(labels), dtype=np.int32)  # the CRF track's length: the speech's, at the model rate
+    n_true = min(len(labels), len(gt_labels))
+    true_labels[:n_true] = gt_labels[:n_true]
+    true_labels[n_true:] = gt_labels[n_true - 1]
+    syn_t = B.synthesize(cb, parts, true_labels, seed=args.seed)
+    mask_t = B.transition_windows(syn_t, model.fps, fps, frames_out)[0]
+    for name, decoding in (("true labels", None), ("true labels, GP-mean decoding", "gp-mean")):
+        motions[name] = cb.motion_from_pose_vectors(model.skeleton, B.decode(cb, parts, syn_t, fps, frames_out, decoding),
+                                                    joints, fps)
+        masks[name] = mask_t
 
     # ---- metrics ----
     T = min(frames_out, gt_motion.frames, *(m.frames for m in motions.values()))
@@ -133,13 +155,15 @@ def run_direction(cb, args, train, test, log):
     P_train = eval_positions(cb, train_motion)
     onsets = audio_onsets(te_wav)
     onsets = onsets[onsets < T / fps]
-    gt_labels = np.asarray(cb.annotate(cb.resample(gt_motion, model.fps))["labels"])
+    # smoothness reference: the held-out capture on its glitch-free frames (EVAL_JOINTS: the wrists come first)
+    real_smooth = M.smoothness(P["ground truth"], fps)
+    source_smooth = M.smoothness(P_train, fps)  # the capture the pipeline's pieces come from (the training take)
     order = max(1, int(round(BEAT_ORDER_S * fps)))
     beat_speed_scale = M.central_speed(P_train, fps).mean(axis=0)  # [J], EMAGE's avg_vel of the training data
-    # reference for the jerk column: the training take itself through the model's representation (its latent
+    # reference for the jerk column: the training take itself through the paper's representation (its latent
     # points, cubic 15 -> 30 fps resampling, GP mean), vs the training mocap at 30 fps
     X = parts.latent
-    Y_rec = B.decode(cb, parts, X, model.fps, fps, int(round(len(X) * fps / model.fps)))
+    Y_rec = B.decode_gp_mean(cb, parts, X, model.fps, fps, int(round(len(X) * fps / model.fps)))
     P_rec = eval_positions(cb, cb.motion_from_pose_vectors(model.skeleton, Y_rec, joints, fps))
     n_rec = min(len(P_rec), len(P_train))
     reconstruction = {"jerk": float(M.mean_jerk(P_rec[:n_rec], fps).mean()),
@@ -167,7 +191,8 @@ def run_direction(cb, args, train, test, log):
                                                       beat_speed_scale),
             "label_kappa": agree["kappa"],
             # the label track the system was driven by (the CRF's), vs the held-out annotation
-            "input_kappa": crf_agree["kappa"] if name in masks else (1.0 if name == "ground truth" else float("nan")),
+            "input_kappa": (1.0 if name.startswith("true labels") or name == "ground truth" else
+                            crf_agree["kappa"] if name in masks else float("nan")),
             "label_accuracy": agree["accuracy"],
             "gesture_rate": agree["positive_rate_pred"],
             "mean_speed": float(M.mean_speed(p, fps).mean()),
@@ -176,6 +201,11 @@ def run_direction(cb, args, train, test, log):
             "nn_distance_transitions": (M.transition_naturalness(p, P_train, fps, TAU, masks[name][:T])
                                         if name in masks else float("nan")),
         }
+        sm = M.smoothness(p, fps)
+        for key in ("jerk", "acceleration", "wrist_speed", "band_power"):
+            r[key + "_ratio"] = sm[key] / real_smooth[key]
+        r["glitch_free_share"] = sm["valid_share"]
+        r["jerk_source_ratio"] = sm["jerk"] / source_smooth["jerk"]
         if name in masks:  # where the jerk comes from: inside the transition windows vs the copied segments
             jn = M.derivative_norms(p, fps, 3).mean(axis=1)  # [T-3], sample k spans frames k..k+3
             inside = masks[name][:T][1:len(jn) + 1]
@@ -188,10 +218,22 @@ def run_direction(cb, args, train, test, log):
         "transition_frames": int(mask[:T].sum()),
         "transitions_random": len(syn_r["transitions"]),
         "dropped_pieces": int(sum(1 for c in syn["chosen_segments"] if c < 0)),
-        "crf_vs_annotation": crf_agree, "reconstruction": reconstruction,
+        "crf_vs_annotation": crf_agree, "reconstruction": reconstruction, "real_smoothness": real_smooth,
+        "training_take_smoothness": source_smooth,
         "beat_alignment_gt_shifted_onsets": dict(zip(map(str, shifts), ba_shifted)), "replay_error": replay_error, "decode_error": decode_error,
         "ridge_alpha": dm.alpha, "ridge_smoothing_frames": dm.sigma, "timings": timings, "provenance": json.loads(model.provenance_json).get("timings", {}),
     }
+    # ---- transitions on real gaps of the held-out take (scripts/eval/gaps.py) ----
+    t0 = time.time()
+
+    def gap_positions(Y):
+        return eval_positions(cb, cb.motion_from_pose_vectors(model.skeleton, np.ascontiguousarray(Y), joints, model.fps))
+
+    info["gaps"] = G.gap_test(cb, cb.resample(cb.read_bvh(te_bvh), model.fps), joints, gap_positions,
+                              cb.GpdmConfig(latent_dim=9, inducing_points=args.inducing,
+                                            lbfgs=cb.LbfgsParams(max_iterations=args.iterations)),
+                              seed=args.seed, log=lambda s: log(f"[{train}->{test}] {s}"))
+    timings["gap_test_s"] = time.time() - t0
     plots = make_plots(cb, args.out, train, test, P, fps, gt_labels, labels, motions, model, syn, windows)
     return rows, info, plots
 
@@ -202,13 +244,13 @@ def make_plots(cb, out, train, test, P, fps, gt_labels, crf_labels, motions, mod
     import matplotlib.pyplot as plt
     tag = f"{train}_to_{test}"
     files = {}
-    colours = {"ground truth": "k", "full pipeline": "C0", "random selection": "C2", "linear blend": "C1",
-               "direct mapping": "C3"}
+    colours = {"ground truth": "k", "full pipeline": "C0", "GP-mean decoding": "C4", "random selection": "C2",
+               "linear blend": "C1", "direct mapping": "C3"}  # the systems plotted
     # wrist height
     fig, axes = plt.subplots(2, 1, figsize=(12, 6), sharex=True)
     span = slice(0, int(30 * fps))
     for ax, j, title in ((axes[0], 0, "right wrist"), (axes[1], 1, "left wrist")):
-        for name in SYSTEMS:
+        for name in colours:
             y = P[name][span, j, 1]
             ax.plot(np.arange(len(y)) / fps, y, colours[name], lw=1.6 if name == "ground truth" else 1.0, label=name)
         for a, b in windows:
@@ -225,7 +267,7 @@ def make_plots(cb, out, train, test, P, fps, gt_labels, crf_labels, motions, mod
     fig, axes = plt.subplots(1, 2, figsize=(12, 4))
     edges = np.arange(0, 200 + SPEED_BIN, SPEED_BIN)
     for ax, j, title in ((axes[0], 0, "right wrist"), (axes[1], 1, "left wrist")):
-        for name in SYSTEMS:
+        for name in colours:
             s = M.joint_speed(P[name], fps)[:, j]
             ax.plot(edges[:-1] + SPEED_BIN / 2, M.histogram(s, edges), colours[name], label=name,
                     lw=1.6 if name == "ground truth" else 1.0)
@@ -274,6 +316,11 @@ def make_plots(cb, out, train, test, P, fps, gt_labels, crf_labels, motions, mod
 
 
 COLUMNS = [  # key, header, format
+    ("jerk_ratio", "jerk / real", "{:.2f}"),
+    ("acceleration_ratio", "accel. / real", "{:.2f}"),
+    ("wrist_speed_ratio", "wrist speed / real", "{:.2f}"),
+    ("band_power_ratio", "4–15 Hz / real", "{:.2f}"),
+    ("jerk_source_ratio", "jerk / training take", "{:.2f}"),
     ("jerk", "jerk (cm/s³)", "{:.0f}"),
     ("jerk_model_rate", "jerk @15 fps", "{:.0f}"),
     ("acceleration", "accel. (cm/s²)", "{:.0f}"),
@@ -311,6 +358,12 @@ def write_report(out, results, settings):
     for direction, name, cells in table_rows(results):
         md.append(f"| {direction} | {name} | " + " | ".join(cells) + " |")
     md.append("")
+    md += ["## Transitions on real gaps", "",
+           f"Gaps cut out of the held-out take ({G.GAPS_PER_LENGTH} per length, seeded), a motion model trained on the "
+           "rest for each length, two real frames known on each side, filled by each method (scripts/eval/gaps.py); "
+           "positions of the evaluation joints at the model rate; mean ± 95 % interval over the gaps.", ""]
+    md += G.gap_table({d: info["gaps"] for d, (_, info, _) in results.items()})
+    md.append("")
     for direction, (rows, info, plots) in results.items():
         c = info["crf_vs_annotation"]
         md += [f"## {direction}", "",
@@ -326,6 +379,15 @@ def write_report(out, results, settings):
                   f"{info['fps']:g} fps resampling and GP mean has jerk {rc['jerk']:.0f} vs {rc['jerk_training_mocap']:.0f} "
                   f"for its mocap (mean speed {rc['mean_speed']:.1f} vs {rc['mean_speed_training_mocap']:.1f} cm/s): "
                   "that much excess jerk comes from the model rate, not from synthesis.")
+        md.append("")
+        rs = info["real_smoothness"]
+        md.append(f"Smoothness ratios are to the held-out capture on its glitch-free frames ({100 * rs['valid_share']:.1f} % "
+                  f"of them; a glitch: any joint faster than {M.GLITCH_SPEED_CM_S:.0f} cm/s for one frame, "
+                  f"±{M.GLITCH_PAD_S:g} s left out): jerk {rs['jerk']:.0f} cm/s³, acceleration {rs['acceleration']:.0f} "
+                  f"cm/s², wrist speed {rs['wrist_speed']:.1f} cm/s, {M.TREMOR_BAND_HZ[0]:g}–{M.TREMOR_BAND_HZ[1]:g} Hz "
+                  f"wrist-velocity power {rs['band_power']:.0f} (cm/s)² per window. Each system is measured on its own "
+                  "glitch-free frames by the same rule (share: " + ", ".join(
+                      f"{n} {100 * rows[n]['glitch_free_share']:.1f} %" for n in SYSTEMS) + ").")
         md.append("")
         sh = info["beat_alignment_gt_shifted_onsets"]
         md.append(f"Beat-alignment control: the ground truth against its own onsets shifted by "

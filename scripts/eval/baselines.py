@@ -22,6 +22,7 @@ class PipelineParts:
     predictors, the segment table [S][4] and the latent points."""
 
     def __init__(self, model):
+        self.model = model
         self.gpdm = model.gpdm
         self.forward = model.forward
         self.backward = model.backward
@@ -36,8 +37,16 @@ def synthesize(cb, parts, labels, seed=0, segments=None):
                          cb.SynthesisConfig(seed=seed))
 
 
-def decode(cb, parts, latent, model_fps, out_fps, frames_out):
-    """Latent path at model_fps -> pose vectors [frames_out][D] at out_fps (cubic latent resampling, GP mean)."""
+def decode(cb, parts, synthesis, out_fps, frames_out, decoding=None):
+    """A synthesis (dict with latent [T][Q] and source [T] at the model rate) -> pose vectors [frames_out][D] at
+    out_fps, as generate decodes it (decoding: one of cb.DECODINGS, default the core's default)."""
+    return np.asarray(cb.decode_synthesis(parts.model, np.ascontiguousarray(synthesis["latent"]),
+                                          np.ascontiguousarray(synthesis["source"], dtype=float), out_fps, frames_out,
+                                          decoding))
+
+
+def decode_gp_mean(cb, parts, latent, model_fps, out_fps, frames_out):
+    """The paper's decoding of any latent path [T][Q] at model_fps: cubic resampling to out_fps, then the GP mean."""
     lat = cb.resample_latent(np.ascontiguousarray(latent), model_fps, out_fps, frames_out)
     return np.asarray(parts.gpdm.predict_mean(lat))
 

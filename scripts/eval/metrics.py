@@ -247,3 +247,68 @@ def transition_naturalness(P, training_P, fps, tau_s=0.1, frame_mask=None):
             return float("nan")
         d = d[m]
     return float(d.mean())
+
+
+# ---- smoothness against glitch-free capture ------------------------------------------------------------------
+
+# A tracking glitch: some joint moves further than this in one frame at 30 fps (4.5 m/s; the fastest real wrist
+# strokes in the shared ZEGGS takes reach 2.4 m/s; glitches seen in other takes jump 20-37 cm). Frames within GLITCH_PAD_S of one are
+# left out of every smoothness measure, for the capture and for the systems alike (docs/evaluation.md).
+GLITCH_SPEED_CM_S = 450.0
+GLITCH_PAD_S = 0.5
+TREMOR_BAND_HZ = (4.0, 15.0)   # wrist-velocity power in this band: the decoding tremor
+BAND_WINDOW_S = 2.0            # periodogram windows (Hann, half overlap) wholly inside glitch-free stretches
+
+
+def glitch_free(P, fps, speed_cm_s=GLITCH_SPEED_CM_S, pad_s=GLITCH_PAD_S):
+    """bool [F]: frames farther than pad_s from any one-frame jump faster than speed_cm_s (P in cm)."""
+    P = _check_positions(P)
+    fast = (joint_speed(P, fps) > speed_cm_s).any(axis=1)  # [F-1], step k -> k+1
+    bad = np.zeros(P.shape[0], dtype=bool)
+    pad = int(round(pad_s * fps))
+    for k in np.flatnonzero(fast):
+        bad[max(0, k - pad):k + 2 + pad] = True
+    return ~bad
+
+
+def _windows_valid(valid, span):
+    """bool [F - span]: sample k (frames k .. k + span) lies wholly in valid frames."""
+    v = np.asarray(valid, dtype=int)
+    c = np.concatenate([[0], np.cumsum(v)])
+    return (c[span + 1:] - c[:-span - 1]) == span + 1
+
+
+def band_power(P, fps, valid, band=TREMOR_BAND_HZ, window_s=BAND_WINDOW_S, joints=(0, 1)):
+    """Mean wrist-velocity power in `band` (Hz) per periodogram window, over Hann windows of window_s (half
+    overlap) that lie wholly in valid frames; joints: the wrists' indices in P. nan if no window fits."""
+    P = _check_positions(P)
+    V = np.diff(P[:, list(joints)], axis=0) * fps  # [F-1][2][3]
+    n = int(round(window_s * fps))
+    ok = _windows_valid(valid, n)  # a window of n velocity samples spans n + 1 frames
+    hann = np.hanning(n)
+    freqs = np.fft.rfftfreq(n, 1.0 / fps)
+    in_band = (freqs >= band[0]) & (freqs <= band[1])
+    powers = []
+    for k in range(0, len(V) - n + 1, n // 2):
+        if k >= len(ok) or not ok[k]:
+            continue
+        w = V[k:k + n] - V[k:k + n].mean(axis=0)
+        spec = np.abs(np.fft.rfft(w * hann[:, None, None], axis=0)) ** 2
+        powers.append(spec[in_band].sum() / (hann ** 2).sum())
+    return float(np.mean(powers)) if powers else float("nan")
+
+
+def smoothness(P, fps, valid=None, wrists=(0, 1)):
+    """dict(jerk, acceleration, wrist_speed, band_power, valid_share) over glitch-free frames: jerk and acceleration
+    averaged over all joints of P, speed over the wrists (their indices in P)."""
+    P = _check_positions(P)
+    valid = glitch_free(P, fps) if valid is None else np.asarray(valid, dtype=bool)
+    out = {"valid_share": float(valid.mean())}
+    for key, order in (("wrist_speed", 1), ("acceleration", 2), ("jerk", 3)):
+        d = derivative_norms(P, fps, order)
+        if key == "wrist_speed":
+            d = d[:, list(wrists)]
+        ok = _windows_valid(valid, order)
+        out[key] = float(d[ok].mean()) if ok.any() else float("nan")
+    out["band_power"] = band_power(P, fps, valid, joints=wrists)
+    return out

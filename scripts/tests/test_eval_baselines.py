@@ -117,7 +117,7 @@ def test_replayed_synthesis_reproduces_generate(cb, model_path):
     g = cb.generate(model, CLIP, fps=30.0, seed=7)
     syn = B.synthesize(cb, parts, g["labels"], seed=7)
     np.testing.assert_allclose(syn["latent"], g["latent"], atol=1e-12)
-    Y = B.decode(cb, parts, syn["latent"], model.fps, 30.0, g["motion"].frames)
+    Y = B.decode(cb, parts, syn, 30.0, g["motion"].frames)
     Yg, _ = cb.pose_vectors(g["motion"], list(model.pose_joints))
     np.testing.assert_allclose(Y, Yg, atol=1e-3)  # generate encodes to Euler channels: ~2e-4 rad round trip
     mask, windows = B.transition_windows(syn, model.fps, 30.0, g["motion"].frames)
@@ -125,3 +125,32 @@ def test_replayed_synthesis_reproduces_generate(cb, model_path):
     # the random-selection variant chooses different segments for the same label track
     syn_r = B.synthesize(cb, parts, g["labels"], seed=7, segments=B.shuffled_segment_labels(parts.segments, 8))
     assert syn_r["chosen_segments"] != syn["chosen_segments"]
+
+
+def test_both_decodings_reproduce_generate_and_the_default_plays_the_capture(cb, model_path):
+    model = cb.load_model(model_path)
+    parts = B.PipelineParts(model)
+    assert cb.DECODINGS[0] == cb.GenerateOptions().decoding == "capture"
+    assert np.asarray(model.training_poses).shape == (len(parts.latent), 3 * len(model.pose_joints))
+    syn = B.synthesize(cb, parts, cb.generate(model, CLIP, fps=30.0, seed=3)["labels"], seed=3)
+    for decoding in cb.DECODINGS:
+        o = cb.GenerateOptions()
+        o.decoding = decoding
+        g = cb.generate(model, CLIP, seed=3, options=o)
+        assert g["decoding"] == decoding and not g["warnings"]
+        Yg, _ = cb.pose_vectors(g["motion"], list(model.pose_joints))
+        np.testing.assert_allclose(B.decode(cb, parts, syn, 30.0, g["motion"].frames, decoding), Yg, atol=1e-3)
+    with pytest.raises(ValueError, match="capture, gp-mean"):
+        cb.GenerateOptions().decoding = "gp"
+
+
+def test_join_generated_runs_keeps_known_frames_and_reproduces_a_line(cb):
+    T = 20
+    line = np.outer(np.arange(T), [0.1, -0.2]) + [1.0, 2.0]
+    known = [t < 5 or t >= 15 for t in range(T)]
+    mean = np.zeros((T, 2))
+    out = np.asarray(cb.join_generated_runs(mean, line, known))
+    np.testing.assert_allclose(out, line, atol=1e-12)
+    wild = line.copy()
+    wild[5:15] = 99.0  # rows of generated frames in known_poses are ignored
+    np.testing.assert_allclose(np.asarray(cb.join_generated_runs(mean, wild, known)), line, atol=1e-12)

@@ -226,3 +226,51 @@ def test_balanced_accuracy_against_scikit_learn():
     truth = rng.integers(0, 3, 500)
     pred = np.where(rng.random(500) < 0.7, truth, rng.integers(0, 3, 500))
     assert abs(M.balanced_accuracy(truth, pred) - balanced_accuracy_score(truth, pred)) < 1e-12
+
+
+# ---- smoothness against glitch-free capture ---------------------------------------------------------------------
+
+def test_glitch_free_leaves_out_a_padded_window_around_a_one_frame_jump():
+    fps = 30.0
+    P = sine_motion(10.0, 2 * np.pi * 0.5, fps, seconds=10.0, joints=2)
+    assert M.glitch_free(P, fps).all()  # 31 cm/s at most: no glitch
+    P[150:152, 1, 1] += 25.0  # an elbow jumps 25 cm for two frames (750 cm/s in and out)
+    ok = M.glitch_free(P, fps)
+    pad = int(round(M.GLITCH_PAD_S * fps))
+    assert not ok[149 - pad:153 + pad].any()
+    assert ok[:149 - pad].all() and ok[153 + pad + 1:].all()
+    # the smoothness measures skip it: the same as the glitch-free signal's
+    clean = sine_motion(10.0, 2 * np.pi * 0.5, fps, seconds=10.0, joints=2)
+    assert M.smoothness(P, fps, valid=ok)["jerk"] == pytest.approx(
+        M.smoothness(clean, fps, valid=ok)["jerk"], rel=1e-12)
+    assert M.smoothness(P, fps)["jerk"] < 2 * M.smoothness(clean, fps)["jerk"]
+    assert M.smoothness(P, fps, valid=np.ones(len(P), bool))["jerk"] > 10 * M.smoothness(clean, fps)["jerk"]
+
+
+def test_band_power_sees_a_tremor_in_the_band_and_not_a_slow_gesture():
+    fps, seconds = 30.0, 20.0
+    slow = sine_motion(10.0, 2 * np.pi * 0.7, fps, seconds)           # a 0.7 Hz gesture
+    tremor = slow + sine_motion(0.3, 2 * np.pi * 8.0, fps, seconds)   # plus 3 mm at 8 Hz
+    fast = slow + sine_motion(0.3, 2 * np.pi * 14.0, fps, seconds)    # 14 Hz: still inside 4-15 Hz
+    valid = np.ones(len(slow), dtype=bool)
+    base = M.band_power(slow, fps, valid, joints=(0,))
+    assert M.band_power(tremor, fps, valid, joints=(0,)) > 20 * base
+    assert M.band_power(fast, fps, valid, joints=(0,)) > 20 * base
+    # Parseval: a one-sided periodogram normalised by the window's energy sums to n/2 times the mean square of the
+    # velocity, (a/2) (A w)^2 with a = (sin(w/2fps) / (w/2fps))^2 for the one-frame difference's response
+    n = int(round(M.BAND_WINDOW_S * fps))
+    w = 2 * np.pi * 8.0
+    a = (np.sin(w / (2 * fps)) / (w / (2 * fps))) ** 2
+    expect = n / 2 * a * (0.3 * w) ** 2 / 2
+    assert M.band_power(tremor, fps, valid, joints=(0,)) == pytest.approx(expect, rel=0.05)
+    assert np.isnan(M.band_power(tremor, fps, np.zeros(len(slow), dtype=bool), joints=(0,)))
+
+
+def test_smoothness_of_a_sine_matches_its_analytic_means():
+    A_, w, fps = 10.0, 2 * np.pi * 1.5, 240.0
+    P = sine_motion(A_, w, fps, seconds=4.0, joints=2)
+    s = M.smoothness(P, fps)
+    assert s["valid_share"] == 1.0
+    assert s["jerk"] == pytest.approx(A_ * w ** 3 * 2 / np.pi, rel=0.01)
+    assert s["acceleration"] == pytest.approx(A_ * w ** 2 * 2 / np.pi, rel=0.01)
+    assert s["wrist_speed"] == pytest.approx(A_ * w * 2 / np.pi, rel=0.01)
