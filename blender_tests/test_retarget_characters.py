@@ -149,7 +149,9 @@ class Characters(unittest.TestCase):
                   % (obj.name, side, src.mean(), tgt.mean(), err.max()))
             self.assertLess(err.max(), tolerance, "the %s hand bends away from the forearm" % side.lower())
 
-    def test_training_skeleton_reproduces_forward_kinematics(self):
+    def build_training_skeleton(self, legs=False):
+        """An armature from the BVH rest pose (different bone rolls): (object, motion). The shared takes are upper
+        body only; legs=True adds a full-body character's legs under Hips (thigh, shin, foot, toe, ZEGGS names)."""
         cb = native.load()
         motion = cb.read_bvh(self.path)
         rest = retarget.source_skeleton_from_bvh(motion.joint_names, motion.parents, np.asarray(motion.offsets))
@@ -169,8 +171,43 @@ class Characters(unittest.TestCase):
             eb.roll = 0.37 * j  # rolls unrelated to the BVH joint frames
             if parents[j] >= 0:
                 eb.parent = data.edit_bones[names[parents[j]]]
+        if legs:
+            hips = data.edit_bones["Hips"]
+            x0, y0, z0 = hips.head
+            # leg length: the hips' height on a person is about 1.5 times the hips-to-neck span
+            h = 1.5 * (max(b.head[2] for b in data.edit_bones) - z0)
+            for side, dx in (("Left", 0.09 * h), ("Right", -0.09 * h)):
+                x = x0 + dx
+                points = [(x, y0, z0 - 0.05 * h), (x, y0, z0 - 0.5 * h), (x, y0 + 0.02 * h, z0 - 0.92 * h),
+                          (x, y0 - 0.12 * h, z0 - 0.98 * h), (x, y0 - 0.2 * h, z0 - 0.98 * h)]
+                parent = hips
+                for k, name in enumerate(("UpLeg", "Leg", "Foot", "ToeBase")):
+                    eb = data.edit_bones.new(side + name)
+                    eb.head, eb.tail = points[k], points[k + 1]
+                    eb.parent = parent
+                    eb.use_connect = k > 0
+                    parent = eb
         bpy.ops.object.mode_set(mode='OBJECT')
-        bake(obj, self.path, face_forward=False)
+        return obj, motion
+
+    def check_feet_planted(self, obj, bones, what):
+        """Toe and foot heights within 1 cm of rest and no slide over 2 cm across the bake (in fact: still)."""
+        tracks = bone_tracks(obj, bones, self.src.shape[0])
+        mw = obj.matrix_world
+        rest = np.array([tuple(mw @ obj.data.bones[b.partition(":")[0]].head_local) for b in bones])
+        rest[[k for k, b in enumerate(bones) if b.endswith(":tail")]] = [
+            tuple(mw @ obj.data.bones[b.partition(":")[0]].tail_local) for b in bones if b.endswith(":tail")]
+        height = np.abs(tracks[:, :, 2] - rest[None, :, 2]).max()
+        slide = np.linalg.norm(tracks[:, :, :2] - tracks[:1, :, :2], axis=2).max()
+        print("%s: feet height off rest by at most %.2e m, slide %.2e m" % (what, height, slide))
+        self.assertLess(height, 0.01)
+        self.assertLess(slide, 0.02)
+        return height, slide
+
+    def test_training_skeleton_reproduces_forward_kinematics(self):
+        obj, motion = self.build_training_skeleton()
+        names = motion.joint_names
+        bake(obj, self.path, face_forward=False, plant_legs=False)
         self.assertEqual(obj.coverbal.detected_preset, "TRAINING")
         joints = [n for j, n in enumerate(names) if not motion.end_site[j]]
         tracks = bone_tracks(obj, joints, self.src.shape[0])
@@ -179,6 +216,26 @@ class Characters(unittest.TestCase):
         err = np.linalg.norm((tracks - tracks[:, hips:hips + 1]) - (src - src[:, hips:hips + 1]), axis=2)
         print("training skeleton: max joint error relative to hips %.2e m" % err.max())
         self.assertLess(err.max(), 1e-3)
+
+    def test_training_skeleton_keeps_its_feet_planted_by_default(self):
+        """The ZEGGS-style character: its legs hang from Hips, which the bone map maps. By default the hips are
+        left unrotated, so the toes stay where they are, and the hands still follow the speaker's."""
+        obj, motion = self.build_training_skeleton(legs=True)
+        feet = ["LeftFoot", "RightFoot", "LeftToeBase", "RightToeBase:tail"]
+        self.assertTrue(all(b.partition(":")[0] in obj.data.bones for b in feet))
+        bake(obj, self.path)
+        paths = {fc.data_path for fc in compat.action_fcurves(obj.animation_data.action)}
+        self.assertFalse(any('"Hips"' in p for p in paths), "the hips were keyed")
+        self.check_wrists(obj, "RightHand", "LeftHand", min_r=0.95)
+        height, slide = self.check_feet_planted(obj, feet, "training skeleton")
+        self.assertLess(max(height, slide), 1e-4)
+        # Without it the speaker's pelvis swings the legs: what the option is for.
+        obj.animation_data.action = None
+        bake(obj, self.path, plant_legs=False)
+        tracks = bone_tracks(obj, feet, self.src.shape[0])
+        swing = np.linalg.norm(tracks - tracks[:1], axis=2).max()
+        print("training skeleton, hips rotated: feet move by up to %.3f m" % swing)
+        self.assertGreater(swing, 0.01)
 
     def test_genea_avatar(self):
         fbx = support.shared("rigs/genea_avatar.fbx")
@@ -218,6 +275,8 @@ class Characters(unittest.TestCase):
             self.check_wrist_bends(obj, ("forearm.R", "hand.R", "hand.R:tail"), ("forearm.L", "hand.L", "hand.L:tail"))
             paths = {fc.data_path for fc in compat.action_fcurves(obj.animation_data.action)}
             self.assertIn('pose.bones["shoulder.R"].rotation_euler', paths)  # keyed in the bone's own mode
+            # The metarig's thighs hang from "spine" (its hips): the feet stay planted.
+            self.check_feet_planted(obj, ["foot.L", "foot.R", "toe.L:tail", "toe.R:tail"], "Rigify metarig")
         finally:
             addon_utils.disable("rigify", default_set=True)
 

@@ -295,6 +295,33 @@ class RetargetAgainstBlender(unittest.TestCase):
         paths = {fc.data_path for fc in compat.action_fcurves(action)}
         self.assertEqual(paths, {'pose.bones["root"].rotation_quaternion', 'pose.bones["arm"].rotation_quaternion'})
 
+    def test_hips_with_hanging_legs_are_left_unrotated_and_the_mapped_bones_still_reach_their_pose(self):
+        from coverbal.blender import bake
+        motion, _ = synthetic_source(20)
+        o = motion.skeleton.rest_positions
+        legs = [("thigh.L", "root", o[0] + [0.1, 0, 0], o[0] + [0.1, 0, -0.45], 0.0),
+                ("shin.L", "thigh.L", o[0] + [0.1, 0, -0.45], o[0] + [0.1, 0, -0.9], 0.0),
+                ("thigh.R", "root", o[0] + [-0.1, 0, 0], o[0] + [-0.1, 0, -0.45], 0.0)]
+        upper = [("root", None, o[0], o[0] + [0, 0, 0.1], 0.0), ("spine", "root", o[1], o[2], 0.3),
+                 ("chest", "spine", o[2], o[2] + [0, 0, 0.1], 0.0), ("arm", "chest", o[3], o[4], 0.0)]
+        bone_map = {"Hips": "root", "Spine": "spine", "Chest": "chest", "RightArm": "arm"}
+        rig = bake.target_skeleton(build_armature(upper + legs, "WithLegs"))
+        planted = retarget.retarget(motion, rig, bone_map)
+        swinging = retarget.retarget(motion, rig, bone_map, retarget.RetargetOptions(plant_legs=False))
+        self.assertNotIn("root", planted.bone_names)
+        self.assertIn("root", swinging.bone_names)
+        self.assertTrue(any("thigh.L" in n and "thigh.R" in n for n in planted.notes), planted.notes)
+        # every other mapped bone reaches the same armature-space pose either way: the spine carries the lean
+        for name in ("spine", "chest", "arm"):
+            a = planted.pose_rotations[:, planted.bone_names.index(name)]
+            b = swinging.pose_rotations[:, swinging.bone_names.index(name)]
+            np.testing.assert_allclose(np.abs(np.sum(a * b, axis=1)), 1.0, atol=1e-9)
+        # a short tail bone under the hips is not a leg; nor is a limb holding a mapped bone
+        tail = [("tail", "root", o[0], o[0] + [0, 0.1, -0.05], 0.0)]
+        rig = bake.target_skeleton(build_armature(upper + tail, "WithTail"))
+        self.assertIn("root", retarget.retarget(motion, rig, bone_map).bone_names)
+        self.assertEqual(retarget.hanging_limbs(rig, {rig.names.index("arm")}, rig.names.index("root")), [])
+
     def test_bad_maps_raise_retarget_error(self):
         from coverbal.blender import bake
         motion, _ = synthetic_source(3)

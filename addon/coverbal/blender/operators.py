@@ -37,7 +37,8 @@ def _poll_armature(cls, context):
 
 
 def _retarget_options(op):
-    return retarget.RetargetOptions(face_forward=op.face_forward, root_motion=op.root_motion)
+    return retarget.RetargetOptions(face_forward=op.face_forward, root_motion=op.root_motion,
+                                    plant_legs=op.plant_legs)
 
 
 def _report_warnings(op, warnings, notes=()):
@@ -124,6 +125,9 @@ class COVERBAL_OT_bake_bvh(_ReportingJob, bpy.types.Operator):
                                description="Remove the speaker's average heading")
     root_motion: BoolProperty(name="Root Motion", default=False,
                               description="Also transfer the hips translation")
+    plant_legs: BoolProperty(name="Keep Feet Planted", default=retarget.RetargetOptions.plant_legs,
+                             description="Leave the hips unrotated when legs hang from them, so the feet stay "
+                                         "where they are; the spine carries the lean")
 
     @classmethod
     def poll(cls, context):
@@ -369,7 +373,8 @@ def _muted(scene, strip):
 
 def scene_retarget_options(scene):
     """The scene-wide retarget settings (Face Forward, Root Motion) every link's bake uses."""
-    return retarget.RetargetOptions(face_forward=scene.coverbal.face_forward, root_motion=scene.coverbal.root_motion)
+    return retarget.RetargetOptions(face_forward=scene.coverbal.face_forward, root_motion=scene.coverbal.root_motion,
+                                    plant_legs=scene.coverbal.plant_legs)
 
 
 def _check_audio_readable(path):

@@ -127,6 +127,7 @@ def draw_scene_options(layout, context):
     col.prop(s, "bake_mode")
     col.prop(s, "face_forward")
     col.prop(s, "root_motion")
+    col.prop(s, "plant_legs", text="Feet Planted")
     col.prop(s, "fit_scene_range", text="Fit Range")
 
 

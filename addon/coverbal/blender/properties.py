@@ -4,7 +4,7 @@ import bpy
 from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty, IntProperty,
                        PointerProperty, StringProperty)
 
-from ..core import bonemap, native
+from ..core import bonemap, native, retarget
 
 BAKE_MODES = [
     ('ACTIVE', "Active Action", "Make the baked action the armature's active action (the previous one is "
@@ -90,6 +90,9 @@ class CoverbalSceneSettings(bpy.types.PropertyGroup):
     root_motion: BoolProperty(name="Root Motion", default=False,
                               description="Also move the hips as the speaker's did (scaled by hip "
                               "height); off keeps the character in place")
+    plant_legs: BoolProperty(name="Keep Feet Planted", default=retarget.RetargetOptions.plant_legs,
+                             description="Leave the hips unrotated when legs hang from them, so the feet stay "
+                                         "where they are; the spine carries the lean")
     fit_scene_range: BoolProperty(name="Fit Scene Range", default=True,
                                   description="Extend the scene's frame range on bake so playback covers "
                                               "the whole strip")

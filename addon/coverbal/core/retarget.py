@@ -91,6 +91,11 @@ class TargetSkeleton:
 class RetargetOptions:
     face_forward: bool = True    # remove the source's mean heading so the character faces its own front
     root_motion: bool = False    # also transfer the root translation (scaled by hip height); else in place
+    # Keep the feet planted: when the bone of the root joint (the hips) carries unmapped limbs hanging below it
+    # (legs: chains with no mapped bone that reach down by LEG_REACH of the rig's height), its rotation is not
+    # keyed. The mapped bones above it reach their world orientations anyway (the lean is carried by the
+    # spine), and the legs keep their rest pose instead of swinging with the speaker's pelvis.
+    plant_legs: bool = True
     min_alignment_fraction: float = 0.02  # bone directions shorter than this * skeleton size are ignored
     # Source joints whose rest positions give left and right (facing = (left - right) x up); the first pair
     # present in the bone map is used, else the facing rotation F is the identity.
@@ -312,6 +317,40 @@ def resolve_pairs(source: SourceSkeleton, target: TargetSkeleton, bone_map: Dict
     return pairs, warnings
 
 
+LEG_REACH = 0.25  # a hanging limb reaches at least this fraction of the rig's height below the root bone's head
+
+
+def hanging_limbs(target: TargetSkeleton, mapped, root_b):
+    """Child bones of root_b heading chains that hold no mapped bone and reach at least LEG_REACH of the rig's
+    height below root_b's head (world z): the legs a pelvis rotation would swing. mapped: target bone indices."""
+    heads, tails = target.world_heads(), target.world_tails()
+    points = np.vstack([heads, tails])
+    height = float(points[:, 2].max() - points[:, 2].min())
+    if height <= 0:
+        return []
+    children = {}
+    for b, p in enumerate(target.parents):
+        children.setdefault(p, []).append(b)
+
+    def subtree(b):
+        out, stack = [], [b]
+        while stack:
+            i = stack.pop()
+            out.append(i)
+            stack.extend(children.get(i, []))
+        return out
+
+    limbs = []
+    for c in children.get(root_b, []):
+        bones = subtree(c)
+        if any(i in mapped for i in bones):
+            continue
+        lowest = min(min(heads[i][2], tails[i][2]) for i in bones)
+        if heads[root_b][2] - lowest >= LEG_REACH * height:
+            limbs.append(c)
+    return limbs
+
+
 def retarget(motion: SourceMotion, target: TargetSkeleton, bone_map: Dict[str, str],
              options: RetargetOptions = RetargetOptions()) -> RetargetResult:
     source = motion.skeleton
@@ -329,13 +368,22 @@ def retarget(motion: SourceMotion, target: TargetSkeleton, bone_map: Dict[str, s
     root_j = next((j for j, _ in pairs if not any(
         p in deltas for p in _ancestors(source.parents, j))), pairs[0][0])
     heading = heading_correction(deltas[root_j]) if options.face_forward else quat.IDENTITY
+    notes = []
+    rotated = list(pairs)  # the pairs whose target bone gets rotation keys
+    if options.plant_legs and len(pairs) > 1:
+        root_bone = dict(pairs)[root_j]
+        legs = hanging_limbs(target, {b for _, b in pairs}, root_bone)
+        if legs:
+            rotated = [(j, b) for j, b in pairs if j != root_j]
+            notes.append("%s is not rotated, so what hangs below it (%s) stays planted; the spine carries the lean "
+                         "(Keep Feet Planted)" % (target.names[root_bone], ", ".join(target.names[b] for b in legs)))
     to_character = quat.multiply(facing, heading)  # F * H
     facing_inv = quat.conjugate(facing)
     obj_inv = quat.conjugate(target.object_rotation)
 
     # Desired armature-space pose rotation P(t, b) [F][4] for every mapped target bone.
     desired = {}
-    for j, b in pairs:
+    for j, b in rotated:
         rest_world = quat.multiply(target.object_rotation, target.rest_rotations[b])
         delta = quat.multiply(quat.multiply(to_character, deltas[j]), facing_inv)  # D' = F H D F^-1
         world = quat.multiply(delta, quat.multiply(quat.conjugate(align[j]), rest_world))
@@ -370,7 +418,7 @@ def retarget(motion: SourceMotion, target: TargetSkeleton, bone_map: Dict[str, s
     rotations = np.stack([basis[b] for b in order], axis=1)
     rotations = quat.make_continuous(quat.normalize(rotations))
     result = RetargetResult([target.names[b] for b in order], rotations, warnings=warnings,
-                            pose_rotations=np.stack([desired[b] for b in order], axis=1))
+                            pose_rotations=np.stack([desired[b] for b in order], axis=1), notes=notes)
 
     if options.root_motion:
         root_b = dict(pairs)[root_j]
