@@ -1,14 +1,19 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 //
-// Flamenco 3 job type "coverbal-bake": bakes Coverbal's speech links of many shots (.blend files) on a
-// Flamenco farm. Copy this file into the `scripts` folder next to `flamenco-manager` (docs/farm.md).
+// Flamenco job type "coverbal-bake": bakes Coverbal's speech links of many shots (.blend files) on a Flamenco
+// farm. Needs Flamenco 3.3 or newer (the Workers' "exec" command). Copy this file into the `scripts` folder next
+// to `flamenco-manager` (docs/farm.md).
 //
-// Tasks: one "bake" task per `shots_per_task` shots runs `coverbal bake` (or the add-on's driver in a plain
-// Blender) with a report of its own, through `coverbal_farm.py task` (which makes the report's folder; the bake
-// makes the output folder), and only with the Worker commands Flamenco 3 has ("exec"); "merge-reports" runs
-// after every bake task and writes the job's report (docs/batch.md format), failing the job if a shot failed.
-// A bake task in which some shots failed still succeeds when its report is complete (coverbal_farm.py task),
-// so that one broken shot neither stops the others nor hides the merged report.
+// Tasks, shaped by the Manager's rules (a task runs only when every task it depends on completed; a failed task is
+// retried on up to 3 Workers; a job fails when at least 10 % of its tasks failed):
+//   * one "bake" task per `shots_per_task` shots runs `coverbal bake` (or the add-on's driver in a plain Blender)
+//     with a report of its own, through `coverbal_farm.py task`, which completes whenever the bake ran its course:
+//     failed shots are in its report, and a bake that died leaves none, which the merge turns into failed entries;
+//   * "merge-reports" runs after every bake task and writes the job's report (docs/batch.md format), one entry
+//     per shot, and completes;
+//   * "verdict" tasks (ceil((bake tasks + 1) / 9) of them, so that their failure is at least 10 % of the job's
+//     tasks) read the merged report and fail when a shot failed: the job then fails, with its report written.
+// So a TD always gets one merged report naming every failed shot, and the job's state says whether all baked.
 //
 // Manager variables used (flamenco-manager.yaml, `variables:`): {coverbal} the coverbal binary,
 // {coverbalfarm} scripts/farm/coverbal_farm.py, {blender} Blender, and for runner "blender"
@@ -18,10 +23,12 @@ const JOB_TYPE = {
     label: "Coverbal Bake",
     description: "Bake speech gestures of many shots with coverbal bake, one task per shot or group of shots",
     settings: [
+        { key: "shots_dir", type: "string", subtype: "dir_path", eval: "bpy.path.abspath('//')",
+          description: "Folder of the shots (one path, so the Manager converts it between platforms)" },
         { key: "shots", type: "string", required: true,
-          eval: "';'.join(sorted(str(p) for p in Path(abspath(bpy.data.filepath)).parent.glob('*.blend')))",
+          eval: "';'.join(sorted(p.name for p in Path(abspath(bpy.data.filepath)).parent.glob('*.blend')))",
           evalInfo: { showLinkButton: true, description: "Every .blend file in this file's folder" },
-          description: "Shots to bake: .blend files on the shared storage, separated by ';'" },
+          description: "Shots to bake, separated by ';': names in the shots folder, or absolute paths (on one-platform farms)" },
         { key: "output_dir", type: "string", subtype: "dir_path", eval: "bpy.path.abspath('//baked')",
           description: "Folder the baked shots are saved to, under their own names (unused with In Place)" },
         { key: "in_place", type: "bool", default: false,
@@ -43,7 +50,7 @@ const JOB_TYPE = {
         { key: "report_root", type: "string", subtype: "dir_path", required: true,
           eval: "bpy.path.abspath('//coverbal_reports')", visible: "submission",
           description: "Folder for the job's report and its tasks' reports (on the shared storage)" },
-        { key: "report", type: "string", subtype: "file_path", editable: false, visible: "web",
+        { key: "report", type: "string", subtype: "file_path", editable: false, visible: "web", default: "",
           description: "The job's merged report (set when the job is compiled)" },
         { key: "coverbal_exe", type: "string", default: "{coverbal}", visible: "hidden" },
         { key: "farm_tool", type: "string", default: "{coverbalfarm}", visible: "hidden" },
@@ -54,9 +61,12 @@ const JOB_TYPE = {
 
 function compileJob(job) {
     const settings = withDefaults(job.settings);
-    const shots = splitList(settings.shots);
+    // A name is joined to the shots folder; an absolute path stays as it is (the Manager converts only a path at
+    // the start of a setting between platforms, so a list of absolute paths suits one-platform farms only).
+    const shots = splitList(settings.shots).map((s) =>
+        settings.shots_dir && !isAbsolute(s) ? path.join(settings.shots_dir, s) : s);
     if (shots.length == 0) {
-        throw "coverbal-bake: no shots given (setting 'shots': .blend paths separated by ';')";
+        throw "coverbal-bake: no shots given (setting 'shots': .blend names or paths separated by ';')";
     }
     const seen = {};
     for (const shot of shots) {
@@ -87,7 +97,7 @@ function compileJob(job) {
     const report = path.join(settings.report_root, `${runName}.json`);
     job.settings.report = report;  // shown in the web interface
 
-    const mergeArgs = ["merge", "-o", report];
+    const mergeArgs = ["merge", "-o", report, "--exit-zero"];
     const bakeTasks = [];
     const groups = chunk(shots, perTask);
     groups.forEach((group, i) => {
@@ -111,6 +121,14 @@ function compileJob(job) {
         merge.addDependency(task);
     }
     job.addTask(merge);
+    // Enough verdicts that all of them failing is at least 10 % of the job's tasks: 9 v >= bake tasks + 1.
+    const verdicts = Math.ceil((bakeTasks.length + 1) / 9);
+    for (let i = 1; i <= verdicts; i++) {
+        const verdict = author.Task(`verdict-${i}`, "misc");
+        verdict.addCommand(author.Command("exec", { exe: settings.farm_tool, args: ["verdict", report] }));
+        verdict.addDependency(merge);
+        job.addTask(verdict);
+    }
     print(`coverbal-bake: ${shots.length} shot(s) in ${bakeTasks.length} task(s), report ${report}`);
 }
 
@@ -161,8 +179,12 @@ function splitList(text) {
 }
 
 // Absolute on the workers: "/...", "C:\..." / "C:/...", or a Manager variable such as "{shared}/...".
+function isAbsolute(value) {
+    return /^(\/|[A-Za-z]:[\\/]|\{[A-Za-z0-9_]+\})/.test(value);
+}
+
 function requireAbsolute(what, value) {
-    if (!/^(\/|[A-Za-z]:[\\/]|\{[A-Za-z0-9_]+\})/.test(value)) {
+    if (!isAbsolute(value)) {
         throw `coverbal-bake: ${what} "${value}" is not an absolute path (workers run elsewhere)`;
     }
 }

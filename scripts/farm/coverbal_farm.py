@@ -7,7 +7,9 @@ the per-task reports into one report of the same format (docs/batch.md, "Report"
                    [--shots-per-task K] [--cpus-per-task N] [--max-parallel M] [--partition P] [--time T]
                    [--sbatch-arg ARG ...] [--coverbal PATH] [--python PATH] [--report MERGED.json] [--wait]
   coverbal_farm.py merge -o MERGED.json (--manifest MANIFEST.json | --part REPORT SHOT [SHOT ...] ...)
+                   [--exit-zero]
   coverbal_farm.py task --report REPORT.json -- COMMAND [ARG ...]
+  coverbal_farm.py verdict MERGED.json
 
 `slurm` writes the task lists, the two batch scripts and a manifest into --work-dir, submits an array (one task
 per K shots, each running `coverbal bake --jobs N` with its own report) and a gather job that depends on the
@@ -16,11 +18,19 @@ ends and exits with its status.
 
 `merge` gives every expected shot exactly one entry: the one from its task's report, or a `failed` entry naming
 the task and its log when that report is missing or unreadable (a task killed, timed out or cancelled writes
-none). Exit 0 when every shot is ok or skipped, 1 when any failed, 2 for usage errors.
+none). Exit 0 when every shot is ok or skipped, 1 when any failed (0 with --exit-zero, for a farm whose verdict
+tasks carry the job's state), 2 for usage errors. The merged report is readable like any other output file
+(mode 0666 less the umask), not only by the account that wrote it.
 
-`task` runs a `coverbal bake` command for a farm manager that stops a job at its first failing task (Flamenco),
-after making the folder of its --report: exit 1 with a complete report (some shots failed, the others were baked) becomes 0, so the merge task still
-runs and fails the job naming the shots; any other failure (no report, usage error, interrupt) keeps its status.
+`task` runs a `coverbal bake` command for Flamenco, whose Manager runs a task only when every task it depends on
+*completed* and retries a failed task on other Workers: after making the folder of its --report it runs the
+command and exits 0 whenever the bake ran its course, whether shots failed (recorded in the report) or the bake
+died without a complete report (a crash: the merge names its shots failed, pointing at the task's log), so the merge
+task always runs. It keeps a non-zero status only where a retry on another Worker can help: the report's folder
+cannot be made, the command cannot be started, or the task was interrupted (the Worker stopping or the job cancelled).
+
+`verdict` exits 1 when the merged report says a shot failed (or cannot be read), else 0: the Flamenco job ends
+with enough verdict tasks that their failure fails the job under the Manager's 10 % rule (docs/farm.md).
 
 Standard library only (Python 3.8+), so it runs on any farm node that has a python3.
 """
@@ -40,6 +50,9 @@ MANIFEST_FORMAT = "coverbal-farm-manifest"
 MANIFEST_VERSION = 1
 FILE_STATUSES = ("ok", "failed", "skipped")
 BAKE_VALUE_OPTIONS = ("--link", "--model", "--seed", "--blender", "--timeout")
+# Exit statuses of an interrupted bake (SIGINT, SIGTERM: 128 + n from a shell or coverbal bake, -n from Python's
+# subprocess): the Worker is stopping or the job was cancelled, so the task must not count as done.
+INTERRUPTED = (130, 143, -2, -15)
 
 
 class FarmError(Exception):
@@ -49,12 +62,21 @@ class FarmError(Exception):
 # ---------------------------------------------------------------------------------------------------------------
 # Reports
 
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_json_atomic(path, data):
-    """Writes data as JSON to path through a temporary file in the same folder and a rename."""
+    """Writes data as JSON to path through a temporary file in the same folder and a rename. The file gets the
+    mode any new file would (0666 less the umask), not mkstemp's private 0600."""
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
     try:
+        if hasattr(os, "fchmod"):
+            os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             json.dump(data, fh, indent=2)
             fh.write("\n")
@@ -208,7 +230,22 @@ def cmd_merge(args):
     for f in merged["files"]:
         if f["status"] == "failed":
             print("failed: %s" % f["error"], file=sys.stderr)
-    return 1 if s["failed"] else 0
+    return 1 if s["failed"] and not args.exit_zero else 0
+
+
+def cmd_verdict(args):
+    try:
+        report = read_report(args.report)
+    except ValueError as e:
+        print("coverbal_farm verdict: %s" % e, file=sys.stderr)
+        return 1
+    failed = [f["file"] for f in report["files"] if f["status"] == "failed"]
+    if failed:
+        print("coverbal_farm verdict: %d of %d shots failed (see %s): %s"
+              % (len(failed), len(report["files"]), args.report, ", ".join(failed)), file=sys.stderr)
+        return 1
+    print("coverbal_farm verdict: all %d shots baked or up to date (%s)" % (len(report["files"]), args.report))
+    return 0
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -227,18 +264,35 @@ def cmd_task(args):
     except OSError as e:
         print("coverbal_farm task: cannot run %s: %s" % (command[0], e), file=sys.stderr)
         return 127
-    if rc == 1:
+    if rc == 0:
+        return 0
+    if rc in INTERRUPTED:
+        print("coverbal_farm task: the bake was interrupted (status %d): left for the farm to run again" % rc,
+              file=sys.stderr)
+        return rc
+    try:
+        report = read_report(args.report)
+    except ValueError as e:
+        print("coverbal_farm task: the bake ended with status %d and left no usable report (%s): the merge task "
+              "reports this task's shots failed" % (rc, e), file=sys.stderr)
+        return 0
+    failed = [f["file"] for f in report["files"] if f["status"] == "failed"]
+    if not failed:
+        # The bake says it failed, its report names no failed shot: that report cannot be trusted, so every shot of
+        # it is recorded failed (a re-run skips what is in fact up to date).
+        why = "coverbal bake exited with status %d although its report names no failed shot (see the task's log)" % rc
+        for entry in report["files"]:
+            entry.update(status="failed", error="%s: %s" % (entry["file"], why))
+        report.setdefault("summary", {}).update(ok=0, skipped=0, failed=len(report["files"]))
         try:
-            report = read_report(args.report)
-        except ValueError as e:
-            print("coverbal_farm task: the bake failed and left no usable report: %s" % e, file=sys.stderr)
+            write_json_atomic(args.report, report)
+        except OSError as e:
+            print("coverbal_farm task: cannot rewrite %s: %s" % (args.report, e), file=sys.stderr)
             return 1
-        failed = [f["file"] for f in report["files"] if f["status"] == "failed"]
-        if report["files"] and failed:
-            print("coverbal_farm task: %d of %d shots failed (recorded in %s; the merge task reports them): %s"
-                  % (len(failed), len(report["files"]), args.report, ", ".join(failed)))
-            return 0
-    return rc
+        failed = [f["file"] for f in report["files"]]
+    print("coverbal_farm task: %d of %d shots failed (recorded in %s; the merge task reports them): %s"
+          % (len(failed), len(report["files"]), args.report, ", ".join(failed)))
+    return 0
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -394,9 +448,14 @@ def parser():
     m.add_argument("--manifest", help="a manifest written by `slurm` (its parts: report, shots, log)")
     m.add_argument("--part", nargs="+", action="append", metavar=("REPORT", "SHOT"),
                    help="a task's report and the shots it was given (repeatable)")
+    m.add_argument("--exit-zero", action="store_true",
+                   help="exit 0 when shots failed too (the report says so; verdict tasks give the job its state)")
 
-    t = sub.add_parser("task", help="run one `coverbal bake` farm task (makes the report's folder; exit 1 with a "
-                                    "full report -> 0)")
+    v = sub.add_parser("verdict", help="exit 1 if the merged report names a failed shot")
+    v.add_argument("report", help="the merged report")
+
+    t = sub.add_parser("task", help="run one `coverbal bake` farm task (makes the report's folder; a bake that ran "
+                                    "its course exits 0, failed shots or not)")
     t.add_argument("--report", required=True, help="the report the command writes")
     t.add_argument("argv", nargs=argparse.REMAINDER, metavar="-- COMMAND ARG", help="the bake command")
 
@@ -430,7 +489,7 @@ def parser():
 def main(argv=None):
     args = parser().parse_args(argv)
     try:
-        return {"merge": cmd_merge, "task": cmd_task, "slurm": cmd_slurm}[args.verb](args)
+        return {"merge": cmd_merge, "task": cmd_task, "slurm": cmd_slurm, "verdict": cmd_verdict}[args.verb](args)
     except FarmError as e:
         print("coverbal_farm.py: %s" % e, file=sys.stderr)
         return 2

@@ -259,6 +259,12 @@ def _strings(cmd, key, params, required=True):
     return value
 
 
+def umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def farm_tool_command(folder):
     """An executable that runs scripts/farm/coverbal_farm.py with this test's Python, for the {coverbalfarm}
     variable (a farm whose `python3` is not the one to use points the variable at such a wrapper too)."""
@@ -273,50 +279,75 @@ def farm_tool_command(folder):
 WORKER_COMMANDS = {"echo", "sleep", "exec", "blender-render", "frames-to-video", "move-directory", "copy-file"}
 
 
-def run_flamenco_tasks(tasks, variables, env, log_dir):
-    """Runs compiled tasks as one Flamenco Worker would, in dependency order; a failed task fails the job and
-    the tasks still queued are not run. Returns {task name: ("completed"|"failed"|"not run", log path)}."""
-    status, order = {}, list(tasks)
+# The Manager's task and job rules, as Flamenco 3's task state machine has them (internal/manager/
+# task_state_machine, 3.3-3.8): a task runs only when every task it depends on is completed; a failed run
+# soft-fails the task, which another Worker may take, up to task_fail_after_softfail_count (3, the default) Workers;
+# then the task is failed, and the job fails when int(100 * failed / all tasks) >= 10 (its remaining tasks are
+# cancelled); the job completes when every task completed; otherwise it stays active (a task that can never run
+# waits forever).
+SOFTFAIL_WORKERS = 3
+JOB_FAIL_PERCENT = 10
+
+
+def run_flamenco_tasks(tasks, variables, env, log_dir, workers=3):
+    """Runs compiled tasks as a Manager with `workers` Workers would, one task at a time, by the rules above.
+    Returns ({task name: (status, log path of its last run)}, job status), status one of "completed", "failed",
+    "canceled", "queued" (never runnable); the job "completed", "failed" or "active"."""
     by_uuid = {t["uuid"]: t for t in tasks}
-    failed = False
-    while order:
-        ready = [t for t in order if all(by_uuid[d]["name"] in status for d in t["dependencies"])]
+    status = {t["name"]: ("queued", None) for t in tasks}
+    tries = {t["name"]: 0 for t in tasks}
+    job = "active"
+    while job == "active":
+        ready = [t for t in tasks if status[t["name"]][0] in ("queued", "soft-failed")
+                 and all(status[by_uuid[d]["name"]][0] == "completed" for d in t["dependencies"])]
         if not ready:
-            raise AssertionError("tasks wait on each other: %s" % [t["name"] for t in order])
+            break
         task = ready[0]
-        order.remove(task)
-        log_path = os.path.join(log_dir, "task-%s.log" % task["uuid"])
-        if failed or any(status.get(by_uuid[d]["name"], ("",))[0] != "completed" for d in task["dependencies"]):
-            status[task["name"]] = ("not run", None)
-            continue
-        ok = True
-        with open(log_path, "w", encoding="utf-8") as log:
-            for cmd in task["commands"]:
-                params = {k: expand(v, variables) for k, v in cmd["parameters"].items()}
-                log.write("command %s %s\n" % (cmd["name"], json.dumps(params)))
-                log.flush()
-                if cmd["name"] not in WORKER_COMMANDS:
-                    raise AssertionError("a Flamenco 3 Worker has no command %r (it has %s)"
-                                         % (cmd["name"], ", ".join(sorted(WORKER_COMMANDS))))
-                if cmd["name"] == "exec":
-                    if not isinstance(params.get("exe"), str) or not params["exe"]:
-                        raise AssertionError("exec: exe must be a non-empty string")
-                    argv = [params["exe"]] + _strings("exec", "args", params)
-                elif cmd["name"] == "blender-render":
-                    argv = ([params["exe"]] + shlex.split(params.get("exeArgs", ""))
-                            + _strings("blender-render", "argsBefore", params, False)
-                            + ([params["blendfile"]] if params.get("blendfile") else [])
-                            + _strings("blender-render", "args", params, False))
-                else:
-                    raise AssertionError("the stand-in worker does not know command %s" % cmd["name"])
-                rc = subprocess.call(argv, stdout=log, stderr=subprocess.STDOUT, env=env)
-                log.write("exit status %d\n" % rc)
-                if rc != 0:
-                    ok = False
-                    break
-        status[task["name"]] = ("completed" if ok else "failed", log_path)
-        failed = failed or not ok
-    return status
+        tries[task["name"]] += 1
+        log_path = os.path.join(log_dir, "task-%s-%d.log" % (task["uuid"], tries[task["name"]]))
+        ok = _run_task(task, variables, env, log_path)
+        if ok:
+            status[task["name"]] = ("completed", log_path)
+        elif tries[task["name"]] < min(SOFTFAIL_WORKERS, workers):
+            status[task["name"]] = ("soft-failed", log_path)
+        else:
+            status[task["name"]] = ("failed", log_path)
+            failed = sum(1 for s, _ in status.values() if s == "failed")
+            if int(100 * failed / len(tasks)) >= JOB_FAIL_PERCENT:
+                job = "failed"
+                for name, (s, log) in status.items():
+                    if s in ("queued", "soft-failed"):
+                        status[name] = ("canceled", log)
+    if job == "active" and all(s == "completed" for s, _ in status.values()):
+        job = "completed"
+    return status, job
+
+
+def _run_task(task, variables, env, log_path):
+    with open(log_path, "w", encoding="utf-8") as log:
+        for cmd in task["commands"]:
+            params = {k: expand(v, variables) for k, v in cmd["parameters"].items()}
+            log.write("command %s %s\n" % (cmd["name"], json.dumps(params)))
+            log.flush()
+            if cmd["name"] not in WORKER_COMMANDS:
+                raise AssertionError("a Flamenco 3 Worker has no command %r (it has %s)"
+                                     % (cmd["name"], ", ".join(sorted(WORKER_COMMANDS))))
+            if cmd["name"] == "exec":
+                if not isinstance(params.get("exe"), str) or not params["exe"]:
+                    raise AssertionError("exec: exe must be a non-empty string")
+                argv = [params["exe"]] + _strings("exec", "args", params)
+            elif cmd["name"] == "blender-render":
+                argv = ([params["exe"]] + shlex.split(params.get("exeArgs", ""))
+                        + _strings("blender-render", "argsBefore", params, False)
+                        + ([params["blendfile"]] if params.get("blendfile") else [])
+                        + _strings("blender-render", "args", params, False))
+            else:
+                raise AssertionError("the stand-in worker does not know command %s" % cmd["name"])
+            rc = subprocess.call(argv, stdout=log, stderr=subprocess.STDOUT, env=env)
+            log.write("exit status %d\n" % rc)
+            if rc != 0:
+                return False
+    return True
 
 
 # ---------------------------------------------------------------------------------------------------------------

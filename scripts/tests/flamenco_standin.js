@@ -11,7 +11,8 @@
 //   * job.addTask(task) stores a copy of the task as it is then: commands or dependencies added to the task
 //     afterwards are not in the job (Go copies the struct);
 //   * every dependency must be a task of the job, else the job cannot be stored;
-//   * settings marked required must be in the submitted job;
+//   * `required` is not checked: no Manager code reads it (only the add-on's form does), so a job submitted through
+//     the API without a required setting reaches compileJob, which must check it itself;
 //   * path.basename/dirname/join/stem treat '\' as '/' and return forward slashes; join cleans like Go's
 //     path.Join (empty elements dropped, '.', '..' and doubled slashes resolved, no trailing slash).
 //
@@ -240,9 +241,6 @@ function main(argv) {
     if (submitted.type !== checkedType.name)
         throw new CompileError(`job type ${submitted.type} is not ${checkedType.name}`);
     const settings = Object.assign({}, submitted.settings || {});
-    for (const s of checkedType.settings)
-        if (s.required && settings[s.key] === undefined)
-            throw new CompileError(`job rejected: required setting ${s.key} is missing`);
     const stored = [];
     const job = {
         jobID: crypto.randomUUID(), name: submitted.name, jobType: submitted.type,

@@ -1,10 +1,15 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The Flamenco job type scripts/farm/coverbal_bake.js, compiled under Node by a stand-in of Flamenco 3's job
 compiler (flamenco_standin.js: the documented `author`, `path` and `job` API with the Manager's semantics), and
-the commands it emits run for real by a stand-in worker on shots made here with the add-on's Link operator: the
-good shots are baked into the output folder with their sources unchanged, the broken one is reported failed by
-name in the merged report, and the job fails at its merge task."""
+the commands it emits run for real by a stand-in Manager and Worker with the Manager's rules (dependencies must
+complete, failed tasks retried on up to 3 Workers, a job fails at 10 % failed tasks; farm_support) on shots made
+here with the add-on's Link operator: the good shots are baked into the output folder with their sources unchanged,
+the broken one is reported failed by name in the merged report, and the job fails by its verdict tasks. A stub
+bake shows the same for a crashed shot among twelve tasks, where one failed task is under the 10 % rule."""
+import json
+import math
 import os
+import sys
 
 import pytest
 
@@ -54,14 +59,15 @@ def test_shots_grouped_into_bake_tasks_and_a_merge(tmp_module):
     out = fs.flamenco_compile(job(tmp_module, shots_per_task=2, jobs=4, seed=3, links="Ada; Bob:Take 2"), tmp_module)
     tasks = out["tasks"]
     names = [t["name"] for t in tasks]
-    assert names == ["bake-0001 sh010..sh020", "bake-0002 sh030..sh040", "bake-0003 sh050", "merge-reports"]
-    merge, bakes = tasks[-1], tasks[:3]
-    assert [t["type"] for t in tasks] == ["blender", "blender", "blender", "misc"]
+    assert names == ["bake-0001 sh010..sh020", "bake-0002 sh030..sh040", "bake-0003 sh050", "merge-reports",
+                     "verdict-1"]
+    merge, bakes, verdict = tasks[3], tasks[:3], tasks[4]
+    assert [t["type"] for t in tasks] == ["blender", "blender", "blender", "misc", "misc"]
     report = out["job"]["settings"]["report"]
     assert report.startswith("/shared/reports/Seq_010_bake_") and report.endswith(".json")
     parts_dir = report[:-len(".json")]
     groups = [SHOTS[0:2], SHOTS[2:4], SHOTS[4:5]]
-    merge_args = ["merge", "-o", report]
+    merge_args = ["merge", "-o", report, "--exit-zero"]
     for i, (task, group) in enumerate(zip(bakes, groups)):
         assert task["dependencies"] == []
         part, argv = bake_argv(task)
@@ -73,6 +79,8 @@ def test_shots_grouped_into_bake_tasks_and_a_merge(tmp_module):
         merge_args += ["--part", part] + group
     assert merge["dependencies"] == [t["uuid"] for t in bakes]
     assert merge["commands"][0]["parameters"] == {"exe": "{coverbalfarm}", "args": merge_args}
+    assert verdict["dependencies"] == [merge["uuid"]]
+    assert verdict["commands"][0]["parameters"] == {"exe": "{coverbalfarm}", "args": ["verdict", report]}
     for t in tasks:  # the Manager expands {variables} in strings and string arrays only
         for c in t["commands"]:
             assert c["name"] in fs.WORKER_COMMANDS
@@ -83,7 +91,7 @@ def test_shots_grouped_into_bake_tasks_and_a_merge(tmp_module):
 def test_in_place_defaults_and_the_plain_blender_runner(tmp_module):
     out = fs.flamenco_compile(job(tmp_module, in_place=True, runner="blender", shots=SHOTS[0] + "\n" + SHOTS[1],
                                   output_dir=""), tmp_module)
-    b1, b2, merge = out["tasks"]
+    b1, b2, merge, _verdict = out["tasks"]
     part, argv = bake_argv(b1)
     assert argv == ["{blender}", "-b", "--factory-startup", "--python-exit-code", "1", "--python",
                     "{coverbaldriver}", "--", SHOTS[0], "--in-place", "--report", part]
@@ -110,10 +118,43 @@ def test_bad_settings_are_refused_at_submission(tmp_module, settings, message):
 
 
 def test_required_setting_missing(tmp_module):
+    """The Manager does not check `required` (the stand-in neither): the job type refuses the job itself."""
     submitted = job(tmp_module)
     del submitted["settings"]["report_root"]
-    with pytest.raises(fs.CompileFailed, match="required setting report_root"):
+    with pytest.raises(fs.CompileFailed, match='the setting "report_root" is required'):
         fs.flamenco_compile(submitted, tmp_module)
+
+
+def test_shots_named_in_the_shots_folder_are_joined_to_it(tmp_module):
+    """The shots folder is one path the Manager converts between platforms; names in it stay platform-neutral;
+    absolute entries are kept as they are."""
+    out = fs.flamenco_compile(job(tmp_module, shots_dir="{shared}/seq010", shots="sh010.blend; takes/sh020.blend;"
+                                  "/abs/sh030.blend"), tmp_module)
+    shots = [bake_argv(t)[1][2] for t in out["tasks"][:3]]
+    assert shots == ["{shared}/seq010/sh010.blend", "{shared}/seq010/takes/sh020.blend", "/abs/sh030.blend"]
+    out = fs.flamenco_compile(job(tmp_module, shots_dir="S:\\seq010", shots="sh010.blend"), tmp_module)
+    assert bake_argv(out["tasks"][0])[1][2] == "S:/seq010/sh010.blend"
+    with pytest.raises(fs.CompileFailed, match="is not an absolute path"):
+        fs.flamenco_compile(job(tmp_module, shots="sh010.blend"), tmp_module)  # a name without a folder
+
+
+def test_the_report_setting_has_a_default_and_flamenco_3_3_is_named():
+    settings = {s["key"]: s for s in fs.flamenco_job_type()["settings"]}
+    assert settings["report"]["default"] == "" and settings["report"]["editable"] is False
+    with open(fs.JOB_TYPE, encoding="utf-8") as fh:
+        assert "Flamenco 3.3 or newer" in fh.read()
+
+
+@pytest.mark.parametrize("tasks", [1, 2, 7, 8, 9, 10, 17, 18, 40, 100, 1000])
+def test_enough_verdict_tasks_that_their_failure_fails_the_job(tmp_module, tasks):
+    shots = ";".join("/s/sh%04d.blend" % i for i in range(tasks))
+    out = fs.flamenco_compile(job(tmp_module, shots=shots), tmp_module)
+    verdicts = [t for t in out["tasks"] if t["name"].startswith("verdict-")]
+    total = len(out["tasks"])
+    assert total == tasks + 1 + len(verdicts)
+    assert int(100 * len(verdicts) / total) >= fs.JOB_FAIL_PERCENT
+    fewer = len(verdicts) - 1  # and no more of them than that takes
+    assert fewer == 0 or int(100 * fewer / (total - 1)) < fs.JOB_FAIL_PERCENT
 
 
 def test_variables_and_windows_drive_paths_count_as_absolute(tmp_module):
@@ -173,18 +214,22 @@ def run_job(tmp, shots, runner, variables):
     env = fs.hermetic_env(str(tmp / ("worker_env_" + runner)))
     logs = tmp / ("logs_" + runner)
     logs.mkdir()
-    status = fs.run_flamenco_tasks(compiled["tasks"], variables, env, str(logs))
+    status, job_status = fs.run_flamenco_tasks(compiled["tasks"], variables, env, str(logs))
     assert {p: fs.sha256(p) for p in shots} == sources, "a source shot was modified"
-    return compiled, status, out_dir, env
+    return compiled, (status, job_status), out_dir, env
 
 
 def check_result(compiled, status, out_dir, shots, env):
     a, b, broken = shots
+    status, job_status = status
     logs = {name: open(log).read() if log else "" for name, (_, log) in status.items()}
     assert {n: s for n, (s, _) in status.items()} == {
         "bake-0001 a..b": "completed", "bake-0002 broken": "completed",
-        "merge-reports": "failed"}, logs
-    merged = fs.read_json(compiled["job"]["settings"]["report"])
+        "merge-reports": "completed", "verdict-1": "failed"}, logs
+    assert job_status == "failed"  # 1 of 4 tasks failed: over the Manager's 10 %
+    report_path = compiled["job"]["settings"]["report"]
+    assert os.stat(report_path).st_mode & 0o044 == 0o044 & ~fs.umask(), "the merged report is private"
+    merged = fs.read_json(report_path)
     files = {os.path.basename(f["file"]): f for f in merged["files"]}
     assert [f["file"] for f in merged["files"]] == shots
     assert files["broken.blend"]["status"] == "failed" and broken in files["broken.blend"]["error"]
@@ -222,3 +267,84 @@ def test_coverbal_runner_bakes_the_shots_for_real(tmp_module, shots):
     check_result(compiled, status, out_dir, shots, env)
     part = fs.read_json(os.path.join(compiled["job"]["settings"]["report"][:-5], "task-0001.json"))
     assert part["jobs"] == 2  # the task's two shots baked by two Blender processes
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The Manager's rules with many tasks: a stub bake (fast), twelve shots one per task
+
+STUB_BAKE = """import json, os, signal, sys
+args = sys.argv[2:]
+report = args[args.index("--report") + 1]
+shots = [a for a in args if a.endswith(".blend")]
+files = []
+for shot in shots:
+    name = os.path.basename(shot)
+    if name.startswith("crash"):
+        os.kill(os.getpid(), signal.SIGSEGV)   # dies mid-bake: no report at all
+    status = "failed" if name.startswith("bad") else "ok"
+    files.append({"type": "file", "file": shot, "status": status, "output": None if status == "failed" else shot,
+                  "error": shot + ": cannot be read" if status == "failed" else None, "warnings": [], "seconds": 0.1,
+                  "links": []})
+summary = {"files": len(files), "links": 0, "ok": sum(f["status"] == "ok" for f in files),
+           "failed": sum(f["status"] == "failed" for f in files), "skipped": 0}
+with open(report, "w") as fh:
+    json.dump({"format": "coverbal-bake-report", "version": 1, "coverbal": "stub", "started": "2026-12-24T10:00:00Z",
+               "seconds": 0.1, "jobs": 1, "mode": "output-dir", "output_dir": "/o", "options": {}, "summary": summary,
+               "files": files}, fh)
+sys.exit(1 if summary["failed"] else 0)
+"""
+
+
+def stub_job(tmp, names):
+    folder = tmp / ("stub_" + "_".join(n.split(".")[0] for n in names[:1]) + "_%d" % len(names))
+    folder.mkdir()
+    stub = folder / "coverbal"
+    stub.write_text("#!%s\n%s" % (sys.executable, STUB_BAKE))
+    stub.chmod(0o755)
+    compiled = fs.flamenco_compile(job(tmp, shots_dir=str(folder / "shots"), shots=";".join(names),
+                                       output_dir=str(folder / "baked"), report_root=str(folder / "reports")), str(tmp))
+    logs = folder / "logs"
+    logs.mkdir()
+    variables = {"coverbal": str(stub), "blender": "/nonexistent/blender", "coverbalfarm": fs.farm_tool_command(folder)}
+    status, job_status = fs.run_flamenco_tasks(compiled["tasks"], variables, dict(os.environ), str(logs))
+    return compiled, status, job_status
+
+
+def test_a_crashed_shot_among_twelve_tasks_still_gives_a_merged_report_and_a_failed_job(tmp_module):
+    names = ["sh%02d.blend" % i for i in range(1, 12)] + ["crash07.blend"]
+    compiled, status, job_status = stub_job(tmp_module, names)
+    states = {n: s for n, (s, _) in status.items()}
+    bakes = [n for n in states if n.startswith("bake-")]
+    assert len(bakes) == 12 and all(states[n] == "completed" for n in bakes), states
+    assert states["merge-reports"] == "completed"
+    assert [states[n] for n in states if n.startswith("verdict-")] == ["failed", "failed"]
+    assert job_status == "failed"
+    merged = fs.read_json(compiled["job"]["settings"]["report"])
+    by_name = {os.path.basename(f["file"]): f for f in merged["files"]}
+    assert len(by_name) == 12 and by_name["crash07.blend"]["status"] == "failed"
+    assert "crash07.blend" in by_name["crash07.blend"]["error"] and "wrote no report" in by_name["crash07.blend"]["error"]
+    assert all(by_name[n]["status"] == "ok" for n in names if n != "crash07.blend")
+
+
+def test_a_failed_shot_fails_the_job_and_a_clean_job_completes(tmp_module):
+    compiled, status, job_status = stub_job(tmp_module, ["sh%02d.blend" % i for i in range(1, 15)] + ["bad.blend"])
+    assert job_status == "failed" and status["merge-reports"][0] == "completed"
+    compiled, status, job_status = stub_job(tmp_module, ["ok%02d.blend" % i for i in range(1, 15)])
+    assert job_status == "completed", {n: s for n, (s, _) in status.items()}
+    assert all(s == "completed" for s, _ in status.values())
+
+
+def test_the_standin_manager_keeps_the_managers_rules(tmp_module, tmp_path):
+    """What the job type is shaped for: a failed task is retried on up to three Workers, its dependants never run,
+    and under 10 % failed tasks the job stays active; at 10 % it fails and the rest is cancelled."""
+    def task(name, ok, deps=()):
+        return {"uuid": name, "name": name, "type": "misc", "dependencies": list(deps),
+                "commands": [{"name": "exec", "parameters": {"exe": "true" if ok else "false", "args": []}}]}
+    tasks = [task("t%02d" % i, True) for i in range(10)] + [task("bad", False), task("after", True, ["bad"])]
+    status, job_status = fs.run_flamenco_tasks(tasks, {}, dict(os.environ), str(tmp_path))
+    assert status["bad"][0] == "failed" and status["after"][0] == "queued" and job_status == "active"
+    assert len([f for f in os.listdir(tmp_path) if f.startswith("task-bad-")]) == 3  # three Workers tried it
+    tasks = [task("t%02d" % i, True) for i in range(8)] + [task("bad", False), task("after", True, ["bad"])]
+    (tmp_path / "x").mkdir()
+    status, job_status = fs.run_flamenco_tasks(tasks, {}, dict(os.environ), str(tmp_path / "x"))
+    assert job_status == "failed" and status["after"][0] == "canceled"

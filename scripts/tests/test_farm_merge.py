@@ -124,23 +124,34 @@ def run_task(tmp_path, exit_code, write_report, statuses=("ok", "failed")):
     """`task` around a command that writes (or not) a report and exits with exit_code."""
     rep = tmp_path / "task.json"
     body = report([file_entry("/s/%d.blend" % i, s) for i, s in enumerate(statuses)])
-    script = ("import json,sys\n" + ("json.dump(%r, open(%r, 'w'))\n" % (body, str(rep)) if write_report else "")
-              + "sys.exit(%d)\n" % exit_code)
+    script = ("import json,os,sys\n" + ("json.dump(%r, open(%r, 'w'))\n" % (body, str(rep)) if write_report else "")
+              + ("os.kill(os.getpid(), %d)\n" % -exit_code if exit_code < 0 else "sys.exit(%d)\n" % exit_code))
     return subprocess.call([sys.executable, fs.FARM_TOOL, "task", "--report", str(rep), "--",
                             sys.executable, "-c", script])
 
 
-@pytest.mark.parametrize("exit_code,write_report,statuses,expected", [
-    (0, True, ("ok", "ok"), 0),
-    (1, True, ("ok", "failed"), 0),        # some shots failed, the report has them: the merge task reports them
-    (1, True, ("failed",), 0),
-    (1, False, (), 1),                     # failed without a report: the task fails (and Flamenco retries it)
-    (1, True, ("ok",), 1),                 # exit 1 but nothing failed in the report: not explained, keep it
-    (2, True, ("ok",), 2),                 # usage error
-    (130, False, (), 130),                 # interrupted
+# A task completes whenever the bake ran its course, so that the merge (which Flamenco runs only after every bake
+# task completed) always runs and names the failed shots; only an interrupt keeps its status, for a re-run.
+@pytest.mark.parametrize("exit_code,write_report,statuses,expected,recorded", [
+    (0, True, ("ok", "ok"), 0, ("ok", "ok")),
+    (1, True, ("ok", "failed"), 0, ("ok", "failed")),  # some shots failed, the report has them: the merge reports them
+    (1, True, ("failed",), 0, ("failed",)),
+    (1, False, (), 0, None),                 # died without a report: the merge names the task's shots failed
+    (-11, False, (), 0, None),               # crashed (SIGSEGV)
+    (1, True, ("ok",), 0, ("failed",)),      # exit 1, nothing failed in the report: not explained, all recorded failed
+    (2, True, ("ok", "skipped"), 0, ("failed", "failed")),  # usage error with a stale report
+    (130, False, (), 130, None),             # interrupted: left for the farm to run again
+    (143, False, (), 143, None),
 ])
-def test_task_wrapper(tmp_path, exit_code, write_report, statuses, expected):
+def test_task_wrapper(tmp_path, exit_code, write_report, statuses, expected, recorded):
     assert run_task(tmp_path, exit_code, write_report, statuses) == expected
+    if recorded is None:
+        assert not (tmp_path / "task.json").exists()
+    else:
+        rep = json.loads((tmp_path / "task.json").read_text())
+        assert tuple(f["status"] for f in rep["files"]) == recorded
+        if recorded != statuses:
+            assert all("although its report names no failed shot" in f["error"] for f in rep["files"])
 
 
 def test_task_wrapper_without_the_program(tmp_path):
