@@ -113,8 +113,9 @@ def main():
     # Still: the frame with the highest right wrist, unless given.
     still = args.still_frame
     if still <= 0:
-        wrist = next((b for b in ("b_r_wrist", "RightHand", "hand.R", "mixamorig:RightHand") if b in rig.pose.bones),
-                     None)
+        from coverbal.blender import bake
+        wrist = bake.bone_map_of(rig).get("RightHand")  # the bake's own bone map (bonemap presets, heuristics)
+        wrist = wrist if wrist in rig.pose.bones else None
         best, still = -math.inf, 1
         for f in range(scene.frame_start, scene.frame_end + 1, 2):
             scene.frame_set(f)

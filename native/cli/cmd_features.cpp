@@ -22,8 +22,9 @@ namespace {
 
 // Min/max envelope of the waveform in `bins` columns: lines "time min max".
 std::string waveform_envelope(const std::string& path, int bins) {
-  auto source = audio::open_file_source(path, 16000);
-  const double total = std::max(1.0, source->info().duration_s() * 16000);
+  const double rate = audio::FeatureConfig{}.analysis_rate;  // the rate the features see the speech at
+  auto source = audio::open_file_source(path, rate);
+  const double total = std::max(1.0, source->info().duration_s() * rate);
   const double per_bin = std::max(1.0, total / bins);
   std::vector<float> block(16384);
   std::ostringstream out;
@@ -36,7 +37,7 @@ std::string waveform_envelope(const std::string& path, int bins) {
       lo = std::min(lo, static_cast<double>(block[i]));
       hi = std::max(hi, static_cast<double>(block[i]));
       if (index + 1 >= static_cast<long>((bin + 1) * per_bin)) {
-        out << (bin + 0.5) * per_bin / 16000 << ' ' << lo << ' ' << hi << '\n';
+        out << (bin + 0.5) * per_bin / rate << ' ' << lo << ' ' << hi << '\n';
         lo = hi = 0;
         ++bin;
       }

@@ -104,6 +104,13 @@ int run(const Args& args, Io& io) {
   return kOk;
 }
 
+// A default as the help shows it: 15, 0.25 (shortest form, no trailing zeros).
+std::string number_text(double value) {
+  std::ostringstream os;
+  os << value;
+  return os.str();
+}
+
 std::string inducing_help() {
   using gp::GpdmConfig;
   return "sparse GPDM with M inducing points, 0 = dense (default: dense up to " +
@@ -121,7 +128,7 @@ std::string augment_help() {
 const CommandRegistration reg({
     "train",
     "train a model from BVH + speech takes",
-    "--take A.bvh:A.wav [--take ...] [--motion-only C.bvh] [--latent-dim 9] [--fps 15] -o MODEL",
+    "--take A.bvh:A.wav [--take ...] [--motion-only C.bvh] [--latent-dim Q] [--fps FPS] -o MODEL",
     "Trains both mappings of Chiu & Marsella (2014): a CRF from speech features to gesture labels, and a\n"
     "GPDM of the motion with its latent predictors and segment table. Ctrl-C stops cleanly and writes\n"
     "nothing.",
@@ -130,15 +137,19 @@ const CommandRegistration reg({
         {"motion-only", 0, true, true, "motion without speech (trains the motion model only)", "C.bvh"},
         {"keep-motion-from", 0, true, false, "reuse this model's motion half; train only the speech model", "MODEL"},
         {"keep-speech-from", 0, true, false, "reuse this model's speech half; train only the motion model", "MODEL"},
-        {"latent-dim", 0, true, false, "GPDM latent dimension Q (default 9, the paper's)", "Q"},
-        {"fps", 0, true, false, "model frame rate (default 15, the paper's)", "FPS"},
+        {"latent-dim", 0, true, false,
+         "GPDM latent dimension Q (default " + std::to_string(gp::GpdmConfig{}.latent_dim) + ", the paper's)", "Q"},
+        {"fps", 0, true, false, "model frame rate (default " + number_text(model::TrainOptions{}.fps) + ", the paper's)",
+         "FPS"},
         {"inducing", 0, true, false, inducing_help(), "M"},
-        {"iterations", 0, true, false, "GPDM L-BFGS iterations (default 300)", "N"},
+        {"iterations", 0, true, false,
+         "GPDM L-BFGS iterations (default " + std::to_string(gp::GpdmConfig{}.lbfgs.max_iterations) + ")", "N"},
         {"early-stopping", 0, true, false,
          "GPDM held-out early stopping on up to N poses between training frames (e.g. " +
              std::to_string(model::kDefaultEarlyStoppingPoses) +
              "; checked every 10 iterations, stops after 5 checks without a 0.1 % gain; default 0 = off)", "N"},
-        {"threshold", 0, true, false, "annotation wrist-lift threshold (default 0.25)", "X"},
+        {"threshold", 0, true, false,
+         "annotation wrist-lift threshold (default " + number_text(motion::AnnotationConfig{}.threshold) + ")", "X"},
         {"annotation", 0, true, false, "annotation scheme: " + motion::annotation_scheme_names() + " (default " +
                                            motion::annotation_schemes().front().name + ")", "SCHEME"},
         {"activity-thresholds", 0, true, false, "activity scheme: ascending wrist-speed level boundaries in arm "

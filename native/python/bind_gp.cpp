@@ -90,7 +90,9 @@ void bind_gp_settings(py::module_& m) {
       .def_readwrite("learn_scales", &GpdmConfig::learn_scales, "learn W")
       .def_readwrite("mapping_bias", &GpdmConfig::mapping_bias, "bias term in the mapping kernel")
       .def_readwrite("inducing_points", &GpdmConfig::inducing_points,
-                     "0 = dense; M > 0 = sparse (DTC); -1 = by size (dense up to 2500 frames, else 300)")
+                     ("0 = dense; M > 0 = sparse (DTC); -1 = by size (dense up to " +
+                      std::to_string(GpdmConfig::kDenseFrameLimit) + " frames, else " +
+                      std::to_string(GpdmConfig::kSparseInducingPoints) + ")").c_str())
       .def_readwrite("lbfgs", &GpdmConfig::lbfgs)
       .def_readwrite("profile_scales", &GpdmConfig::profile_scales, "dense: W in closed form")
       .def_readwrite("warm_start_stride", &GpdmConfig::warm_start_stride, "dense: > 1 warm-starts on every k-th frame")

@@ -878,9 +878,10 @@ class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
     directory: StringProperty(name="Takes Folder", subtype='DIR_PATH')
     output: StringProperty(name="Model File", subtype='FILE_PATH',
                            description="Where to write the model (default: model.cvb in the takes folder)")
-    latent_dim: IntProperty(name="Latent Dimensions", default=9, min=2, max=30,
-                            description="GPDM latent dimensions (the paper uses 9)")
-    iterations: IntProperty(name="Iterations", default=300, min=1, max=5000,
+    # 0: the core's default (training.gpdm_defaults(); the form shows it when opened)
+    latent_dim: IntProperty(name="Latent Dimensions", default=0, min=0, max=30,
+                            description="GPDM latent dimensions (the default is the paper's)")
+    iterations: IntProperty(name="Iterations", default=0, min=0, max=5000,
                             description="GPDM optimiser iterations")
     stop_early: BoolProperty(name="Stop Early", default=False,
                              description="Stop the motion model once its error on poses between the training "
@@ -903,6 +904,12 @@ class COVERBAL_OT_train_model(_ReportingJob, bpy.types.Operator):
 
     def invoke(self, context, event):
         self._interactive = True
+        try:
+            for key, value in training.gpdm_defaults().items():
+                if not self.properties.is_property_set(key):
+                    setattr(self, key, value)
+        except USER_ERRORS:
+            pass  # no native module: _start says so
         if not self.directory:
             context.window_manager.fileselect_add(self)  # Blender calls execute() after the file browser
             return {'RUNNING_MODAL'}

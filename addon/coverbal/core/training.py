@@ -50,18 +50,31 @@ def augment_choices():
     return choices
 
 
-def train(takes, output, latent_dim=9, iterations=300, inducing_points=None, progress=None, log=None,
+def gpdm_defaults():
+    """The core's GPDM defaults the Train Model form shows: dict(latent_dim, iterations)."""
+    config = native.load().GpdmConfig()
+    return {"latent_dim": int(config.latent_dim), "iterations": int(config.lbfgs.max_iterations)}
+
+
+def train(takes, output, latent_dim=None, iterations=None, inducing_points=None, progress=None, log=None,
           annotation=None, stop_early=False, augment=None):
     """Trains and saves a model to `output` (atomically; nothing is written when cancelled or failing).
 
-    inducing_points None: the core's size rule (dense up to 2500 frames, else sparse; as `coverbal train`).
+    latent_dim, iterations None (or 0): the core's defaults (gpdm_defaults()).
+    inducing_points None: the core's size rule (GpdmConfig.inducing_points' description; as `coverbal train`).
     annotation: one of the core's annotation schemes (native.load().annotation_schemes()); None: the default one.
     stop_early: stop the GPDM once its error on poses between the training frames stops improving
     (`iterations` stays the cap; docs/gpdm.md, "Held-out early stopping").
     augment: degraded copies of the speech the speech model also learns from, as an AugmentConfig spec
     ('standard', 'none', 'pink:15,room:0.5', ...); None or 'DEFAULT': the core's default (docs/features.md)."""
     cb = native.load()
-    gpdm = cb.GpdmConfig(latent_dim=int(latent_dim), lbfgs=cb.LbfgsParams(max_iterations=int(iterations)))
+    gpdm = cb.GpdmConfig()
+    if latent_dim:
+        gpdm.latent_dim = int(latent_dim)
+    if iterations:
+        lbfgs = gpdm.lbfgs
+        lbfgs.max_iterations = int(iterations)
+        gpdm.lbfgs = lbfgs
     if inducing_points is not None:
         gpdm.inducing_points = int(inducing_points)
     try:
