@@ -53,22 +53,12 @@ int run(const Args& args, Io& io) {
   if (labels_in) {
     const std::string& labels_path = args.get("labels-in");
     const std::vector<int> labels = read_labels_csv(labels_path);
-    double duration = 0;
-    audio::FeatureTrack ft;
-    if (opt.synthesis.beat_timing) {
-      if (pos.size() != 2) throw UsageError("--beat-timing with --labels-in needs SPEECH (the timing comes from it)");
-      ft = model::speech_features(m, pos[1], display.sink().sub(0.0, 0.4));
-    }
-    if (pos.size() == 2) {
-      // Only the duration is needed: read the header, not the features.
-      duration = audio::open_file_source(pos[1], 16000)->info().duration_s();
-      const long expected = static_cast<long>(std::ceil(duration * m.fps - 1e-9));
-      if (std::abs(expected - static_cast<long>(labels.size())) > 1)
-        throw InputError(labels_path, std::to_string(labels.size()) + " label rows, but " + pos[1] + " needs " +
-                                          std::to_string(expected) + " at " + std::to_string(m.fps) + " fps");
-    }
+    if (opt.synthesis.beat_timing && pos.size() != 2)
+      throw UsageError("--beat-timing with --labels-in needs SPEECH (the timing comes from it)");
+    model::Speech speech;
+    if (pos.size() == 2) speech.path = pos[1];
     try {
-      g = model::generate_from_labels(m, labels, duration, opt, display.sink(), opt.synthesis.beat_timing ? &ft : nullptr);
+      g = model::generate_for_speech_labels(m, labels, pos.size() == 2 ? &speech : nullptr, 0, opt, display.sink());
     } catch (const std::invalid_argument& e) {
       throw InputError(labels_path, e.what());
     }

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "audio/decode.h"
 #include "common/error.h"
 #include "motion/kinematics.h"
 #include "motion/pose_vector.h"
@@ -166,6 +167,38 @@ Generated generate_from_labels(const CoverbalModel& model, const std::vector<int
       options.fps);
   progress.update(1.0, "done");
   return g;
+}
+
+Generated generate_for_speech_labels(const CoverbalModel& model, const std::vector<int>& labels, const Speech* speech,
+                                     double duration_s, const GenerateOptions& options, const Progress& progress) {
+  options.check();
+  const bool beat = options.synthesis.beat_timing;
+  if (!speech) {
+    if (beat) throw std::invalid_argument("generate: beat timing needs the speech the labels belong to");
+    return generate_from_labels(model, labels, duration_s, options, progress);
+  }
+  audio::FeatureTrack features;
+  double duration = duration_s;
+  if (beat) {
+    features = speech->path.empty()
+                   ? speech_features(model, speech->samples, speech->frames, speech->channels, speech->rate,
+                                     progress.sub(0.0, 0.4), speech->name)
+                   : speech_features(model, speech->path, progress.sub(0.0, 0.4));
+    if (duration <= 0) duration = features.duration_s;
+  } else if (duration <= 0) {
+    if (!speech->path.empty())  // only the duration is needed: the header, not the features
+      duration = audio::open_file_source(speech->path, model.features.analysis_rate)->info().duration_s();
+    else if (speech->rate > 0)
+      duration = static_cast<double>(speech->frames) / speech->rate;
+    else
+      throw InputError(speech->source(), "sample rate must be > 0");
+  }
+  const long expected = static_cast<long>(std::ceil(duration * model.fps - 1e-9));
+  if (std::abs(expected - static_cast<long>(labels.size())) > 1)
+    throw InputError(speech->source(), std::to_string(labels.size()) + " labels, but the speech needs " +
+                                           std::to_string(expected) + " at " + std::to_string(model.fps) + " fps");
+  return generate_from_labels(model, labels, duration, options, beat ? progress.sub(0.4, 1.0) : progress,
+                              beat ? &features : nullptr);
 }
 
 Generated generate_from_features(const CoverbalModel& model, const audio::FeatureTrack& features,

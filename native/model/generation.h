@@ -74,6 +74,27 @@ Generated generate_from_labels(const CoverbalModel& model, const std::vector<int
                                const GenerateOptions& options, const Progress& progress = {},
                                const audio::FeatureTrack* features = nullptr);
 
+// The speech a label track belongs to: a file (any format libsndfile reads), or samples in memory, interleaved
+// [frames][channels] at `rate` Hz, named `name` in errors.
+struct Speech {
+  std::string path;
+  const float* samples = nullptr;
+  std::size_t frames = 0;
+  int channels = 1;
+  double rate = 0;
+  std::string name = "samples";
+  const std::string& source() const { return path.empty() ? name : path; }
+};
+
+// "Labels + speech -> motion" (an artist's edited track, `generate --labels-in`, Resynthesize): labels at the model
+// rate, with the speech they belong to or none. duration_s <= 0: the speech's duration (read from the file's header
+// unless beat timing needs its features), or labels.size() / model.fps without speech. With speech, the track must
+// have ceil(duration * model.fps) labels, give or take one (InputError naming the speech otherwise). Beat timing
+// (options.synthesis.beat_timing) needs the speech (std::invalid_argument without it). Progress: 40 % features
+// when beat timing computes them, the rest synthesis.
+Generated generate_for_speech_labels(const CoverbalModel& model, const std::vector<int>& labels, const Speech* speech,
+                                     double duration_s, const GenerateOptions& options, const Progress& progress = {});
+
 // Poses [M][D] in the model's pose layout -> Motion on the training skeleton at fps (uncovered joints and the
 // root translation from the model's base frame).
 motion::Motion motion_from_poses(const CoverbalModel& model, const Eigen::MatrixXd& poses, double fps);

@@ -173,15 +173,20 @@ void bind_model(py::module_& m) {
     const model::GenerateOptions o = generate_options(options, fps, seed, beat_timing);
     const Progress p = make_progress(progress);
     SampleArray a;
+    model::Speech speech;
     const bool have_audio = !audio_samples.is_none();
-    if (have_audio) a = sample_array(audio_samples, "audio_samples");
+    if (have_audio) {
+      a = sample_array(audio_samples, "audio_samples");
+      speech.samples = a.data.data();
+      speech.frames = a.frames;
+      speech.channels = a.channels;
+      speech.rate = sample_rate;
+      speech.name = "audio_samples";
+    }
     model::Generated g;
     {
       py::gil_scoped_release nogil;
-      audio::FeatureTrack ft;
-      if (have_audio) ft = model::speech_features(mo, a.data.data(), a.frames, a.channels, sample_rate, p.sub(0.0, 0.4), "audio_samples");
-      g = model::generate_from_labels(mo, labels, duration_s, o, have_audio ? p.sub(0.4, 1.0) : p,
-                                      have_audio ? &ft : nullptr);
+      g = model::generate_for_speech_labels(mo, labels, have_audio ? &speech : nullptr, duration_s, o, p);
     }
     return as_dict(g);
   }, py::arg("model"), py::arg("labels"), py::arg("duration_s") = 0.0, py::arg("fps") = py::none(),
