@@ -389,9 +389,7 @@ double reverberation_time(const std::vector<float>& h, double rate) {
 std::vector<float> convolve(const std::vector<float>& x, const std::vector<float>& h) {
   std::vector<float> y(x.size(), 0.0f);
   if (x.empty() || h.empty()) return y;
-  int fft = 1;
-  while (static_cast<size_t>(fft) < 2 * h.size()) fft *= 2;
-  fft = std::max(fft, 1024);
+  const int fft = std::max(next_pow2(2 * static_cast<long>(h.size())), 1024);
   const size_t block = static_cast<size_t>(fft) - h.size() + 1;
   RealFft transform(fft);
   const size_t bins = static_cast<size_t>(fft / 2 + 1);

@@ -53,6 +53,13 @@ void inverse_filter(const double* x, size_t n, const double* a, int order, doubl
 // Hann window w[i] = 0.5 - 0.5 cos(2 pi (i + 0.5) / n), i in [0, n) (symmetric, no zero end points).
 std::vector<double> hann(size_t n);
 
+// The smallest power of two >= n (1 for n <= 1): FFT sizes.
+inline int next_pow2(long n) {
+  int p = 1;
+  while (p < n) p *= 2;
+  return p;
+}
+
 // Sequential random access to a streamed signal: span(begin, end) returns a pointer to samples
 // [begin, end) (absolute indices, begin may be negative, zeros outside the signal). Requests must move
 // forward (begin never less than an earlier begin minus `lookback`); memory stays about `lookback` +

@@ -6,15 +6,9 @@
 #include <limits>
 #include <stdexcept>
 
-namespace coverbal::audio {
-namespace {
-int next_pow2(int n) {
-  int p = 1;
-  while (p < n) p *= 2;
-  return p;
-}
-}  // namespace
+#include "audio/dsp.h"
 
+namespace coverbal::audio {
 PitchAnalyzer::PitchAnalyzer(const PitchConfig& config, double rate)
     : config_(config),
       rate_(rate),

@@ -5,13 +5,10 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "audio/dsp.h"
+
 namespace coverbal::audio {
 namespace {
-int next_pow2(int n) {
-  int p = 1;
-  while (p < n) p *= 2;
-  return p;
-}
 double hz_to_mel(double hz) { return 2595.0 * std::log10(1.0 + hz / 700.0); }
 double mel_to_hz(double mel) { return 700.0 * (std::pow(10.0, mel / 2595.0) - 1.0); }
 }  // namespace
