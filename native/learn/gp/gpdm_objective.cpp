@@ -162,6 +162,15 @@ double dense_gp_term(const Kernel& k, const Eigen::MatrixXd& Xs, const Eigen::Ma
 
 }  // namespace
 
+double first_frame_prior(const Eigen::MatrixXd& X, const DynamicsPairs& pairs, Eigen::MatrixXd& dX) {
+  double value = 0;
+  for (Eigen::Index f : pairs.first_index) {
+    value += 0.5 * X.row(f).squaredNorm() + 0.5 * static_cast<double>(X.cols()) * kLog2Pi;
+    dX.row(f) += X.row(f);
+  }
+  return value;
+}
+
 DynamicsPairs make_dynamics_pairs(const std::vector<int>& sequence_lengths, Eigen::Index n) {
   DynamicsPairs p;
   Eigen::Index start = 0;
@@ -355,12 +364,7 @@ double GpdmObjective::evaluate(const Eigen::VectorXd& theta, Eigen::VectorXd& gr
   }
   terms_.dynamics = dynamics;
   // First frame of each sequence ~ N(0, I) (only with dynamics: the GPLVM has no latent prior here).
-  if (L.dyn_count) {
-    for (Eigen::Index f : pairs_.first_index) {
-      terms_.first_frames += 0.5 * X_.row(f).squaredNorm() + 0.5 * static_cast<double>(L.q) * kLog2Pi;
-      dX_.row(f) += X_.row(f);
-    }
-  }
+  if (L.dyn_count) terms_.first_frames += first_frame_prior(X_, pairs_, dX_);
   grad.head(L.n * L.q) = Eigen::Map<const Eigen::VectorXd>(dX_.data(), L.n * L.q);
   return terms_.mapping + terms_.dynamics + terms_.first_frames + terms_.priors;
 }

@@ -86,6 +86,11 @@ struct DynamicsPairs {
 // sequence_lengths must sum to N and be >= 1 each.
 DynamicsPairs make_dynamics_pairs(const std::vector<int>& sequence_lengths, Eigen::Index n);
 
+// The dynamics' first-frame prior, x_f ~ N(0, I) for the first frame f of each sequence (pairs.first_index), in
+// both GPDM objectives: returns sum_f |x_f|^2 / 2 + Q/2 log 2 pi and adds its gradient x_f to the rows of dX.
+// X, dX: [N][Q].
+double first_frame_prior(const Eigen::MatrixXd& X, const DynamicsPairs& pairs, Eigen::MatrixXd& dX);
+
 class GpdmObjective : public optim::Objective {
  public:
   // Y: [N][D] (already centred); map_kernel / dyn_kernel give the structure (which terms exist) and are the

@@ -166,10 +166,7 @@ double SparseGpdmObjective::evaluate(const Eigen::VectorXd& theta, Eigen::Vector
     }
     put_kernel(dyn, L.dyn_offset, dlog);
     grad.segment(L.zdyn_offset, L.zdyn_count) = Eigen::Map<const Eigen::VectorXd>(dZdyn.data(), L.m * L.q);
-    for (Eigen::Index f : pairs_.first_index) {
-      terms_.first_frames += 0.5 * X.row(f).squaredNorm() + 0.5 * static_cast<double>(L.q) * kLog2Pi;
-      dX.row(f) += X.row(f);
-    }
+    terms_.first_frames += first_frame_prior(X, pairs_, dX);
   }
   grad.head(L.n * L.q) = Eigen::Map<const Eigen::VectorXd>(dX.data(), L.n * L.q);
   return terms_.mapping + terms_.dynamics + terms_.first_frames + terms_.priors;
