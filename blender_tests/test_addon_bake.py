@@ -326,7 +326,7 @@ class StripLinks(BakeTestCase):
         return self.scene.coverbal.links[self.scene.coverbal.link_index]
 
     def test_link_and_request_timing(self):
-        from coverbal.blender import operators
+        from coverbal.blender import linkbake
         self.scene.render.fps, self.scene.render.fps_base = 24, 1.001
         obj = training_armature()
         strip = self.add_strip("Speech", self.wav, frame_start=5)
@@ -337,7 +337,7 @@ class StripLinks(BakeTestCase):
         self.assertEqual(self.link(obj, strip), link)  # linking twice does not duplicate
         self.assertEqual(len(self.scene.coverbal.links), 1)
         self.assertTrue(len(obj.coverbal.bone_map))  # bone map auto-filled on link
-        request = operators.strip_request(self.scene, link)
+        request = linkbake.strip_request(self.scene, link)
         self.assertEqual(request.timing.frame_final_start, 17)
         self.assertAlmostEqual(request.timing.audible_seconds()[0], 12 * 1.001 / 24)
         self.assertEqual(request.timing.frame_count, strip.frame_final_duration)
@@ -432,7 +432,7 @@ class StripLinks(BakeTestCase):
         go through the native reader: a readable file passes and decodes like aud does, an unreadable one is
         refused naming it. Simulated here by hiding `aud`."""
         import builtins
-        from coverbal.blender import bake, operators
+        from coverbal.blender import audio, bake, linkbake
         from coverbal.core import pipeline
         real_import = builtins.__import__
 
@@ -445,14 +445,14 @@ class StripLinks(BakeTestCase):
             fh.write("not audio\n" * 50)
         builtins.__import__ = no_aud
         try:
-            self.assertIsNone(operators._check_audio_readable(self.wav))
+            self.assertIsNone(linkbake.check_audio_readable(self.wav))
             with self.assertRaises(pipeline.SourceError) as ctx:
-                operators._check_audio_readable(bad)
+                linkbake.check_audio_readable(bad)
             self.assertIn("notes.wav", str(ctx.exception))
             self.assertIn("no 'aud' module", str(ctx.exception))
-            native_samples, rate = bake.decode_audio(self.wav, 16000)
+            native_samples, rate = audio.decode_audio(self.wav, 16000)
             with self.assertRaises(bake.BakeError) as ctx:
-                bake.decode_audio(bad, 16000)
+                audio.decode_audio(bad, 16000)
             self.assertIn("notes.wav", str(ctx.exception))
         finally:
             builtins.__import__ = real_import
@@ -469,8 +469,8 @@ class StripLinks(BakeTestCase):
             finally:
                 builtins.__import__ = real_import
             self.assertIsNotNone(obj.animation_data.action)
-            self.assertIsNone(operators._check_audio_readable(self.wav))
-            aud_samples, _ = bake.decode_audio(self.wav, 16000)
+            self.assertIsNone(linkbake.check_audio_readable(self.wav))
+            aud_samples, _ = audio.decode_audio(self.wav, 16000)
             n = min(len(aud_samples), len(native_samples))
             self.assertLess(abs(len(aud_samples) - len(native_samples)), 16)
             # two resamplers: equal to a small fraction of the signal
@@ -484,14 +484,14 @@ class StripLinks(BakeTestCase):
         except ImportError:
             self.skipTest("no aud module in this Blender (Debian 13's): decode_audio uses the native reader "
                           "(test_audio_check_and_decoding_without_aud)")
-        from coverbal.blender import bake
-        samples, rate = bake.decode_audio_with_aud(self.wav, 8000)
+        from coverbal.blender import audio, bake
+        samples, rate = audio.decode_audio_with_aud(self.wav, 8000)
         self.assertEqual(rate, 8000)
         self.assertLess(abs(len(samples) - 3 * 8000), 8000 * 0.01)
         spectrum = np.abs(np.fft.rfft(samples[:8000]))
         self.assertAlmostEqual(np.argmax(spectrum) * rate / 8000, 220, delta=2)
         with self.assertRaises(bake.BakeError):
-            bake.decode_audio_with_aud(os.path.join(self.tmp, "nope.wav"))
+            audio.decode_audio_with_aud(os.path.join(self.tmp, "nope.wav"))
 
 
 class BakeGesturesWiring(BakeTestCase):
@@ -500,7 +500,7 @@ class BakeGesturesWiring(BakeTestCase):
     action named after the strip, with the gesture track shown above the sound."""
 
     def test_generated_motion_is_baked_at_the_strip(self):
-        from coverbal.blender import compat, links, operators
+        from coverbal.blender import compat, linkbake, links
         from coverbal.core import pipeline
         obj = training_armature()
         strip = support.new_sound_strip(self.scene, "Speech", self.wav, 1, 5)
@@ -518,13 +518,13 @@ class BakeGesturesWiring(BakeTestCase):
             return retarget.SourceMotion(motion.skeleton, motion.fps, motion.world_rotations[:n],
                                          motion.root_positions[:n], labels.astype(np.int8))
 
-        saved = operators.pipeline.generate_for_strip
-        operators.pipeline.generate_for_strip = stand_in
+        saved = linkbake.pipeline.generate_for_strip
+        linkbake.pipeline.generate_for_strip = stand_in
         try:
             self.assertEqual(bpy.ops.coverbal.bake_gestures(), {'FINISHED'})
             self.assertEqual(bpy.ops.coverbal.bake_all(), {'FINISHED'})  # re-bake replaces
         finally:
-            operators.pipeline.generate_for_strip = saved
+            linkbake.pipeline.generate_for_strip = saved
         request = seen[0]
         self.assertEqual(request.audio_path, self.wav)
         self.assertEqual((request.timing.frame_final_start, request.timing.fps), (17, 30.0))

@@ -25,7 +25,7 @@ import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
 import coverbal  # noqa: E402
-from coverbal.blender import bake, compat, jobs, operators  # noqa: E402
+from coverbal.blender import bake, compat, jobs, rigify  # noqa: E402
 from coverbal.core import models, pipeline, retarget  # noqa: E402
 
 
@@ -414,7 +414,7 @@ class WriteFaults(FaultTestCase):
         self.scene.coverbal.root_motion = True
 
     def test_failure_while_writing_the_first_bake(self):
-        with replaced(bake, "_refine_constrained_bones", self.failing_refine(MemoryError("out of memory"))):
+        with replaced(rigify, "refine_constrained_bones", self.failing_refine(MemoryError("out of memory"))):
             self.assertFaultLeavesWork("internal error", "MemoryError")
         self.assertEqual(self.calls, 1)
         self.assertEqual(len(self.obj.animation_data.nla_tracks), 0)  # the artist's action was not stashed
@@ -424,7 +424,7 @@ class WriteFaults(FaultTestCase):
         def poison(obj, result, frames, curves, location_curves):
             self.calls += 1
             result.rotations[5, 2] = np.nan
-        with replaced(bake, "_refine_constrained_bones", poison):
+        with replaced(rigify, "refine_constrained_bones", poison):
             self.assertFaultLeavesWork("non-finite", "nothing was written")
         self.assertEqual(self.calls, 1)
 
@@ -435,7 +435,7 @@ class WriteFaults(FaultTestCase):
         keys = fcurve_state(ours)
         self.assertTrue(keys)
         self.bvh_sway()  # a different motion would be written
-        with replaced(bake, "_refine_constrained_bones", self.failing_refine(RuntimeError("disk full"))):
+        with replaced(rigify, "refine_constrained_bones", self.failing_refine(RuntimeError("disk full"))):
             self.assertFaultLeavesWork("internal error", "disk full")
         ours = self.obj.animation_data.action
         self.assertEqual(fcurve_state(ours), keys)
@@ -455,7 +455,7 @@ class WriteFaults(FaultTestCase):
         track.strips[0].influence = 0.75  # the artist's setting on our strip
         track.strips[0].use_animated_influence = False
         self.bvh_sway()
-        with replaced(bake, "_refine_constrained_bones", self.failing_refine(RuntimeError("evaluation failed"))):
+        with replaced(rigify, "refine_constrained_bones", self.failing_refine(RuntimeError("evaluation failed"))):
             self.assertFaultLeavesWork("internal error", "evaluation failed")
         track = self.obj.animation_data.nla_tracks[bake.NLA_TRACK_NAME]
         self.assertEqual(len(track.strips), 1)

@@ -46,9 +46,9 @@ class Session(unittest.TestCase):
         shutil.rmtree(cls.tmp, ignore_errors=True)
 
     def setUp(self):
-        from coverbal.blender import annotations, compat, links, operators, panels
-        self.annotations, self.compat, self.links, self.operators, self.panels = (annotations, compat, links,
-                                                                                  operators, panels)
+        from coverbal.blender import annotations, compat, links, ops_links, panels
+        self.annotations, self.compat, self.links, self.ops_links, self.panels = (annotations, compat, links,
+                                                                                  ops_links, panels)
         bpy.ops.wm.read_factory_settings(use_empty=True)
         self.scene = bpy.context.scene
         self.scene.render.fps, self.scene.render.fps_base = 24, 1.0
@@ -265,7 +265,7 @@ class BakeAllJob(Session):
     (--background has no window), on the real scene and the real pipeline."""
 
     def flow(self):
-        class Op(self.operators._BakeAllFlow):
+        class Op(self.ops_links._BakeAllFlow):
             edited_track = 'ASK'
             _interactive = True
 
@@ -390,7 +390,7 @@ class Panel(Session):
     def test_redo_panel_says_edited_only_when_the_track_was(self):
         """The redo panel of Bake Gestures (the operator's draw) used to say "The gesture track was edited." after
         every bake; it says so, with the Keep / Replace choice, only when the bake found an edited track."""
-        op_cls = self.operators.COVERBAL_OT_bake_gestures
+        op_cls = self.ops_links.COVERBAL_OT_bake_gestures
 
         def redo_panel(**props):
             rec = Recorder()
@@ -423,7 +423,7 @@ class Panel(Session):
         log = self.draw(self.panels.COVERBAL_PT_view3d)
         self.assertIn(("label", self.panels.DEMO_MODEL_LABEL), log)
         self.assertIn(("operator", "coverbal.pick_model", ""), log)
-        picker = self.operators.COVERBAL_OT_pick_model
+        picker = self.ops_links.COVERBAL_OT_pick_model
         self.assertEqual(bpy.ops.coverbal.pick_model.get_rna_type().properties["filter_glob"].default, "*.cvb")
         self.assertEqual(picker.start_path(link), os.path.join(models.MODELS_DIR, ""))
         mine = os.path.join(self.tmp, "mine.cvb")

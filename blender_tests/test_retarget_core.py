@@ -250,7 +250,7 @@ class RetargetAgainstBlender(unittest.TestCase):
     def test_constrained_parents_evaluated(self):
         """Mapped bones under unmapped constrained bones (as Rigify's FK controls under MCH bones): the bake
         evaluates the rig for their parents, so Blender's pose still reproduces the source's world deltas."""
-        from coverbal.blender import bake
+        from coverbal.blender import bake, rigify
         motion, _ = synthetic_source(30)
         o = motion.skeleton.rest_positions
         bones = [("pelvis", None, o[0] + [0, 0, -0.1], o[0], 0.3),
@@ -265,7 +265,7 @@ class RetargetAgainstBlender(unittest.TestCase):
         c = obj.pose.bones["mch_hand"].constraints.new('COPY_ROTATION')
         c.target, c.subtarget, c.influence = obj, "chest", 0.3
         bone_map = {"Hips": "pelvis", "Chest": "chest", "RightArm": "arm", "RightHand": "hand"}
-        parents, plain, deps = bake.rig_dependencies(obj)
+        parents, plain, deps = rigify.rig_dependencies(obj)
         names = [b.name for b in obj.data.bones]
         stages = retarget.evaluation_stages(parents, plain, deps, [names.index(b) for b in bone_map.values()])
         self.assertEqual({names[b]: s for b, s in stages.items()}, {"pelvis": 0, "chest": 0, "arm": 1, "hand": 2})

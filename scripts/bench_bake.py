@@ -36,7 +36,7 @@ def inside(argv):
     import bpy  # noqa: F401
     t = time.perf_counter()
     sys.path.insert(0, os.environ["COVERBAL_ADDON_DIR"])
-    from coverbal.blender import batch, operators
+    from coverbal.blender import batch, linkbake
     from coverbal.core import batch as core, models
     batch._register()
     from coverbal.core import native
@@ -61,10 +61,10 @@ def inside(argv):
         setattr(module, name, wrapper)
 
     timed(batch, "_open", "open")
-    timed(operators, "plan_links", "plan")
-    timed(operators, "generate_plans", "generate")
+    timed(linkbake, "plan_links", "plan")
+    timed(linkbake, "generate_plans", "generate")
     timed(models, "load_model", "model_load")
-    timed(operators, "apply_generated", "keys")
+    timed(linkbake, "apply_generated", "keys")
     timed(batch, "_save_atomically", "save")
     model = os.environ.get(MODEL_VAR)
     options = core.parse_args(["--output-dir", out_dir, "--force"] + (["--model", model] if model else []))

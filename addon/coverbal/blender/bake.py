@@ -7,14 +7,12 @@ armature reuses that action (its F-curves are replaced); any other action — th
 modified. When our action becomes the active one, the user's previous active action is kept: it gets a
 fake user and is stashed on a muted NLA track, as Blender's own action editor does.
 """
-import os
 
 import bpy
 import numpy as np
-from mathutils import Quaternion
 
 from ..core import bonemap, quaternions as quat, retarget
-from . import compat
+from . import compat, keys, rigify
 
 ACTION_SOURCE_KEY = "coverbal_source"
 ACTION_ARMATURE_KEY = "coverbal_armature"
@@ -74,48 +72,6 @@ def ensure_bone_map(obj):
     if not any(item.target for item in obj.coverbal.bone_map):
         auto_fill_bone_map(obj)
     return bone_map_of(obj)
-
-
-# ---- keyframes ----------------------------------------------------------------------------------------
-
-def _set_key_values(fcurve, frames, values):
-    """(frame, value) of every existing key, in one foreach_set."""
-    co = np.empty(2 * len(frames), dtype=np.float32)
-    co[0::2] = frames
-    co[1::2] = values
-    fcurve.keyframe_points.foreach_set("co", co)
-
-
-def _write_channel(fcurve, frames, values):
-    """Bulk keyframes: keyframe_points.add + foreach_set (about 10x faster than keyframe_insert)."""
-    n = len(frames)
-    fcurve.keyframe_points.add(n)
-    _set_key_values(fcurve, frames, values)
-    # Dense per-frame keys: linear interpolation follows the samples without Bezier overshoot.
-    linear = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value
-    fcurve.keyframe_points.foreach_set("interpolation", np.full(n, linear, dtype=np.int32))
-    fcurve.update()
-
-
-def _rotation_channels(pose_bone, q):
-    """q [F][4] basis quaternions -> (property name, [F][k] values) in the bone's own rotation mode,
-    so artists' Euler bones (e.g. Rigify's shoulders, YXZ) are keyed in the channels they edit."""
-    mode = pose_bone.rotation_mode
-    if mode == 'QUATERNION':
-        return "rotation_quaternion", q
-    if mode == 'AXIS_ANGLE':
-        out = np.empty_like(q)
-        for f in range(len(q)):
-            axis, angle = Quaternion(q[f]).to_axis_angle()
-            out[f] = (angle, *axis)
-        return "rotation_axis_angle", out
-    out = np.empty((len(q), 3))
-    prev = None
-    for f in range(len(q)):
-        e = Quaternion(q[f]).to_euler(mode) if prev is None else Quaternion(q[f]).to_euler(mode, prev)
-        out[f] = tuple(e)
-        prev = e
-    return "rotation_euler", out
 
 
 def find_own_action(source_key, armature_name):
@@ -285,18 +241,18 @@ def _write_action(obj, result, first_frame, action_name, source_key, mode, undo)
     curves = {}  # bone name -> its rotation F-curves, rewritten if the rig must be evaluated (below)
     for m, name in enumerate(result.bone_names):
         pb = obj.pose.bones[name]
-        prop, values = _rotation_channels(pb, result.rotations[:, m])
+        prop, values = keys.rotation_channels(pb, result.rotations[:, m])
         path = 'pose.bones["%s"].%s' % (bpy.utils.escape_identifier(name), prop)
         curves[name] = [compat.new_fcurve(action, obj, path, k, name) for k in range(values.shape[1])]
         for k, fc in enumerate(curves[name]):
-            _write_channel(fc, frames, values[:, k])
+            keys.write_channel(fc, frames, values[:, k])
     location_curves = []
     if result.root_bone and result.root_locations is not None:
         path = 'pose.bones["%s"].location' % bpy.utils.escape_identifier(result.root_bone)
         location_curves = [compat.new_fcurve(action, obj, path, k, result.root_bone) for k in range(3)]
         for k, fc in enumerate(location_curves):
-            _write_channel(fc, frames, result.root_locations[:, k])
-    switches = _key_fk_switches(obj, action, result, frames)
+            keys.write_channel(fc, frames, result.root_locations[:, k])
+    switches = rigify.key_fk_switches(obj, action, result, frames)
 
     if mode == 'NLA':
         if compat.HAS_SLOTTED_ACTIONS:
@@ -311,131 +267,12 @@ def _write_action(obj, result, first_frame, action_name, source_key, mode, undo)
         if previous is not None and switches:
             keyed = {fc.data_path for fc in compat.action_fcurves(previous)}
             for holder in switches:
-                if _switch_path(holder) in keyed:
+                if rigify.switch_path(holder) in keyed:
                     result.warnings.append("the active action '%s' keys %s of %s, which overrides the FK "
                                            "switch of the baked NLA strip" % (previous.name,
                                                                              bonemap.RIGIFY_SWITCH_PROPERTY, holder))
-    _refine_constrained_bones(obj, result, frames, curves, location_curves)
+    rigify.refine_constrained_bones(obj, result, frames, curves, location_curves)
     return action
-
-
-# ---- rigs with constrained parents (Rigify) ----------------------------------------------------------
-
-def _switch_path(holder):
-    return 'pose.bones["%s"]["%s"]' % (bpy.utils.escape_identifier(holder), bonemap.RIGIFY_SWITCH_PROPERTY)
-
-
-def _key_fk_switches(obj, action, result, frames):
-    """Keys FK, in our action, on the IK/FK switch of every Rigify limb whose FK controls are baked, so
-    the deforming bones follow the baked controls while the action plays. No other action is touched.
-    Returns the bones holding the switches."""
-    holders = [pb.name for pb in obj.pose.bones if bonemap.RIGIFY_SWITCH_PROPERTY in pb.keys()]
-    switches = bonemap.rigify_fk_switches(result.bone_names, holders)
-    ends = np.unique([frames[0], frames[-1]])
-    constant = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["CONSTANT"].value
-    for holder in switches:
-        fc = compat.new_fcurve(action, obj, _switch_path(holder), 0, holder)
-        _write_channel(fc, ends, np.full(len(ends), bonemap.RIGIFY_FK))
-        fc.keyframe_points.foreach_set("interpolation", np.full(len(ends), constant, dtype=np.int32))
-        fc.update()
-    if switches:
-        result.notes.append("keyed %s = FK on %s" % (bonemap.RIGIFY_SWITCH_PROPERTY, ", ".join(switches)))
-    return switches
-
-
-def _constraint_targets(obj, pose_bone, index):
-    """Bones of obj (indices) whose pose the active constraints of pose_bone read; None if it has none."""
-    active = [c for c in pose_bone.constraints if not c.mute]
-    if not active:
-        return None
-    out = []
-    for c in active:
-        if hasattr(c, "targets"):  # Armature constraint
-            targets = [(t.target, t.subtarget) for t in c.targets]
-        else:
-            targets = [(getattr(c, "target", None), getattr(c, "subtarget", ""))]
-            targets.append((getattr(c, "pole_target", None), getattr(c, "pole_subtarget", "")))
-        out.extend(index[sub] for tgt, sub in targets if tgt == obj and sub in index)
-    return out
-
-
-def rig_dependencies(obj):
-    """(parents, plain, dependencies) over obj.data.bones for retarget.evaluation_stages: a bone is plain
-    when it has no active constraint, inherits its parent's rotation and has no driven transform."""
-    bones = list(obj.data.bones)
-    index = {b.name: i for i, b in enumerate(bones)}
-    parents = [index[b.parent.name] if b.parent else -1 for b in bones]
-    driven = set()
-    ad = obj.animation_data
-    for d in (ad.drivers if ad else ()):
-        path = d.data_path
-        if path.startswith('pose.bones["') and path.endswith(("location", "rotation_quaternion", "rotation_euler",
-                                                               "rotation_axis_angle", "scale")):
-            driven.add(path[len('pose.bones["'):path.index('"]')])
-    plain, deps = [], []
-    for b in bones:
-        targets = _constraint_targets(obj, obj.pose.bones[b.name], index)
-        plain.append(targets is None and b.use_inherit_rotation and b.name not in driven)
-        deps.append(targets or [])
-    return parents, plain, deps
-
-
-def _evaluated_rotation(pose_bone):
-    return tuple(pose_bone.matrix.to_3x3().normalized().to_quaternion())
-
-
-def _refine_constrained_bones(obj, result, frames, curves, location_curves):
-    """Recomputes the basis of keyed bones whose parent chain is constrained (retarget.evaluation_stages)
-    from their parents' poses as Blender evaluates them, stage by stage (one scene.frame_set per frame and
-    stage), and rewrites their F-curves. Rigs without such bones cost nothing."""
-    names = [b.name for b in obj.data.bones]
-    index = {n: i for i, n in enumerate(names)}
-    parents, plain, deps = rig_dependencies(obj)
-    keyed = [index[n] for n in result.bone_names]
-    for n in result.bone_names:
-        if _constraint_targets(obj, obj.pose.bones[n], index) is not None:
-            result.warnings.append("bone '%s' has constraints that may override its baked keys" % n)
-    stages = retarget.evaluation_stages(parents, plain, deps, keyed)
-    last = max(stages.values(), default=0)
-    if last == 0 or result.pose_rotations is None:
-        return
-    scene = bpy.context.scene
-    saved_frame = (scene.frame_current, scene.frame_subframe)
-    rest = {n: quat.from_matrix(np.array(obj.data.bones[n].matrix_local)) for n in result.bone_names}
-    try:
-        for stage in range(1, last + 1):
-            members = [m for m, n in enumerate(result.bone_names) if stages[index[n]] == stage]
-            if not members:
-                continue
-            parent_poses = np.zeros((len(frames), len(members), 4))
-            for f, frame in enumerate(frames):
-                scene.frame_set(int(frame))
-                for i, m in enumerate(members):
-                    parent = obj.pose.bones[result.bone_names[m]].parent
-                    parent_poses[f, i] = _evaluated_rotation(parent) if parent else quat.IDENTITY
-            for i, m in enumerate(members):
-                name = result.bone_names[m]
-                bone = obj.data.bones[name]
-                rest_parent = quat.from_matrix(np.array(bone.parent.matrix_local)) if bone.parent else None
-                basis = retarget.basis_under_parent(rest[name], rest_parent, parent_poses[:, i],
-                                                    result.pose_rotations[:, m])
-                result.rotations[:, m] = quat.make_continuous(basis)
-                _, values = _rotation_channels(obj.pose.bones[name], result.rotations[:, m])
-                for k, fc in enumerate(curves[name]):
-                    _rewrite_channel(fc, frames, values[:, k])
-                if name == result.root_bone and location_curves and result.root_translation is not None:
-                    result.root_locations = retarget.location_under_parent(
-                        rest[name], rest_parent, parent_poses[:, i], result.root_translation)
-                    for k, fc in enumerate(location_curves):
-                        _rewrite_channel(fc, frames, result.root_locations[:, k])
-    finally:
-        scene.frame_set(saved_frame[0], subframe=saved_frame[1])
-
-
-def _rewrite_channel(fcurve, frames, values):
-    """New values for the keys _write_channel wrote (same frames, interpolation kept)."""
-    _set_key_values(fcurve, frames, values)
-    fcurve.update()
 
 
 def _stash(obj, action, undo):
@@ -456,53 +293,3 @@ def bake_motion(obj, motion: retarget.SourceMotion, first_frame, action_name, so
     """Retargets and writes; returns (action, RetargetResult)."""
     result = retarget.retarget(motion, target_skeleton(obj), ensure_bone_map(obj), options)
     return write_action(obj, result, first_frame, action_name, source_key, mode), result
-
-
-# ---- audio through Blender's aud (for files libsndfile cannot read) -----------------------------------
-
-def decode_audio(path, sample_rate=16000):
-    """[N] float32 mono samples at sample_rate and the rate: through Blender's aud where this Blender has it
-    (ffmpeg reads every format), else through the native module's libsndfile reader (WAV, AIFF, FLAC, Ogg, MP3):
-    Debian 13's Blender has audaspace but no `aud` Python module. Raises BakeError naming the file."""
-    try:
-        import aud  # noqa: F401
-    except ImportError:
-        return decode_audio_native(path, sample_rate)
-    return decode_audio_with_aud(path, sample_rate)
-
-
-def decode_audio_native(path, sample_rate=16000):
-    from ..core import native
-    if not os.path.isfile(path):
-        raise BakeError("sound file not found: %s" % path)
-    cb = native.load()
-    try:
-        data, rate = cb.read_audio(path, float(sample_rate))
-    except ValueError as e:  # InputError names the file
-        raise BakeError(str(e) if path in str(e) else "cannot decode audio file %s: %s" % (path, e)) from e
-    data = np.asarray(data, dtype=np.float32).reshape(-1)
-    if data.size == 0:
-        raise BakeError("audio file %s holds no samples" % path)
-    return data, int(rate)
-
-
-def decode_audio_with_aud(path, sample_rate=16000):
-    """[N] float32 mono samples at sample_rate and the rate, decoded by Blender's audaspace (ffmpeg).
-
-    aud aborts Blender on a missing file when data() is called, so existence and `specs` (which raises
-    aud.error for unreadable files) are checked first."""
-    import aud
-    if not os.path.isfile(path):
-        raise BakeError("sound file not found: %s" % path)
-    try:
-        sound = aud.Sound(path)
-        sound.specs  # raises aud.error if no reader can open the file
-        mono = sound.resample(float(sample_rate), True).rechannel(1)
-        data = np.asarray(mono.data(), dtype=np.float32).reshape(-1)
-    except aud.error as e:
-        raise BakeError("cannot decode audio file %s: %s" % (path, e)) from e
-    if data.size == 0:
-        raise BakeError("audio file %s holds no samples" % path)
-    if not np.all(np.isfinite(data)):
-        raise BakeError("audio file %s holds non-finite samples (NaN or infinity)" % path)
-    return data, sample_rate

@@ -8,7 +8,7 @@ Run by Blender as a script, from the add-on's own folder (no installation or ena
         [--force] [--report REPORT.json]
 
 Each file is opened, every speech link of every scene (or the --link ones) goes through Bake All's own steps
-(operators.plan_links, generate_plans, apply_generated: the same result as Bake All in the sidebar), and the
+(linkbake.plan_links, generate_plans, apply_generated: the same result as Bake All in the sidebar), and the
 file is saved to DIR/<same name>.blend or over itself, atomically. `coverbal bake` starts this with --serve:
 tasks (JSON lines) on stdin, records (JSON lines) on file descriptor --fd, one Blender for many files.
 """
@@ -224,7 +224,7 @@ def process_file(source, output, temp, options, emit=lambda record: None, heartb
 
 def _bake_scene(source, scene, chosen, options, emit, heartbeat, source_sha):
     """Bake All's steps over the chosen links of one scene; stores the scene's record. Returns link records."""
-    from . import operators
+    from . import linkbake
     records = []
 
     def failed(link, error, seconds=0.0, warnings=()):
@@ -245,13 +245,13 @@ def _bake_scene(source, scene, chosen, options, emit, heartbeat, source_sha):
 
     with bpy.context.temp_override(scene=scene):
         context = bpy.context
-        plans = operators.plan_links(context, chosen, core.EDITED_TRACKS, failed)
-        outcomes = operators.generate_plans(plans, progress) if plans else []
+        plans = linkbake.plan_links(context, chosen, core.EDITED_TRACKS, failed)
+        outcomes = linkbake.generate_plans(plans, progress) if plans else []
         stored = {}
         inputs = {}
         for outcome in outcomes:
             reporter = _Reporter()
-            operators.apply_generated(reporter, context, [outcome], core.EDITED_TRACKS)
+            linkbake.apply_generated(reporter, context, [outcome], core.EDITED_TRACKS)
             plan = outcome.plan
             _, link = links.find_link(scene, plan.uid)
             if outcome.error is not None:

@@ -8,6 +8,8 @@ import hashlib
 import json
 import os
 
+from . import version
+
 REPORT_FORMAT = "coverbal-bake-report"
 REPORT_VERSION = 1
 RECORD_VERSION = 1            # of the scene property below
@@ -155,8 +157,7 @@ def write_json_atomically(path, value):
 
 
 def coverbal_version():
-    from .. import bl_info
-    return "%d.%d.%d" % bl_info["version"]
+    return version.version_text()
 
 
 # ---- up to date ---------------------------------------------------------------------------------------
