@@ -25,10 +25,12 @@
 #include <string>
 #include <vector>
 
+#include "audio/codec.h"
+#include "audio/filters.h"
+
 namespace coverbal::audio {
 
 enum class NoiseColour { kWhite, kPink, kBrown };  // flat; -3 dB/octave; -6 dB/octave (above 20 Hz)
-enum class Codec { kMp3, kOgg, kOpus };
 
 struct Degradation {
   enum class Kind { kNoise, kRoom, kBand, kGain, kSpeed, kCodec };
@@ -80,17 +82,8 @@ double active_speech_power(const float* x, size_t n, double rate);
 std::vector<float> coloured_noise(size_t n, double rate, NoiseColour colour, uint64_t seed);
 // Synthetic room impulse response (see the header comment), 1.5 RT60 long.
 std::vector<float> room_impulse_response(double rate, double rt60, uint64_t seed);
-// A codec round trip (see the header comment) and the bit rate the encoded stream had, in kbit/s. Throws
-// std::runtime_error naming the codec if this libsndfile cannot encode it or fails.
-struct CodecRoundTrip {
-  std::vector<float> samples;  // [n]
-  double kbps = 0;
-};
-CodecRoundTrip codec_round_trip(const std::vector<float>& x, double rate, Codec codec, double kbps);
 // RT60 of an impulse response from Schroeder's backward-integrated energy decay: a least-squares line
 // through the decay between -5 and -25 dB, extrapolated to 60 dB (T20).
 double reverberation_time(const std::vector<float>& h, double rate);
-// y[t] = sum_k h[k] x[t-k] for t in [0, n) (FFT overlap-add).
-std::vector<float> convolve(const std::vector<float>& x, const std::vector<float>& h);
 
 }  // namespace coverbal::audio
