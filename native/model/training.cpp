@@ -63,6 +63,126 @@ Eigen::MatrixXd stack_rows(const std::vector<Eigen::MatrixXd>& blocks, Eigen::In
 
 }  // namespace
 
+namespace {
+
+// read_takes' steps, one take at a time.
+
+// The take's motion as read and at the model rate (InputError naming it when too short to learn from).
+std::pair<motion::Motion, motion::Motion> read_motion(const TakeSpec& take, double fps) {
+  motion::Motion source = motion::read_bvh(take.bvh);
+  motion::Motion m = motion::resample(source, fps);
+  if (m.frames() < 3)
+    throw InputError(take.bvh, "take is too short to learn from (" + std::to_string(m.frames()) + " frames at the model rate)");
+  return {std::move(source), std::move(m)};
+}
+
+// The first take gives the skeleton and the base frame (unless a kept motion half did); later ones must match it.
+void adopt_skeleton(TrainingData& data, const motion::Motion& m, double fps, const std::string& bvh,
+                    std::string& first_bvh) {
+  if (data.base.skeleton.joints.empty()) {
+    data.base.skeleton = m.skeleton;
+    data.base.frame_time = 1.0 / fps;
+    data.base.channels = m.channels.topRows(1);
+    first_bvh = bvh;
+  } else {
+    check_same_skeleton(data.base.skeleton, m.skeleton, bvh, first_bvh.empty() ? "the kept motion model" : first_bvh);
+  }
+}
+
+// The pose layout, made from the skeleton by the first take when no kept motion half set it.
+void ensure_layout(TrainingData& data, motion::PoseLayout& layout, const TrainOptions& options, const std::string& bvh) {
+  if (layout.joints.empty()) {
+    layout = motion::make_pose_layout(data.base.skeleton, options.pose, bvh);
+    for (int j : layout.joints) data.pose_joints.push_back(data.base.skeleton.joints[static_cast<size_t>(j)].name);
+  }
+  data.pose_up_axis = layout.up_axis;
+  data.pose_forward_axis = layout.forward_axis;
+}
+
+// The take's frames for the motion model: poses, labels, take index, sequence length.
+void add_motion(TrainingData& data, std::vector<Eigen::MatrixXd>& poses, const motion::Motion& m,
+                const motion::PoseLayout& layout, const motion::Annotation& ann, int take) {
+  poses.push_back(motion::to_pose_vectors(m.skeleton, motion::decode(m), layout));
+  data.frame_labels.insert(data.frame_labels.end(), ann.labels.begin(), ann.labels.end());
+  data.frame_sequence.insert(data.frame_sequence.end(), static_cast<size_t>(m.frames()), take);
+  data.sequence_lengths.push_back(m.frames());
+}
+
+// Held-out poses for GPDM early stopping: odd frames at twice the rate lie half-way between training frames (time
+// 0 is frame 0 in both). They are unseen mocap only when the source has frames there; from a slower source they
+// would be interpolations of training frames and say nothing about overfitting, so such takes give none.
+void add_held_out_poses(std::vector<Eigen::RowVectorXd>& between, const motion::Motion& source,
+                        const motion::Motion& m, const motion::PoseLayout& layout, double fps, const std::string& bvh,
+                        const LogFn& log) {
+  if (source.frame_time > 1.0 / (2 * fps) * (1 + 1e-6)) {
+    say(log, "gpdm: " + bvh + " is below twice the model rate (" + std::to_string(1.0 / source.frame_time) +
+                 " fps): no held-out poses from it");
+    return;
+  }
+  const motion::Motion twice = motion::resample(source, 2 * fps);
+  const Eigen::MatrixXd y2 = motion::to_pose_vectors(twice.skeleton, motion::decode(twice), layout);
+  for (Eigen::Index r = 1; r < y2.rows() && r < 2 * m.frames() - 1; r += 2) between.push_back(y2.row(r));
+}
+
+// The take's speech for the CRF, aligned with its labels (InputError when audio and motion differ by over 1 s).
+// Returns the features (for provenance) and the frames both cover.
+std::pair<audio::FeatureTrack, Eigen::Index> add_speech(TrainingData& data, const TakeSpec& take,
+                                                        const motion::Motion& m, const motion::Annotation& ann,
+                                                        const audio::FeatureConfig& fcfg, CrfInput crf_input) {
+  audio::FeatureTrack ft = audio::compute_features_file(take.audio, fcfg);
+  const Eigen::Index T = std::min<Eigen::Index>(ft.values.rows(), m.frames());
+  if (std::abs(ft.duration_s - m.duration()) > 1.0)
+    throw InputError(take.audio, "audio is " + std::to_string(ft.duration_s) + " s but its motion " + take.bvh + " is " +
+                                     std::to_string(m.duration()) + " s; takes must be aligned");
+  data.crf_inputs.push_back(crf_input_matrix(ft, crf_input).topRows(T));
+  data.crf_labels.emplace_back(ann.labels.begin(), ann.labels.begin() + T);
+  return {std::move(ft), T};
+}
+
+// Degraded copies of the take's speech (options.augment), each with the take's labels over its first T frames.
+void add_augmented_speech(TrainingData& data, const TakeSpec& take, size_t take_index, const motion::Annotation& ann,
+                          Eigen::Index T, const audio::FeatureConfig& fcfg, const TrainOptions& options,
+                          CrfInput crf_input, const LogFn& log, const Progress& progress) {
+  const auto speech = audio::open_file_source(take.audio, fcfg.analysis_rate);
+  const std::vector<float> clean = audio::read_all(*speech);
+  const auto& copies = options.augment.copies;
+  const double cn = static_cast<double>(copies.size());
+  for (size_t c = 0; c < copies.size(); ++c) {
+    progress.update(static_cast<double>(c) / cn, "augmenting " + take.audio + ": " + copies[c].name());
+    const std::vector<float> y = audio::degrade(clean, fcfg.analysis_rate, copies[c],
+                                                audio::copy_seed(options.augment.seed, take_index, c));
+    audio::FeatureConfig ccfg = fcfg;
+    ccfg.fps = fcfg.fps * copies[c].time_scale();
+    const audio::FeatureTrack ct = audio::compute_features_samples(
+        y.data(), y.size(), 1, fcfg.analysis_rate, ccfg, progress.sub(static_cast<double>(c) / cn, (c + 1.0) / cn),
+        take.audio + " (" + copies[c].name() + ")");
+    const Eigen::Index Tc = std::min<Eigen::Index>(ct.values.rows(), T);
+    data.crf_inputs.push_back(crf_input_matrix(ct, crf_input).topRows(Tc));
+    data.crf_labels.emplace_back(ann.labels.begin(), ann.labels.begin() + Tc);
+    ++data.augmented_sequences;
+  }
+  say(log, "augment: " + take.audio + " also seen as " + options.augment.spec());
+}
+
+// The motion model's data once every take is read: stacked poses, and the held-out poses spread evenly.
+void finish_motion(TrainingData& data, const std::vector<Eigen::MatrixXd>& poses,
+                   const std::vector<Eigen::RowVectorXd>& between, const motion::PoseLayout& layout,
+                   const TrainOptions& options, const LogFn& log) {
+  data.poses = stack_rows(poses, layout.dimension());
+  if (!between.empty()) {
+    const auto count = std::min<Eigen::Index>(options.gpdm_validation_poses, static_cast<Eigen::Index>(between.size()));
+    const std::vector<Eigen::Index> picked = evenly_spaced_indices(static_cast<Eigen::Index>(between.size()), count);
+    data.held_out_poses.resize(count, layout.dimension());
+    for (Eigen::Index j = 0; j < count; ++j)
+      data.held_out_poses.row(j) = between[static_cast<size_t>(picked[static_cast<size_t>(j)])];
+    say(log, "gpdm: early stopping on " + std::to_string(count) + " held-out poses between training frames");
+  } else if (options.gpdm_validation_poses > 0) {
+    say(log, "gpdm: early stopping is off: no take has frames between the model's frames");
+  }
+}
+
+}  // namespace
+
 TrainingData read_takes(const std::vector<TakeSpec>& takes, const TrainOptions& options, const CoverbalModel& model,
                         const LogFn& log, const Progress& progress) {
   const bool fit_motion = options.keep_motion_from == nullptr;
@@ -79,80 +199,24 @@ TrainingData read_takes(const std::vector<TakeSpec>& takes, const TrainOptions& 
   fcfg.fps = model.fps;
   std::vector<Eigen::MatrixXd> poses;
   std::vector<Eigen::RowVectorXd> between;  // held-out poses for GPDM early stopping
+  const double n = static_cast<double>(takes.size());
   for (size_t i = 0; i < takes.size(); ++i) {
     const TakeSpec& take = takes[i];
-    progress.update(static_cast<double>(i) / static_cast<double>(takes.size()), "reading " + take.bvh);
-    const motion::Motion source = motion::read_bvh(take.bvh);
-    motion::Motion m = motion::resample(source, model.fps);
-    if (m.frames() < 3) throw InputError(take.bvh, "take is too short to learn from (" + std::to_string(m.frames()) + " frames at the model rate)");
-    if (data.base.skeleton.joints.empty()) {
-      data.base.skeleton = m.skeleton;
-      data.base.frame_time = 1.0 / model.fps;
-      data.base.channels = m.channels.topRows(1);
-      first_bvh = take.bvh;
-    } else {
-      check_same_skeleton(data.base.skeleton, m.skeleton, take.bvh, first_bvh.empty() ? "the kept motion model" : first_bvh);
-    }
-    if (layout.joints.empty()) {
-      layout = motion::make_pose_layout(data.base.skeleton, options.pose, take.bvh);
-      for (int j : layout.joints) data.pose_joints.push_back(data.base.skeleton.joints[static_cast<size_t>(j)].name);
-    }
-    data.pose_up_axis = layout.up_axis;
-    data.pose_forward_axis = layout.forward_axis;
+    progress.update(static_cast<double>(i) / n, "reading " + take.bvh);
+    const auto [source, m] = read_motion(take, model.fps);
+    adopt_skeleton(data, m, model.fps, take.bvh, first_bvh);
+    ensure_layout(data, layout, options, take.bvh);
     const motion::Annotation ann = motion::annotate(m, model.annotation, take.bvh);
     json entry = {{"bvh", take.bvh}, {"bvh_sha256", sha256_file(take.bvh)}, {"frames", m.frames()}};
     if (fit_motion) {
-      poses.push_back(motion::to_pose_vectors(m.skeleton, motion::decode(m), layout));
-      data.frame_labels.insert(data.frame_labels.end(), ann.labels.begin(), ann.labels.end());
-      data.frame_sequence.insert(data.frame_sequence.end(), static_cast<size_t>(m.frames()), static_cast<int>(i));
-      data.sequence_lengths.push_back(m.frames());
-      if (options.gpdm_validation_poses > 0) {
-        // Odd frames at twice the rate lie half-way between training frames (time 0 is frame 0 in both).
-        // They are unseen mocap only when the source has frames there; from a slower source they would
-        // be interpolations of training frames and say nothing about overfitting, so such takes give none.
-        if (source.frame_time > 1.0 / (2 * model.fps) * (1 + 1e-6)) {
-          say(log, "gpdm: " + take.bvh + " is below twice the model rate (" + std::to_string(1.0 / source.frame_time) +
-                       " fps): no held-out poses from it");
-        } else {
-          const motion::Motion twice = motion::resample(source, 2 * model.fps);
-          const Eigen::MatrixXd y2 = motion::to_pose_vectors(twice.skeleton, motion::decode(twice), layout);
-          for (Eigen::Index r = 1; r < y2.rows() && r < 2 * m.frames() - 1; r += 2) between.push_back(y2.row(r));
-        }
-      }
+      add_motion(data, poses, m, layout, ann, static_cast<int>(i));
+      if (options.gpdm_validation_poses > 0) add_held_out_poses(between, source, m, layout, model.fps, take.bvh, log);
     }
     if (!take.audio.empty() && fit_speech) {
-      const audio::FeatureTrack ft = audio::compute_features_file(take.audio, fcfg);
-      const Eigen::Index T = std::min<Eigen::Index>(ft.values.rows(), m.frames());
-      const double mismatch = std::abs(ft.duration_s - m.duration());
-      if (mismatch > 1.0)
-        throw InputError(take.audio, "audio is " + std::to_string(ft.duration_s) + " s but its motion " + take.bvh + " is " +
-                                         std::to_string(m.duration()) + " s; takes must be aligned");
-      data.crf_inputs.push_back(crf_input_matrix(ft, model.crf_input).topRows(T));
-      data.crf_labels.emplace_back(ann.labels.begin(), ann.labels.begin() + T);
-      if (!options.augment.empty()) {
-        const Progress take_progress = progress.sub(static_cast<double>(i) / static_cast<double>(takes.size()),
-                                                    static_cast<double>(i + 1) / static_cast<double>(takes.size()));
-        const auto speech = audio::open_file_source(take.audio, fcfg.analysis_rate);
-        const std::vector<float> clean = audio::read_all(*speech);
-        const auto& copies = options.augment.copies;
-        for (size_t c = 0; c < copies.size(); ++c) {
-          take_progress.update(static_cast<double>(c) / static_cast<double>(copies.size()),
-                               "augmenting " + take.audio + ": " + copies[c].name());
-          const std::vector<float> y = audio::degrade(clean, fcfg.analysis_rate, copies[c],
-                                                      audio::copy_seed(options.augment.seed, i, c));
-          audio::FeatureConfig ccfg = fcfg;
-          ccfg.fps = fcfg.fps * copies[c].time_scale();
-          const double cn = static_cast<double>(copies.size());
-          const audio::FeatureTrack ct = audio::compute_features_samples(
-              y.data(), y.size(), 1, fcfg.analysis_rate, ccfg, take_progress.sub(static_cast<double>(c) / cn, (c + 1.0) / cn),
-              take.audio + " (" + copies[c].name() + ")");
-          const Eigen::Index Tc = std::min<Eigen::Index>(ct.values.rows(), T);
-          data.crf_inputs.push_back(crf_input_matrix(ct, model.crf_input).topRows(Tc));
-          data.crf_labels.emplace_back(ann.labels.begin(), ann.labels.begin() + Tc);
-          ++data.augmented_sequences;
-        }
-        say(log, "augment: " + take.audio + " also seen as " + options.augment.spec());
-      }
+      const auto [ft, T] = add_speech(data, take, m, ann, fcfg, model.crf_input);
+      if (!options.augment.empty())
+        add_augmented_speech(data, take, i, ann, T, fcfg, options, model.crf_input, log,
+                             progress.sub(static_cast<double>(i) / n, (i + 1.0) / n));
       entry["audio"] = take.audio;
       entry["audio_sha256"] = sha256_file(take.audio);
       entry["audio_seconds"] = ft.duration_s;
@@ -160,19 +224,7 @@ TrainingData read_takes(const std::vector<TakeSpec>& takes, const TrainOptions& 
     data.files.push_back(entry);
     say(log, "read " + take.bvh + (take.audio.empty() ? "" : " + " + take.audio) + ": " + std::to_string(m.frames()) + " frames");
   }
-  if (fit_motion) {
-    data.poses = stack_rows(poses, layout.dimension());
-    if (!between.empty()) {
-      const auto count = std::min<Eigen::Index>(options.gpdm_validation_poses, static_cast<Eigen::Index>(between.size()));
-      const std::vector<Eigen::Index> picked = evenly_spaced_indices(static_cast<Eigen::Index>(between.size()), count);
-      data.held_out_poses.resize(count, layout.dimension());
-      for (Eigen::Index j = 0; j < count; ++j)
-        data.held_out_poses.row(j) = between[static_cast<size_t>(picked[static_cast<size_t>(j)])];
-      say(log, "gpdm: early stopping on " + std::to_string(count) + " held-out poses between training frames");
-    } else if (options.gpdm_validation_poses > 0) {
-      say(log, "gpdm: early stopping is off: no take has frames between the model's frames");
-    }
-  }
+  if (fit_motion) finish_motion(data, poses, between, layout, options, log);
   progress.update(1.0, "takes read");
   return data;
 }
