@@ -15,7 +15,9 @@ import sys
 import tempfile
 import wave
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+import repo
+
+ROOT = repo.ROOT
 
 
 def arm_bvh(frames, fps=30.0):

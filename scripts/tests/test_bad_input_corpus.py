@@ -12,11 +12,12 @@ import wave
 
 import pytest
 
-import _coverbal
+import repo
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-TOOL = os.path.join(os.environ.get("COVERBAL_MODULE_DIR", os.path.join(ROOT, "build", "native")), "coverbal")
-DEMO = os.path.join(ROOT, "addon", "coverbal", "models", "demo.cvb")
+_coverbal = repo.load_native()
+ROOT = repo.ROOT
+TOOL = os.path.join(repo.module_dir(), "coverbal")
+DEMO = repo.DEMO_MODEL
 FFMPEG = shutil.which("ffmpeg")
 
 

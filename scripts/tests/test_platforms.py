@@ -26,10 +26,11 @@ import zipfile
 
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-PLATFORMS_DIR = os.path.join(ROOT, "scripts", "platforms")
+import repo
+
+ROOT = repo.ROOT
+PLATFORMS_DIR = os.path.join(repo.SCRIPTS, "platforms")
 sys.path.insert(0, PLATFORMS_DIR)
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
 import check_binaries  # noqa: E402
 
 BUILD = os.environ.get("COVERBAL_PLATFORMS_BUILD")
