@@ -14,6 +14,7 @@ import tempfile
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import armatures  # noqa: E402
 import blender_test_support as support  # noqa: E402
 
 import addon_utils  # noqa: E402
@@ -46,18 +47,7 @@ RIG = [
 
 
 def unseen_rig(name):
-    data = bpy.data.armatures.new(name)
-    obj = bpy.data.objects.new(name, data)
-    bpy.context.scene.collection.objects.link(obj)
-    bpy.context.view_layer.objects.active = obj
-    bpy.ops.object.mode_set(mode='EDIT')
-    for bone, parent, head, tail in RIG:
-        eb = data.edit_bones.new(bone)
-        eb.head, eb.tail = head, tail
-        if parent:
-            eb.parent = data.edit_bones[parent]
-    bpy.ops.object.mode_set(mode='OBJECT')
-    return obj
+    return armatures.from_bones(name, RIG)
 
 
 class ArtistOnInstalledPackage(unittest.TestCase):

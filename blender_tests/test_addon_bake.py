@@ -17,6 +17,7 @@ import unittest
 import wave
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import armatures  # noqa: E402
 import blender_test_support as support  # noqa: E402
 
 import bpy  # noqa: E402
@@ -93,21 +94,7 @@ def training_armature(name="Speaker"):
     names = list(OFFSETS)
     parents = [names.index(PARENTS[n]) if n in PARENTS else -1 for n in names]
     rest = retarget.source_skeleton_from_bvh(names, parents, np.array([OFFSETS[n] for n in names], float))
-    data = bpy.data.armatures.new(name)
-    obj = bpy.data.objects.new(name, data)
-    bpy.context.scene.collection.objects.link(obj)
-    bpy.context.view_layer.objects.active = obj
-    bpy.ops.object.mode_set(mode='EDIT')
-    for j, n in enumerate(names):
-        eb = data.edit_bones.new(n)
-        eb.head = rest.rest_positions[j]
-        kids = [c for c, p in enumerate(parents) if p == j and
-                np.linalg.norm(rest.rest_positions[c] - rest.rest_positions[j]) > 1e-6]
-        eb.tail = rest.rest_positions[kids[0]] if kids else rest.rest_positions[j] + np.array([0, 0, 0.09])
-        if parents[j] >= 0:
-            eb.parent = data.edit_bones[names[parents[j]]]
-    bpy.ops.object.mode_set(mode='OBJECT')
-    return obj
+    return armatures.from_bones(name, armatures.skeleton_bones(names, parents, rest.rest_positions))
 
 
 def user_action(obj, name="UserAnim"):

@@ -14,6 +14,7 @@ import sys
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import armatures  # noqa: E402
 import blender_test_support as support  # noqa: E402
 
 import addon_utils  # noqa: E402
@@ -155,22 +156,11 @@ class Characters(unittest.TestCase):
         cb = native.load()
         motion = cb.read_bvh(self.path)
         rest = retarget.source_skeleton_from_bvh(motion.joint_names, motion.parents, np.asarray(motion.offsets))
-        data = bpy.data.armatures.new("Training")
-        obj = bpy.data.objects.new("Training", data)
-        bpy.context.scene.collection.objects.link(obj)
-        bpy.context.view_layer.objects.active = obj
+        bones = armatures.skeleton_bones(motion.joint_names, motion.parents, rest.rest_positions, skip=motion.end_site,
+                                         leaf_tail=(0, 0, 0.05), roll=lambda j: 0.37 * j)  # rolls unlike the BVH's
+        obj = armatures.from_bones("Training", bones)
+        data = obj.data
         bpy.ops.object.mode_set(mode='EDIT')
-        parents, names = motion.parents, motion.joint_names
-        for j, name in enumerate(names):
-            if motion.end_site[j]:
-                continue
-            eb = data.edit_bones.new(name)
-            kids = [c for c, p in enumerate(parents) if p == j and np.linalg.norm(rest.rest_positions[c] - rest.rest_positions[j]) > 1e-6]
-            eb.head = rest.rest_positions[j]
-            eb.tail = rest.rest_positions[kids[0]] if kids else rest.rest_positions[j] + np.array([0, 0, 0.05])
-            eb.roll = 0.37 * j  # rolls unrelated to the BVH joint frames
-            if parents[j] >= 0:
-                eb.parent = data.edit_bones[names[parents[j]]]
         if legs:
             hips = data.edit_bones["Hips"]
             x0, y0, z0 = hips.head

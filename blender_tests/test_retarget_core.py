@@ -12,6 +12,7 @@ import sys
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import armatures  # noqa: E402
 import blender_test_support as support  # noqa: E402
 
 import bpy  # noqa: E402
@@ -174,18 +175,7 @@ def synthetic_source(frames=40):
 
 def build_armature(bones, name="Target"):
     """bones: list of (name, parent or None, head, tail, roll). Returns the object."""
-    data = bpy.data.armatures.new(name)
-    obj = bpy.data.objects.new(name, data)
-    bpy.context.scene.collection.objects.link(obj)
-    bpy.context.view_layer.objects.active = obj
-    bpy.ops.object.mode_set(mode='EDIT')
-    for bname, parent, head, tail, roll in bones:
-        eb = data.edit_bones.new(bname)
-        eb.head, eb.tail, eb.roll = head, tail, roll
-        if parent:
-            eb.parent = data.edit_bones[parent]
-    bpy.ops.object.mode_set(mode='OBJECT')
-    return obj
+    return armatures.from_bones(name, bones)
 
 
 class RetargetAgainstBlender(unittest.TestCase):
