@@ -21,6 +21,8 @@
 #include <limits>
 #include <type_traits>
 
+#include <Eigen/Core>
+
 namespace coverbal::testing {
 
 template <class Urbg>
@@ -127,5 +129,14 @@ class uniform_int_distribution {
 
   T a_, b_;
 };
+
+// An r x c matrix of independent N(0, scale^2) draws (column-major order), the same on every platform.
+template <class Urbg>
+Eigen::MatrixXd random_matrix(Eigen::Index r, Eigen::Index c, Urbg& rng, double scale = 1.0) {
+  normal_distribution<double> n(0.0, scale);
+  Eigen::MatrixXd m(r, c);
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = n(rng);
+  return m;
+}
 
 }  // namespace coverbal::testing

@@ -17,13 +17,6 @@ using namespace coverbal::gp;
 
 namespace {
 
-Eigen::MatrixXd random_matrix(Eigen::Index r, Eigen::Index c, std::mt19937& rng, double scale = 1.0) {
-  coverbal::testing::normal_distribution<double> n(0.0, scale);
-  Eigen::MatrixXd m(r, c);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = n(rng);
-  return m;
-}
-
 double relative_error(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   return (a - b).norm() / std::max(1e-8, b.norm());
 }
@@ -86,8 +79,8 @@ TEST(GpKernels, CrossGradientMatchesFiniteDifferences) {
     Kernel k = dyn_kernel();
     k.has_bias = true;
     k.bias = 0.4;
-    const Eigen::MatrixXd X1 = random_matrix(6, 3, rng), X2 = random_matrix(4, 3, rng);
-    const Eigen::MatrixXd G = random_matrix(6, 4, rng);
+    const Eigen::MatrixXd X1 = coverbal::testing::random_matrix(6, 3, rng), X2 = coverbal::testing::random_matrix(4, 3, rng);
+    const Eigen::MatrixXd G = coverbal::testing::random_matrix(6, 4, rng);
     auto f = [&](const Kernel& kk, const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
       return cross_kernel(kk, a, b).cwiseProduct(G).sum();
     };
@@ -125,9 +118,9 @@ TEST(GpdmObjective, GradientMatchesFiniteDifferencesEveryBlock) {
     const std::vector<int> lengths = trial % 2 ? std::vector<int>{14} : std::vector<int>{8, 6};
     GpdmObjectiveOptions opt;
     opt.dynamics_weight = trial < 2 ? 1.0 : 2.5;  // GPDM and a balanced-style weight
-    GpdmObjective objective(random_matrix(n, d, rng), lengths, q, map_kernel(), dyn_kernel(), opt);
-    Eigen::VectorXd w = (random_matrix(d, 1, rng, 0.3).array().exp()).matrix();
-    const Eigen::VectorXd theta = objective.pack(random_matrix(n, q, rng), map_kernel(), dyn_kernel(), w);
+    GpdmObjective objective(coverbal::testing::random_matrix(n, d, rng), lengths, q, map_kernel(), dyn_kernel(), opt);
+    Eigen::VectorXd w = (coverbal::testing::random_matrix(d, 1, rng, 0.3).array().exp()).matrix();
+    const Eigen::VectorXd theta = objective.pack(coverbal::testing::random_matrix(n, q, rng), map_kernel(), dyn_kernel(), w);
     check_gradient_blocks(objective, theta, 1e-4);
   }
 }
@@ -136,9 +129,9 @@ TEST(GpdmObjective, GplvmGradientWithoutDynamics) {
   std::mt19937 rng(3);
   GpdmObjectiveOptions opt;
   opt.dynamics_weight = 0;
-  GpdmObjective objective(random_matrix(10, 4, rng), {10}, 2, map_kernel(), dyn_kernel(), opt);
+  GpdmObjective objective(coverbal::testing::random_matrix(10, 4, rng), {10}, 2, map_kernel(), dyn_kernel(), opt);
   EXPECT_EQ(objective.layout().dyn_count, 0);
-  const Eigen::VectorXd theta = objective.pack(random_matrix(10, 2, rng), map_kernel(), dyn_kernel(),
+  const Eigen::VectorXd theta = objective.pack(coverbal::testing::random_matrix(10, 2, rng), map_kernel(), dyn_kernel(),
                                                Eigen::VectorXd::Constant(4, 1.2));
   check_gradient_blocks(objective, theta, 1e-4);
 }
@@ -153,10 +146,10 @@ TEST(GpdmObjective, ProfiledScalesGradientAndStationarity) {
     GpdmObjectiveOptions opt;
     opt.dynamics_weight = trial == 2 ? 0.0 : 1.0;
     opt.profile_scales = true;
-    const Eigen::MatrixXd Y = random_matrix(n, d, rng) * random_matrix(d, d, rng, 0.7);
+    const Eigen::MatrixXd Y = coverbal::testing::random_matrix(n, d, rng) * coverbal::testing::random_matrix(d, d, rng, 0.7);
     GpdmObjective profiled(Y, lengths, q, map_kernel(), dyn_kernel(), opt);
     EXPECT_EQ(profiled.layout().w_count, 0);
-    const Eigen::MatrixXd X = random_matrix(n, q, rng);
+    const Eigen::MatrixXd X = coverbal::testing::random_matrix(n, q, rng);
     const Eigen::VectorXd theta = profiled.pack(X, map_kernel(), dyn_kernel(), Eigen::VectorXd::Ones(d));
     check_gradient_blocks(profiled, theta, 1e-4);
 
@@ -182,7 +175,7 @@ TEST(GpdmObjective, ProfiledScalesGradientAndStationarity) {
 TEST(GpdmObjective, LatentScaleDegeneracyAndFixedMappingWidth) {
   std::mt19937 rng(23);
   const Eigen::Index n = 16, d = 5, q = 2;
-  const Eigen::MatrixXd Y = random_matrix(n, d, rng), X = random_matrix(n, q, rng);
+  const Eigen::MatrixXd Y = coverbal::testing::random_matrix(n, d, rng), X = coverbal::testing::random_matrix(n, q, rng);
   const Eigen::VectorXd w = Eigen::VectorXd::Ones(d);
   GpdmObjective free(Y, {16}, q, map_kernel(), dyn_kernel());
   Eigen::VectorXd g(free.dimension()), g2(free.dimension());
@@ -214,8 +207,8 @@ TEST(GpdmObjective, ValueMatchesDirectDenseEvaluation) {
   std::mt19937 rng(5);
   const Eigen::Index n = 20, d = 6, q = 3;
   const std::vector<int> lengths{12, 8};
-  const Eigen::MatrixXd Y = random_matrix(n, d, rng), X = random_matrix(n, q, rng);
-  const Eigen::VectorXd w = (random_matrix(d, 1, rng, 0.3).array().exp()).matrix();
+  const Eigen::MatrixXd Y = coverbal::testing::random_matrix(n, d, rng), X = coverbal::testing::random_matrix(n, q, rng);
+  const Eigen::VectorXd w = (coverbal::testing::random_matrix(d, 1, rng, 0.3).array().exp()).matrix();
   GpdmObjective objective(Y, lengths, q, map_kernel(), dyn_kernel());
   Eigen::VectorXd grad(objective.dimension());
   const double value = objective.evaluate(objective.pack(X, map_kernel(), dyn_kernel(), w), grad);
@@ -244,7 +237,7 @@ TEST(GpdmObjective, ValueMatchesDirectDenseEvaluation) {
 TEST(GpdmObjective, NotPositiveDefiniteReturnsInfinity) {
   std::mt19937 rng(2);
   Kernel k = map_kernel();
-  GpdmObjective objective(random_matrix(6, 3, rng), {6}, 2, k, dyn_kernel());
+  GpdmObjective objective(coverbal::testing::random_matrix(6, 3, rng), {6}, 2, k, dyn_kernel());
   k.noise_precision = 1e300;  // no noise: coincident latent points make K_Y singular
   Eigen::MatrixXd X = Eigen::MatrixXd::Zero(6, 2);
   Eigen::VectorXd grad(objective.dimension());
@@ -253,6 +246,6 @@ TEST(GpdmObjective, NotPositiveDefiniteReturnsInfinity) {
 
 TEST(GpdmObjective, RejectsBadSequenceLengths) {
   std::mt19937 rng(1);
-  EXPECT_THROW(GpdmObjective(random_matrix(6, 3, rng), {3, 2}, 2, map_kernel(), dyn_kernel()), std::invalid_argument);
-  EXPECT_THROW(GpdmObjective(random_matrix(6, 3, rng), {6, 0}, 2, map_kernel(), dyn_kernel()), std::invalid_argument);
+  EXPECT_THROW(GpdmObjective(coverbal::testing::random_matrix(6, 3, rng), {3, 2}, 2, map_kernel(), dyn_kernel()), std::invalid_argument);
+  EXPECT_THROW(GpdmObjective(coverbal::testing::random_matrix(6, 3, rng), {6, 0}, 2, map_kernel(), dyn_kernel()), std::invalid_argument);
 }

@@ -18,13 +18,6 @@ using namespace coverbal::gp;
 
 namespace {
 
-Eigen::MatrixXd random_matrix(Eigen::Index r, Eigen::Index c, std::mt19937& rng, double scale = 1.0) {
-  coverbal::testing::normal_distribution<double> n(0.0, scale);
-  Eigen::MatrixXd m(r, c);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = n(rng);
-  return m;
-}
-
 Kernel map_kernel() {
   Kernel k;
   k.rbf_variance = 1.1;
@@ -55,7 +48,7 @@ double gaussian_nll(const Eigen::MatrixXd& C, const Eigen::MatrixXd& T) {
 
 TEST(SparseGpdm, DtcTermMatchesDirectEvaluation) {
   std::mt19937 rng(21);
-  const Eigen::MatrixXd X = random_matrix(15, 2, rng), T = random_matrix(15, 3, rng), Z = random_matrix(5, 2, rng);
+  const Eigen::MatrixXd X = coverbal::testing::random_matrix(15, 2, rng), T = coverbal::testing::random_matrix(15, 3, rng), Z = coverbal::testing::random_matrix(5, 2, rng);
   const Kernel k = map_kernel();
   Eigen::MatrixXd dX, dT, dZ = Eigen::MatrixXd::Zero(5, 2);
   Eigen::VectorXd dlog;
@@ -70,7 +63,7 @@ TEST(SparseGpdm, DtcTermMatchesDirectEvaluation) {
 
 TEST(SparseGpdm, InducingAtTrainingInputsEqualsExactGp) {
   std::mt19937 rng(22);
-  const Eigen::MatrixXd X = random_matrix(12, 2, rng), T = random_matrix(12, 3, rng);
+  const Eigen::MatrixXd X = coverbal::testing::random_matrix(12, 2, rng), T = coverbal::testing::random_matrix(12, 3, rng);
   const Kernel k = map_kernel();
   Eigen::MatrixXd dX, dT, dZ = Eigen::MatrixXd::Zero(12, 2);
   Eigen::VectorXd dlog;
@@ -84,10 +77,10 @@ TEST(SparseGpdm, GradientMatchesFiniteDifferencesEveryBlock) {
     const Eigen::Index n = 16, d = 4, q = 2, m = 5;
     GpdmObjectiveOptions opt;
     opt.dynamics_weight = trial == 2 ? 2.0 : 1.0;
-    SparseGpdmObjective objective(random_matrix(n, d, rng), {9, 7}, q, m, map_kernel(), dyn_kernel(), opt);
-    const Eigen::VectorXd w = (random_matrix(d, 1, rng, 0.3).array().exp()).matrix();
-    const Eigen::VectorXd theta = objective.pack(random_matrix(n, q, rng), random_matrix(m, q, rng),
-                                                 random_matrix(m, q, rng), map_kernel(), dyn_kernel(), w);
+    SparseGpdmObjective objective(coverbal::testing::random_matrix(n, d, rng), {9, 7}, q, m, map_kernel(), dyn_kernel(), opt);
+    const Eigen::VectorXd w = (coverbal::testing::random_matrix(d, 1, rng, 0.3).array().exp()).matrix();
+    const Eigen::VectorXd theta = objective.pack(coverbal::testing::random_matrix(n, q, rng), coverbal::testing::random_matrix(m, q, rng),
+                                                 coverbal::testing::random_matrix(m, q, rng), map_kernel(), dyn_kernel(), w);
     Eigen::VectorXd grad(objective.dimension());
     objective.evaluate(theta, grad);
     const Eigen::VectorXd fd = optim::finite_difference_gradient(objective, theta, 1e-6);
@@ -113,7 +106,7 @@ TEST(SparseGpdm, GradientMatchesFiniteDifferencesEveryBlock) {
 TEST(SparseGpdm, FullObjectiveWithAllInducingPointsMatchesDense) {
   std::mt19937 rng(24);
   const Eigen::Index n = 10, d = 3, q = 2;
-  const Eigen::MatrixXd Y = random_matrix(n, d, rng), X = random_matrix(n, q, rng);
+  const Eigen::MatrixXd Y = coverbal::testing::random_matrix(n, d, rng), X = coverbal::testing::random_matrix(n, q, rng);
   const std::vector<int> lengths{6, 4};
   GpdmObjective dense(Y, lengths, q, map_kernel(), dyn_kernel());
   SparseGpdmObjective sparse(Y, lengths, q, n, map_kernel(), dyn_kernel());

@@ -230,10 +230,9 @@ TEST(SynthSynthesize, OneFrameFirstRunHoldsTheNextPiece) {
   EXPECT_TRUE(r.transitions[1].accepted);
 }
 
-// The only label-1 segment sits far away in latent space: no transition up to the limit keeps its steps like
-// the training data's, so the piece is dropped and its frames come from f alone, starting where piece 0 ended.
-TEST(SynthSynthesize, FallbackWhenNextSegmentIsUnreachable) {
-  std::mt19937_64 rng(4);
+// A 40-frame label-0 segment near the origin and the only label-1 segment, 20 frames, far away at (50, -50).
+SegmentTable near_and_far_table(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
   std::vector<Eigen::VectorXd> rows;
   SegmentTable table;
   Eigen::VectorXd near(2), far(2);
@@ -244,6 +243,13 @@ TEST(SynthSynthesize, FallbackWhenNextSegmentIsUnreachable) {
   table.segments.push_back({1, 0, 40, 20});
   append_smooth_segment(rows, far, 20, rng);
   table.latent = stack(rows);
+  return table;
+}
+
+// The only label-1 segment sits far away in latent space: no transition up to the limit keeps its steps like
+// the training data's, so the piece is dropped and its frames come from f alone, starting where piece 0 ended.
+TEST(SynthSynthesize, FallbackWhenNextSegmentIsUnreachable) {
+  const SegmentTable table = near_and_far_table(4);
   std::vector<int> labels(30, 0);
   labels.insert(labels.end(), 20, 1);
   labels.insert(labels.end(), 30, 0);
@@ -267,17 +273,7 @@ TEST(SynthSynthesize, FallbackWhenNextSegmentIsUnreachable) {
 // M = 6 .. 22 are tried (9 tries) and M = 24 does not fit. The record describes M = 22: 18 generated frames, 9 on
 // each side, path[0] at frame 12 - 9 - 2 = 1.
 TEST(SynthSynthesize, FallbackRecordDescribesTheLastLengthThatFit) {
-  std::mt19937_64 rng(5);
-  std::vector<Eigen::VectorXd> rows;
-  SegmentTable table;
-  Eigen::VectorXd near(2), far(2);
-  near << 0, 0;
-  far << 50, -50;
-  table.segments.push_back({0, 0, 0, 40});
-  append_smooth_segment(rows, near, 40, rng);
-  table.segments.push_back({1, 0, 40, 20});
-  append_smooth_segment(rows, far, 20, rng);
-  table.latent = stack(rows);
+  const SegmentTable table = near_and_far_table(5);
   std::vector<int> labels(12, 0);
   labels.insert(labels.end(), 20, 1);
   labels.insert(labels.end(), 30, 0);
