@@ -11,8 +11,6 @@
 // The process pool is POSIX (Linux, macOS). On Windows the command exists and says it is not available there
 // yet (docs/platforms.md): the add-on's own Bake All covers the artist there.
 #if !defined(_WIN32)
-#include <fcntl.h>
-#include <poll.h>
 #include <signal.h>
 #include <sys/stat.h>
 #include <sys/types.h>
@@ -30,6 +28,7 @@
 #include <cstring>
 #include <ctime>
 #include <deque>
+#include <map>
 #include <filesystem>
 #include <optional>
 #include <ostream>
@@ -39,6 +38,7 @@
 #include "cli/args.h"
 #include "cli/bake_batch.h"
 #include "cli/command.h"
+#include "cli/process_pool.h"
 #include "cli/progress_display.h"
 #include "common/atomic_file.h"
 
@@ -186,48 +186,19 @@ std::string last_lines(const std::string& tail, size_t count = 6) {
   return out.empty() ? "(no output)" : out;
 }
 
-void write_all(int fd, const std::string& s) {
-  size_t done = 0;
-  while (done < s.size()) {
-    const ssize_t n = ::write(fd, s.data() + done, s.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return;  // the Blender is gone: its exit is handled where it is reaped
-    done += static_cast<size_t>(n);
-  }
-}
-
 void remove_quietly(const std::string& path) {
   std::error_code ec;
   fs::remove(path, ec);
 }
 
-struct Child {
-  pid_t pid = -1;
-  int in_fd = -1, rec_fd = -1, out_fd = -1;
-  std::string rec_buf, tail;
+// What a Blender of the pool is doing (by its ChildSet id).
+struct Baker {
   bool ready = false;
   int task = -1;  // index of the file it bakes, -1 when free
   std::string temp;
   double last_heard = 0, task_start = 0;
   std::string stop_reason;  // set when we stopped it (timeout)
 };
-
-// pipe2(fds, O_CLOEXEC) where the system has it (Linux); pipe + FD_CLOEXEC on macOS, where no other thread
-// of this program spawns processes, so the two steps cannot leak a descriptor into a child.
-int pipe_cloexec(int fds[2]) {
-#if defined(__APPLE__)
-  if (::pipe(fds) != 0) return -1;
-  for (int i = 0; i < 2; ++i) ::fcntl(fds[i], F_SETFD, FD_CLOEXEC);
-  return 0;
-#else
-  return ::pipe2(fds, O_CLOEXEC);
-#endif
-}
-
-void close_fd(int& fd) {
-  if (fd >= 0) ::close(fd);
-  fd = -1;
-}
 
 class Pool {
  public:
@@ -246,20 +217,20 @@ class Pool {
         stop_all();
         return false;
       }
-      poll_once();
+      set_.poll(200, on_record_);
       const double t = now_s();
-      for (Child& c : children_) {
-        if (c.pid > 0 && c.stop_reason.empty() && t - c.last_heard > o_.timeout_s) {
-          c.stop_reason = c.ready ? "no word from Blender for " + seconds(o_.timeout_s) + " (--timeout)"
+      for (size_t id = 0; id < bakers_.size(); ++id) {
+        Baker& b = bakers_[id];
+        if (set_.running(static_cast<int>(id)) && b.stop_reason.empty() && t - b.last_heard > o_.timeout_s) {
+          b.stop_reason = b.ready ? "no word from Blender for " + seconds(o_.timeout_s) + " (--timeout)"
                                   : "Blender did not start within " + seconds(o_.timeout_s) + " (--timeout)";
-          ::kill(-c.pid, SIGKILL);
+          set_.signal(static_cast<int>(id), SIGKILL);
         }
       }
       reap();
-      for (Child& c : children_) assign(c);
+      for (size_t id = 0; id < bakers_.size(); ++id) assign(static_cast<int>(id));
       // No Blender left (each failed to start) while files wait: they fail with the reason.
-      const bool alive = std::any_of(children_.begin(), children_.end(), [](const Child& c) { return c.pid > 0; });
-      if (!alive && !pending_.empty() && !ProgressDisplay::interrupted()) {
+      if (set_.running_count() == 0 && !pending_.empty() && !ProgressDisplay::interrupted()) {
         if (startup_error_.empty()) {
           spawn();
         } else {
@@ -272,8 +243,7 @@ class Pool {
         }
       }
     }
-    for (Child& c : children_) close_fd(c.in_fd);
-    wait_all(kStopGraceS);
+    set_.wait_all(kStopGraceS, on_record_);
     return true;
   }
 
@@ -288,10 +258,6 @@ class Pool {
   }
 
   void spawn() {
-    int in[2], rec[2], out[2];
-    if (pipe_cloexec(in) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
-    if (pipe_cloexec(rec) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
-    if (pipe_cloexec(out) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
     std::vector<std::string> argv = {blender_, "-b", "--factory-startup", "--python-exit-code", "1"};
     argv.insert(argv.end(), driver_.python.begin(), driver_.python.end());
     argv.push_back("--");
@@ -306,94 +272,16 @@ class Pool {
       const char* given = std::getenv("COVERBAL_MODULE_DIR");
       env.push_back(std::string("COVERBAL_MODULE_DIR=") + (given && *given ? given : driver_.module_dir));
     }
-    std::vector<char*> cargv, cenv;
-    for (auto& a : argv) cargv.push_back(a.data());
-    cargv.push_back(nullptr);
-    for (auto& e : env) cenv.push_back(e.data());
-    cenv.push_back(nullptr);
-
-    const pid_t pid = ::fork();
-    if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
-    if (pid == 0) {
-      ::setpgid(0, 0);
-      ::signal(SIGINT, SIG_DFL);
-      ::signal(SIGTERM, SIG_DFL);
-      ::signal(SIGPIPE, SIG_DFL);
-      ::dup2(in[0], 0);
-      ::dup2(out[1], 1);
-      ::dup2(out[1], 2);
-      ::dup2(rec[1], kRecordFd);  // dup2 clears close-on-exec on the copies
-      ::execve(blender_.c_str(), cargv.data(), cenv.data());
-      const std::string msg = "cannot run " + blender_ + ": " + std::strerror(errno) + "\n";
-      (void)!::write(2, msg.data(), msg.size());
-      ::_exit(127);
-    }
-    ::setpgid(pid, pid);  // also here: no race with a signal sent before the child ran
-    ::close(in[0]);
-    ::close(rec[1]);
-    ::close(out[1]);
-    Child c;
-    c.pid = pid;
-    c.in_fd = in[1];
-    c.rec_fd = rec[0];
-    c.out_fd = out[0];
-    ::fcntl(c.rec_fd, F_SETFL, O_NONBLOCK);
-    ::fcntl(c.out_fd, F_SETFL, O_NONBLOCK);
-    c.last_heard = now_s();
-    children_.push_back(std::move(c));
+    const int id = set_.start(argv, env);
+    bakers_.resize(static_cast<size_t>(id) + 1);
+    bakers_[static_cast<size_t>(id)].last_heard = now_s();
   }
 
-  void poll_once() {
-    std::vector<pollfd> fds;
-    std::vector<std::pair<size_t, bool>> owner;  // child, is records
-    for (size_t k = 0; k < children_.size(); ++k) {
-      const Child& c = children_[k];
-      if (c.rec_fd >= 0) fds.push_back({c.rec_fd, POLLIN, 0}), owner.emplace_back(k, true);
-      if (c.out_fd >= 0) fds.push_back({c.out_fd, POLLIN, 0}), owner.emplace_back(k, false);
-    }
-    if (fds.empty()) {
-      ::usleep(100000);
-      return;
-    }
-    const int n = ::poll(fds.data(), fds.size(), 200);
-    if (n <= 0) return;
-    for (size_t i = 0; i < fds.size(); ++i) {
-      if (!(fds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
-      Child& c = children_[owner[i].first];
-      drain(c, owner[i].second);
-    }
-  }
-
-  // Reads what is there; closes the pipe at its end.
-  void drain(Child& c, bool records) {
-    int& fd = records ? c.rec_fd : c.out_fd;
-    char buf[8192];
-    while (fd >= 0) {
-      const ssize_t n = ::read(fd, buf, sizeof buf);
-      if (n > 0) {
-        if (records) {
-          c.rec_buf.append(buf, static_cast<size_t>(n));
-          for (size_t nl; (nl = c.rec_buf.find('\n')) != std::string::npos;) {
-            const std::string line = c.rec_buf.substr(0, nl);
-            c.rec_buf.erase(0, nl + 1);
-            on_record(c, line);
-          }
-        } else {
-          c.tail.append(buf, static_cast<size_t>(n));
-          if (c.tail.size() > kTailBytes) c.tail.erase(0, c.tail.size() - kTailBytes);
-        }
-        continue;
-      }
-      if (n < 0 && errno == EINTR) continue;
-      if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return;
-      close_fd(fd);  // end of file (or an error: the same for us)
-    }
-  }
-
-  void on_record(Child& c, const std::string& line) {
+  void on_record(int id, const std::string& line) {
+    Baker& c = bakers_[static_cast<size_t>(id)];
     json r = json::parse(line, nullptr, false);
     if (r.is_discarded() || !r.is_object()) {
-      c.tail += "[unreadable record] " + line + "\n";
+      unreadable_[id] += "[unreadable record] " + line + "\n";
       return;
     }
     c.last_heard = now_s();
@@ -452,10 +340,11 @@ class Pool {
     show_progress(status + " " + fs::path(file).filename().string());
   }
 
-  void assign(Child& c) {
-    if (c.pid <= 0 || !c.ready || c.task >= 0 || c.in_fd < 0) return;
+  void assign(int id) {
+    Baker& c = bakers_[static_cast<size_t>(id)];
+    if (!set_.running(id) || !c.ready || c.task >= 0 || !set_.input_open(id)) return;
     if (pending_.empty()) {
-      close_fd(c.in_fd);  // the driver ends at the end of its input
+      set_.close_input(id);  // the driver ends at the end of its input
       return;
     }
     const int i = pending_.front();
@@ -465,22 +354,14 @@ class Pool {
     c.task = i;
     c.temp = bake::temp_path(output, std::to_string(::getpid()) + "-" + std::to_string(i));
     c.task_start = c.last_heard = now_s();
-    write_all(c.in_fd, json({{"file", file}, {"output", output}, {"temp", c.temp}}).dump() + "\n");
+    set_.write(id, json({{"file", file}, {"output", output}, {"temp", c.temp}}).dump() + "\n");
   }
 
   void reap() {
-    for (Child& c : children_) {
-      if (c.pid <= 0) continue;
-      int status = 0;
-      const pid_t r = ::waitpid(c.pid, &status, WNOHANG);
-      if (r != c.pid) continue;
-      drain(c, true);
-      drain(c, false);
-      close_fd(c.rec_fd);
-      close_fd(c.out_fd);
-      close_fd(c.in_fd);
-      c.pid = -1;
-      const std::string how = c.stop_reason.empty() ? "Blender stopped (" + describe_status(status) + ")"
+    for (const ChildSet::Exit& e : set_.reap(on_record_)) {
+      Baker& c = bakers_[static_cast<size_t>(e.id)];
+      const std::string tail = unreadable_[e.id] + set_.tail(e.id);
+      const std::string how = c.stop_reason.empty() ? "Blender stopped (" + describe_status(e.status) + ")"
                                                     : c.stop_reason;
       if (c.task >= 0) {
         for (const auto& p : bake::temp_leftovers(c.temp)) remove_quietly(p);
@@ -488,62 +369,24 @@ class Pool {
         const int i = c.task;
         c.task = -1;
         finish(i, bake::failed_file(file, file + ": " + how + " while baking it; Blender's last output: " +
-                                              last_lines(c.tail), now_s() - c.task_start));
+                                              last_lines(tail), now_s() - c.task_start));
         if (!pending_.empty() && startup_error_.empty()) spawn_later_ = true;
       } else if (!c.ready) {
         startup_error_ = "Blender " + blender_ + " could not start the Coverbal driver (from " + driver_.where +
-                         "): " + how + "; its last output: " + last_lines(c.tail);
+                         "): " + how + "; its last output: " + last_lines(tail);
       }
     }
-    children_.erase(std::remove_if(children_.begin(), children_.end(), [](const Child& c) { return c.pid <= 0; }),
-                    children_.end());
     if (spawn_later_) {
       spawn_later_ = false;
       // (not after an interrupt: a SIGTERM from a farm manager may have reached the Blenders as well)
-      if (!pending_.empty() && children_.size() < static_cast<size_t>(o_.jobs) && !ProgressDisplay::interrupted())
+      if (!pending_.empty() && set_.running_count() < static_cast<size_t>(o_.jobs) && !ProgressDisplay::interrupted())
         spawn();
     }
   }
 
-  void wait_all(double grace) {
-    const double until = now_s() + grace;
-    for (;;) {
-      bool any = false;
-      for (Child& c : children_) {
-        if (c.pid <= 0) continue;
-        int status = 0;
-        if (::waitpid(c.pid, &status, WNOHANG) == c.pid) {
-          c.pid = -1;
-        } else {
-          any = true;
-          drain(c, true);
-          drain(c, false);
-        }
-      }
-      if (!any) break;
-      if (now_s() > until) {
-        for (Child& c : children_)
-          if (c.pid > 0) ::kill(-c.pid, SIGKILL);
-        for (Child& c : children_)
-          if (c.pid > 0) ::waitpid(c.pid, nullptr, 0), c.pid = -1;
-        break;
-      }
-      ::usleep(50000);
-    }
-    for (Child& c : children_) {
-      close_fd(c.in_fd);
-      close_fd(c.rec_fd);
-      close_fd(c.out_fd);
-    }
-  }
-
   void stop_all() {
-    for (Child& c : children_) {
-      close_fd(c.in_fd);
-      if (c.pid > 0) ::kill(-c.pid, SIGTERM);
-    }
-    wait_all(kStopGraceS);
-    for (Child& c : children_)
+    set_.stop_all(kStopGraceS, on_record_);
+    for (const Baker& c : bakers_)
       if (c.task >= 0)
         for (const auto& p : bake::temp_leftovers(c.temp)) remove_quietly(p);
   }
@@ -556,7 +399,10 @@ class Pool {
   Progress sink_ = display_.sink();
   std::vector<json> results_;
   std::deque<int> pending_;
-  std::vector<Child> children_;
+  ChildSet set_{ChildSet::Options{kTailBytes, kRecordFd}};
+  std::vector<Baker> bakers_;                  // by ChildSet id
+  std::map<int, std::string> unreadable_;      // records that were not JSON, for messages
+  ChildSet::RecordFn on_record_ = [this](int id, const std::string& line) { on_record(id, line); };
   size_t done_ = 0;
   std::string startup_error_;
   bool spawn_later_ = false;
