@@ -28,8 +28,10 @@ import subprocess
 import sys
 import tempfile
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
+import repo  # noqa: E402  (scripts/repo.py: this checkout's paths)
+
+HERE = repo.SCRIPTS
+ROOT = repo.ROOT
 sys.path.insert(0, os.path.join(ROOT, "blender_tests"))
 
 # One row per wheel platform: Blender's platform name, the wheel tag, the libraries bundled beside the module
