@@ -84,7 +84,10 @@ def link_state(scene, link):
         "seed": int(link.seed), "model": link.model_path, "beat_timing": bool(link.beat_timing),
         "gesture_amount": round(float(link.gesture_amount), 6),
         "fps": [scene.render.fps, scene.render.fps_base], "face_forward": s.face_forward,
-        "root_motion": s.root_motion, "plant_legs": s.plant_legs, "bake_mode": s.bake_mode, "fit_scene_range": s.fit_scene_range,
+        "root_motion": s.root_motion, "plant_legs": s.plant_legs, "bake_mode": s.bake_mode,
+        "fit_scene_range": s.fit_scene_range,
+        # how poses are decoded: a Coverbal whose default decoding differs bakes the file again
+        "decoding": native.load().GenerateOptions().decoding,
         "track": annotations.channel_signature(scene, channel) if channel > 0 else ""})
 
 
