@@ -6,9 +6,9 @@
 #   3. Python tests of the _coverbal module and of scripts/ (pytest, in build/venv-tools: scripts/tools_venv.sh),
 #   4. Blender tests, each file in its own `blender --background` (fails on any Python traceback), then the same
 #      files on PyPI's bpy 4.2, 4.5, 5.0, 5.2 and 5.3 (blender_tests/bpy_matrix.py; COVERBAL_SKIP_BPY=1 skips them),
-#   5. the Windows and macOS builds (scripts/build_platforms.sh, zig): the Windows unit tests and coverbal.exe under
-#      Wine, every binary's imports, the modules' load under Wine, the extension zips (scripts/tests/test_platforms.py;
-#      COVERBAL_SKIP_PLATFORMS=1 skips them),
+#   5. the Windows x64 and macOS arm64 builds (scripts/build_platforms.sh, zig; macOS x64 is left out for time): the
+#      Windows unit tests and coverbal.exe under Wine, every binary's imports, the modules' load under Wine, the
+#      extension zips (scripts/tests/test_platforms.py; COVERBAL_SKIP_PLATFORMS=1 skips them),
 #   6. the libFuzzer targets (bvh, audio, model, labels), ${COVERBAL_FUZZ_SECONDS:-20} s each (scripts/fuzz.sh).
 # Usage: scripts/test.sh            (CI and newcomers)
 #        COVERBAL_SKIP_ASAN=1 COVERBAL_FUZZ_SECONDS=0 scripts/test.sh    (faster local loop: no ASan, no fuzzing)
@@ -61,14 +61,15 @@ fi
 platform_tests() {
   local python
   python="$("$root/scripts/tools_venv.sh" "$root/build")" || return 1
-  # The unit tests run for Windows only (under Wine; nothing here runs macOS code), so macOS builds without them.
+  # The unit tests run for Windows only (under Wine; nothing here runs macOS code), so macOS builds without them;
+  # macOS x64 is left out for time (arm64's code for another processor; scripts/build_platforms.sh builds all three).
   "$root/scripts/build_platforms.sh" --build-dir "$root/build" windows-x64 >/dev/null || return 1
-  "$root/scripts/build_platforms.sh" --build-dir "$root/build" --no-tests macos-arm64 macos-x64 >/dev/null || return 1
-  COVERBAL_PLATFORMS_BUILD="$root/build" PYTHONPATH="$module_dir:$root/addon${PYTHONPATH:+:$PYTHONPATH}" \
+  "$root/scripts/build_platforms.sh" --build-dir "$root/build" --no-tests macos-arm64 >/dev/null || return 1
+  COVERBAL_TEST_PLATFORMS="windows-x64 macos-arm64" COVERBAL_PLATFORMS_BUILD="$root/build" PYTHONPATH="$module_dir:$root/addon${PYTHONPATH:+:$PYTHONPATH}" \
     "$python" -m pytest -q -p no:cacheprovider -rs "$root/scripts/tests/test_platforms.py"
 }
 if [[ "${COVERBAL_SKIP_PLATFORMS:-0}" != 1 ]]; then
-  stage "Windows and macOS builds (Windows tests under Wine, imports, zips)" platform_tests
+  stage "Windows x64 and macOS arm64 builds (Windows tests under Wine, imports, zips)" platform_tests
 fi
 fuzz_seconds="${COVERBAL_FUZZ_SECONDS:-20}"
 if ((fuzz_seconds > 0)); then

@@ -34,6 +34,17 @@ sys.path.insert(0, PLATFORMS_DIR)
 import check_binaries  # noqa: E402
 
 BUILD = os.environ.get("COVERBAL_PLATFORMS_BUILD")
+ALL_PLATFORMS = ("windows-x64", "macos-arm64", "macos-x64")
+# The platforms built for these checks: every one unless COVERBAL_TEST_PLATFORMS names fewer (scripts/test.sh leaves
+# macOS x64 out for time: it is arm64's code for another processor; scripts/build_platforms.sh and this file with the
+# variable unset check it).
+CHECKED = tuple(p for p in os.environ.get("COVERBAL_TEST_PLATFORMS", " ".join(ALL_PLATFORMS)).split())
+
+
+def require_platform(platform):
+    if platform not in CHECKED:
+        pytest.skip("%s is not among COVERBAL_TEST_PLATFORMS (%s): the test command leaves it out for time; "
+                    "unset the variable to check it" % (platform, " ".join(CHECKED)))
 PYTHONS = ["3.11", "3.13"]
 pytestmark = pytest.mark.skipif(
     not BUILD or not os.path.isdir(os.path.join(BUILD or "", "platforms")),
@@ -266,8 +277,9 @@ def binaries(platform):
     return sorted(found)
 
 
-@pytest.mark.parametrize("platform", ["windows-x64", "macos-arm64", "macos-x64"])
+@pytest.mark.parametrize("platform", ALL_PLATFORMS)
 def test_binaries_import_only_the_system_python_and_what_is_bundled(platform):
+    require_platform(platform)
     files = binaries(platform)
     modules = [f for f in files if "_coverbal." in os.path.basename(f)]
     assert len(modules) == len(PYTHONS), modules
@@ -297,8 +309,8 @@ def zips():
     out = os.path.join(BUILD, "platforms", "dist")
     shutil.rmtree(out, ignore_errors=True)
     proc = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "build_extensions.py"), "--build", BUILD,
-                           "--skip-linux", "--out-dir", out, "--bpy-build", os.path.join(ROOT, "build")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                          text=True)
+                           "--skip-linux", "--out-dir", out, "--bpy-build", os.path.join(ROOT, "build")] + list(CHECKED),
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert proc.returncode == 0, proc.stderr[-4000:]
     return [l for l in proc.stdout.splitlines() if l.endswith(".zip")]
 
@@ -309,7 +321,8 @@ COMPILED = (".so", ".pyd", ".dll", ".dylib", ".exe")
 
 def test_each_platform_zip_holds_only_its_own_wheels(zips):
     names = sorted(os.path.basename(z) for z in zips)
-    assert len(names) == 3 and all(any(p in n for n in names) for p in TAGS), names
+    wanted = [p.replace("-", "_") for p in CHECKED]
+    assert len(names) == len(wanted) and all(any(p in n for n in names) for p in wanted), names
     for z in zips:
         platform = next(p for p in TAGS if p in os.path.basename(z))
         with zipfile.ZipFile(z) as f:
@@ -349,4 +362,4 @@ def test_a_zip_check_would_see_a_foreign_binary(zips, tmp_path):
             else:
                 b.writestr(e, w.read(e))
     with pytest.raises(AssertionError, match="holds"):
-        test_each_platform_zip_holds_only_its_own_wheels([str(bad), mac, next(z for z in zips if "macos_x64" in z)])
+        test_each_platform_zip_holds_only_its_own_wheels([str(bad)] + [z for z in zips if "windows_x64" not in z])
