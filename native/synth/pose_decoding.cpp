@@ -47,12 +47,8 @@ Decoding parse_decoding(const std::string& name) {
   throw std::invalid_argument("unknown decoding '" + name + "' (" + decoding_names() + ")");
 }
 
-void CaptureData::check(Eigen::Index training_rows, Eigen::Index pose_dim) const {
-  if (!poses || !sequence_lengths) throw std::invalid_argument("capture decoding: no training poses");
-  if (poses->rows() != training_rows || poses->cols() != pose_dim)
-    throw std::invalid_argument("capture decoding: training poses are " + std::to_string(poses->rows()) + "x" +
-                                std::to_string(poses->cols()) + ", expected " + std::to_string(training_rows) + "x" +
-                                std::to_string(pose_dim));
+void CaptureData::check() const {
+  if (!poses || !sequence_lengths || poses->size() == 0) throw std::invalid_argument("capture decoding: no training poses");
   long total = 0;
   for (int n : *sequence_lengths) {
     if (n < 1) throw std::invalid_argument("capture decoding: a take of length < 1");
@@ -127,10 +123,9 @@ Eigen::MatrixXd capture_poses(const PoseDecoder& decoder, const SynthesisResult&
   if (result.source.size() != T)
     throw std::invalid_argument("capture decoding: source has " + std::to_string(result.source.size()) + " frames for " +
                                 std::to_string(T) + " latent frames");
-  const Eigen::Index N = capture.poses ? capture.poses->rows() : 0;
-  const Eigen::Index D = capture.poses ? capture.poses->cols() : 0;
-  capture.check(N, D);
+  capture.check();
   const Eigen::MatrixXd& Y = *capture.poses;
+  const Eigen::Index N = Y.rows(), D = Y.cols();
   // Take of every training row: [start, end) row ranges.
   std::vector<Eigen::Index> take_start;
   Eigen::Index row = 0;

@@ -53,7 +53,8 @@ const std::vector<Decoding>& all_decodings();                   // the same, as 
 struct CaptureData {
   const Eigen::MatrixXd* poses = nullptr;
   const std::vector<int>* sequence_lengths = nullptr;
-  void check(Eigen::Index training_rows, Eigen::Index pose_dim) const;  // throws std::invalid_argument
+  // Both given, take lengths >= 1 summing to the poses' rows, poses finite; throws std::invalid_argument.
+  void check() const;
 };
 
 // The join step of `capture` decoding on its own: known_poses [T][D] where known[t] (its other rows are ignored),
