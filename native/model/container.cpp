@@ -8,6 +8,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "model/json_value.h"
 #include "common/path.h"
 #include "common/sha256.h"
 
@@ -159,9 +160,9 @@ Container Container::from_bytes(std::string_view bytes, const std::string& sourc
     const auto& e = it.value();
     try {
       Tensor t;
-      t.dtype = e.at("dtype").get<std::string>();
-      t.shape = e.at("shape").get<std::vector<std::int64_t>>();
-      const auto off = e.at("data_offsets").get<std::vector<std::uint64_t>>();
+      t.dtype = json_value<std::string>(e, "dtype");
+      t.shape = json_value<std::vector<std::int64_t>>(e, "shape");
+      const auto off = json_value<std::vector<std::uint64_t>>(e, "data_offsets");
       const std::size_t esize = dtype_size(t.dtype);
       if (esize == 0) {
         throw InputError(source, "array '" + printable_text(it.key()) + "' has unsupported dtype " +

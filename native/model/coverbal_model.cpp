@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
+#include "model/json_value.h"
 #include "crf/serialize.h"
 #include "model/json_io.h"
 #include "motion/bvh.h"
@@ -169,15 +170,15 @@ CoverbalModel CoverbalModel::from_container(const Container& c) {
   try {
     m.base = motion::parse_bvh(c.meta("skeleton.bvh"), src + " (skeleton)");
     if (m.base.frames() != 1) throw InputError(src, "skeleton must hold exactly one base frame");
-    m.pose_joints = parse_meta_json(c, "pose_joints").get<std::vector<std::string>>();
+    m.pose_joints = json_value<std::vector<std::string>>(parse_meta_json(c, "pose_joints"));
     if (c.metadata.count("pose_axes")) {  // files written before it was stored used the defaults (Y up, +Z)
       const json axes = parse_meta_json(c, "pose_axes");
-      m.pose_up_axis = axes.at("up").get<int>();
-      m.pose_forward_axis = axes.at("forward").get<int>();
+      m.pose_up_axis = json_value<int>(axes, "up");
+      m.pose_forward_axis = json_value<int>(axes, "forward");
     }
-    m.fps = parse_meta_json(c, "fps").get<double>();
+    m.fps = json_value<double>(parse_meta_json(c, "fps"));
     m.annotation = parse_annotation_json(parse_meta_json(c, "annotation"));
-    m.label_names = parse_meta_json(c, "label_names").get<std::vector<std::string>>();
+    m.label_names = json_value<std::vector<std::string>>(parse_meta_json(c, "label_names"));
     if (static_cast<int>(m.label_names.size()) != m.annotation.label_count())
       throw InputError(src, "the model has " + std::to_string(m.label_names.size()) + " label names but its " +
                                 motion::annotation_scheme_name(m.annotation.scheme) + " annotation has " +

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "model/json_io.h"
 
+#include "model/json_value.h"
+
 namespace coverbal::model {
 
 using json = nlohmann::json;
@@ -21,18 +23,18 @@ json annotation_json(const motion::AnnotationConfig& a) {
 
 motion::AnnotationConfig parse_annotation_json(const json& a) {
   motion::AnnotationConfig c;
-  if (a.contains("scheme")) c.scheme = motion::parse_annotation_scheme(a.at("scheme").get<std::string>());
-  c.threshold = a.at("threshold").get<double>();
-  c.left_wrist = a.at("left_wrist").get<std::string>();
-  c.right_wrist = a.at("right_wrist").get<std::string>();
-  c.up_axis = a.at("up_axis").get<int>();
+  if (a.contains("scheme")) c.scheme = motion::parse_annotation_scheme(json_value<std::string>(a, "scheme"));
+  c.threshold = json_value<double>(a, "threshold");
+  c.left_wrist = json_value<std::string>(a, "left_wrist");
+  c.right_wrist = json_value<std::string>(a, "right_wrist");
+  c.up_axis = json_value<int>(a, "up_axis");
   if (a.contains("activity")) {
     const json& v = a.at("activity");
-    c.activity.speed_thresholds = v.at("speed_thresholds").get<std::vector<double>>();
-    c.activity.smoothing_s = v.at("smoothing_s").get<double>();
-    c.activity.hysteresis = v.at("hysteresis").get<double>();
-    c.activity.min_run_s = v.at("min_run_s").get<double>();
-    c.activity.raised_is_active = v.at("raised_is_active").get<bool>();
+    c.activity.speed_thresholds = json_value<std::vector<double>>(v, "speed_thresholds");
+    c.activity.smoothing_s = json_value<double>(v, "smoothing_s");
+    c.activity.hysteresis = json_value<double>(v, "hysteresis");
+    c.activity.min_run_s = json_value<double>(v, "min_run_s");
+    c.activity.raised_is_active = json_value<bool>(v, "raised_is_active");
   }
   c.check();
   return c;
@@ -92,7 +94,7 @@ json feature_config_json(const audio::FeatureConfig& f) {
 
 audio::FeatureConfig parse_feature_config_json(const json& j, audio::FeatureConfig base) {
   each_feature_field(base, [&](const char* key, auto& value) {
-    if (j.contains(key)) value = j.at(key).get<std::decay_t<decltype(value)>>();
+    if (j.contains(key)) value = json_value<std::decay_t<decltype(value)>>(j, key);
   });
   return base;
 }

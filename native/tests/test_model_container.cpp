@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The safetensors-layout model container: round trip, numpy-compatible layout, damage detection.
 #include <cstring>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -90,8 +93,8 @@ TEST(Container, DamageIsDetectedWithClearMessages) {
 
 namespace {
 // A safetensors file whose one array has the given shape text and no data bytes.
-std::string file_with_shape(const std::string& shape) {
-  std::string header = "{\"a\":{\"dtype\":\"F64\",\"shape\":" + shape + ",\"data_offsets\":[0,0]}}";
+std::string file_with_shape(const std::string& shape, const std::string& offsets = "[0,0]") {
+  std::string header = "{\"a\":{\"dtype\":\"F64\",\"shape\":" + shape + ",\"data_offsets\":" + offsets + "}}";
   while ((8 + header.size()) % 8) header += ' ';
   std::string out(8, '\0');
   for (int i = 0; i < 8; ++i) out[static_cast<std::size_t>(i)] = static_cast<char>((header.size() >> (8 * i)) & 0xff);
@@ -114,6 +117,24 @@ TEST(Container, AShapeLargerThanTheFileIsRefusedBeforeItsCountWrapsAround) {
   const Container c = Container::from_bytes(file_with_shape("[1099511627776,0]"), "empty.cvb");
   EXPECT_EQ(c.matrix("a").rows(), 1099511627776LL);
   EXPECT_EQ(c.matrix("a").cols(), 0);
+}
+
+TEST(Container, NumbersThatDoNotFitTheirIntegerTypeAreRefusedNamingTheArrayAndKey) {
+  // A float where an offset or a dimension is read used to be cast to a 64-bit integer: undefined behaviour
+  // beyond its range (the model fuzzer's 8.5e61).
+  for (const auto& [shape, offsets] : std::vector<std::pair<std::string, std::string>>{
+           {"[1]", "[0,8.5e61]"}, {"[1]", "[-1,0]"}, {"[1]", "[0,18446744073709551616]"}, {"[1e30]", "[0,0]"},
+           {"[9223372036854775808]", "[0,0]"}, {"[0.5]", "[0,0]"}}) {
+    try {
+      Container::from_bytes(file_with_shape(shape, offsets), "odd.cvb");
+      ADD_FAILURE() << "loaded shape " << shape << " offsets " << offsets;
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("odd.cvb: array 'a' has a malformed header entry"), std::string::npos) << what;
+      EXPECT_TRUE(what.find("'data_offsets'") != std::string::npos || what.find("'shape'") != std::string::npos)
+          << what;
+    }
+  }
 }
 
 TEST(Container, MissingArraysAndWrongTypesNameTheArray) {
