@@ -376,16 +376,33 @@ class Panel(Session):
         self.assertEqual(props[:2], ["armature", "strip"])
         self.assertNotIn("bake_mode", props)        # scene options live in their own sub-panel
         self.assertNotIn("target", props)           # so does the bone map
-        for e in log:  # texts short enough for the default sidebar width
-            if e[0] == "label":
-                self.assertLessEqual(len(e[1]), panels.TEXT_WIDTH + 2, e)
-        for sub in panels.SUB_PANELS:
-            for e in self.draw(sub):
-                if e[0] == "label":
-                    self.assertLessEqual(len(e[1]), panels.TEXT_WIDTH + 2, (sub.bl_label, e))
+        # Whether the texts fit the sidebar is measured on what Blender draws: test_addon_gui.py.
         bone_map = self.draw(next(p for p in panels.SUB_PANELS if p.bl_idname == "COVERBAL_PT_view3d_bone_map"))
-        self.assertTrue(any(e[0] == "label" and "Hips" in e[1] for e in bone_map) or
-                        all(item.target for item in obj.coverbal.bone_map))
+        if len(obj.coverbal.bone_map):
+            self.assertIn(("list", "COVERBAL_UL_bone_map"), bone_map)
+            self.assertIn("target", [e[1] for e in bone_map if e[0] == "prop"])  # the selected row's bone
+        else:
+            self.assertTrue(any(e[0] == "label" and e[1].startswith("Empty") for e in bone_map), bone_map)
+
+    def test_list_rows_tell_characters_and_joints_apart(self):
+        """A link's row: the character first with its state as the icon, its strip second; a bone-map row: the
+        joint's short name, then its bone or 'not driven'."""
+        panels = self.panels
+        obj = fixtures.training_armature("Ada")
+        link = self.link(obj, self.sound())
+
+        def row(ul, item):
+            rec = Recorder()
+            ul.draw_item(None, bpy.context, rec, None, item, 'NONE', None, "")
+            return rec.log
+        self.assertEqual(row(panels.COVERBAL_UL_links, link), [("label", "Ada"), ("label", link.strip)])
+        settings = obj.coverbal
+        settings.bone_map.clear()
+        mapped, unmapped = settings.bone_map.add(), settings.bone_map.add()
+        mapped.source, mapped.target = "RightForeArm", "forearm.R"
+        unmapped.source = "LeftHand"
+        self.assertEqual(row(panels.COVERBAL_UL_bone_map, mapped), [("label", "ForeArm R"), ("label", "forearm.R")])
+        self.assertEqual(row(panels.COVERBAL_UL_bone_map, unmapped), [("label", "Hand L"), ("label", "not driven")])
 
     def test_redo_panel_says_edited_only_when_the_track_was(self):
         """The redo panel of Bake Gestures (the operator's draw) used to say "The gesture track was edited." after

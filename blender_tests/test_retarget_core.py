@@ -76,6 +76,16 @@ class BoneMaps(unittest.TestCase):
             self.assertFalse(set(mapping) & unmapped, preset)
             self.assertEqual(set(mapping) | unmapped, set(bonemap.TRAINING_JOINTS), preset)
 
+    def test_short_labels_for_narrow_rows(self):
+        self.assertEqual(bonemap.joint_label("RightForeArm"), "ForeArm R")
+        self.assertEqual(bonemap.joint_label("LeftShoulder"), "Shoulder L")
+        self.assertEqual(bonemap.joint_label("Spine2"), "Spine2")
+        self.assertEqual(bonemap.joint_label("Right"), "Right")  # no joint name after the side: left as it is
+        labels = [bonemap.joint_label(j) for j in bonemap.TRAINING_JOINTS]
+        self.assertEqual(len(set(labels)), len(labels))  # rows stay told apart
+        self.assertEqual(bonemap.preset_short_label("MIXAMO"), "Mixamo")
+        self.assertEqual(bonemap.preset_short_label("nope", "Rig"), "Rig")
+
     def test_genea_detected(self):
         mapping, preset = bonemap.auto_map(self.GENEA)
         self.assertEqual(preset, "GENEA")

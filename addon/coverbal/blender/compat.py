@@ -195,3 +195,21 @@ def set_poll_message(cls, message):
     """Why an operator is greyed out (shown in its tooltip); Blender 3.0+."""
     if hasattr(cls, "poll_message_set"):
         cls.poll_message_set(message)
+
+
+def text_measure(context):
+    """A function giving a text's width in pixels as a sidebar label draws it (the UI font, its size in the
+    preferences' label style, the UI scale), or None outside a drawn region (background, tests that stand in for
+    a layout). Labels use the 'widget_label' style up to Blender 3.6 and the 'widget' style from 4.0."""
+    if getattr(context, "region", None) is None:
+        return None
+    import blf
+    prefs = context.preferences
+    style = prefs.ui_styles[0]
+    points = getattr(style, "widget_label", None) or style.widget
+    size = points.points * prefs.system.ui_scale
+    try:
+        blf.size(0, size)
+    except TypeError:  # 3.x before the dpi argument became optional
+        blf.size(0, size, 72)
+    return lambda text: blf.dimensions(0, text)[0]

@@ -11,48 +11,83 @@ import bpy
 from ..core import bonemap, native
 from . import compat, links
 
-TEXT_WIDTH = 34  # characters of a full-width label that fit the default sidebar width
-DEMO_MODEL_LABEL = "Demo model (bundled)"
+TEXT_WIDTH = 34  # characters of a full-width label, where no region tells the real width (background, tests)
+DEMO_MODEL_LABEL = "Demo (bundled)"
+# Space a sidebar's panel takes from its region's width, in pixels at UI scale 1 (Blender's widget unit is 20): the
+# tab strip, the panel's margins and the label's own padding; a box's padding; a label's icon. Checked by
+# blender_tests/test_addon_gui.py, which looks for the ellipses Blender draws when a text does not fit.
+SIDEBAR_CHROME = 20 + 2 * 12 + 26
+BOX_PADDING = 2 * 8
+ICON_WIDTH = 22
 
 
 class COVERBAL_UL_links(bpy.types.UIList):
+    """A row per link: the character first (its state as the icon), its speech strip second."""
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index=0):
+        icon, _ = links.status(context.scene, item)
         strip = links.find_strip(context.scene, item)
-        problem = strip is None or links.sound_problem(strip) is not None
-        row = layout.row(align=True)
-        row.label(text=item.armature.name if item.armature else "(no armature)", icon='ARMATURE_DATA')
-        row.label(text=strip.name if strip is not None else (item.strip or "(no strip)"),
-                  icon='ERROR' if problem else 'SOUND')
+        split = layout.split(factor=0.6, align=True)
+        split.label(text=item.armature.name if item.armature else "(no rig)", icon=icon)
+        split.label(text=strip.name if strip is not None else (item.strip or "(no strip)"))
 
 
-def _draw_native_status(layout):
+class COVERBAL_UL_bone_map(bpy.types.UIList):
+    """A row per training joint: its short name, the bone that follows it (greyed when none does)."""
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index=0):
+        split = layout.split(factor=0.45, align=True)
+        split.label(text=bonemap.joint_label(item.source))
+        target = split.row()
+        target.active = bool(item.target)
+        target.label(text=item.target or "not driven")
+
+
+def _draw_native_status(layout, context):
     ok, reason = native.available()
     if not ok:
         box = layout.box()
         box.alert = True
         col = box.column(align=True)
         col.label(text="Native module unavailable", icon='ERROR')
-        for line in _wrap(reason, TEXT_WIDTH):
-            col.label(text=line)
+        _labels(col, context, reason, boxed=True)
     return ok
 
 
-def _wrap(text, width):
-    words, lines, line = text.split(), [], ""
-    for w in words:
-        if len(line) + len(w) + 1 > width and line:
+def _wrap(text, fits):
+    """Lines of `text`, broken between words, each passing fits(line) unless a single word is too long."""
+    lines, line = [], ""
+    for w in text.split():
+        longer = (line + " " + w).strip()
+        if line and not fits(longer):
             lines.append(line)
             line = w
         else:
-            line = (line + " " + w).strip()
+            line = longer
     return lines + ([line] if line else [])
 
 
-def _labels(layout, text, icon='NONE', width=TEXT_WIDTH):
+def _labels(layout, context, text, icon='NONE', boxed=False):
+    """`text` as labels wrapped to the sidebar's real width (the first line with `icon`), so none is cut."""
+    measure = compat.text_measure(context)
+    if measure is None:
+        fits = lambda line: len(line) <= TEXT_WIDTH  # noqa: E731
+    else:
+        scale = context.preferences.system.ui_scale
+        room = context.region.width - scale * (SIDEBAR_CHROME + (BOX_PADDING if boxed else 0) +
+                                               (ICON_WIDTH if icon != 'NONE' else 0))
+        fits = lambda line: measure(line) <= room  # noqa: E731
     col = layout.column(align=True)
-    for k, line in enumerate(_wrap(text, width)):
-        col.label(text=line, icon=icon if k == 0 else 'BLANK1')
+    for k, line in enumerate(_wrap(text, fits)):
+        col.label(text=line, icon=icon if k == 0 else ('BLANK1' if icon != 'NONE' else 'NONE'))
     return col
+
+
+def _field_row(layout, label, factor=0.3):
+    """A label column narrower than property split's 40 %, so names in the field keep their room."""
+    split = layout.split(factor=factor, align=True)
+    left = split.row()
+    left.alignment = 'RIGHT'
+    left.label(text=label)
+    return split.row(align=True)
 
 
 def _selected_link(context):
@@ -65,7 +100,7 @@ def draw_links(layout, context):
     scene = context.scene
     s = scene.coverbal
     if compat.sequencer_scene_differs(context):  # Blender 5.0+: the sequencer may show another scene
-        _labels(layout, "Strips come from scene '%s'" % scene.name, 'ERROR')
+        _labels(layout, context, "Strips come from scene '%s'" % scene.name, 'ERROR')
     layout.label(text="Speech Links")
     row = layout.row()
     row.template_list("COVERBAL_UL_links", "", s, "links", s, "link_index", rows=2)
@@ -75,37 +110,36 @@ def draw_links(layout, context):
     link = _selected_link(context)
     if not len(s.links):
         box = layout.box()
-        _labels(box, "Start here: select the character, add a sound strip (Sequencer: Add > Sound), press +",
-                'INFO')
+        _labels(box, context, "Start here: select the character, add a sound strip (Sequencer: Add > Sound), "
+                "press +", 'INFO', boxed=True)
         return
     if link is None:
         layout.label(text="Select a link in the list", icon='INFO')
     else:
+        col = layout.column(align=True)
+        _field_row(col, "Rig").prop(link, "armature", text="")
+        speech = _field_row(col, "Speech")
+        if scene.sequence_editor:
+            ed = scene.sequence_editor
+            speech.prop_search(link, "strip", ed, "strips_all" if hasattr(ed, "strips_all") else "sequences_all",
+                               text="", icon='SOUND')
+        else:
+            speech.prop(link, "strip", text="")
+        row = _field_row(col, "Model")
+        if link.model_path:
+            row.prop(link, "model_path", text="")
+            row.operator("coverbal.use_demo_model", text="", icon='X')
+        else:  # an empty field means the bundled model: say so
+            row.label(text=DEMO_MODEL_LABEL)
+        row.operator("coverbal.pick_model", text="", icon='FILEBROWSER')
         col = layout.column()
         col.use_property_split = True
         col.use_property_decorate = False
-        col.prop(link, "armature", text="Character")
-        if scene.sequence_editor:
-            ed = scene.sequence_editor
-            col.prop_search(link, "strip", ed, "strips_all" if hasattr(ed, "strips_all") else "sequences_all",
-                            text="Speech")
-        else:
-            col.prop(link, "strip", text="Speech")
-        row = col.row(align=True)
-        if link.model_path:
-            row.prop(link, "model_path", text="Model")
-            row.operator("coverbal.use_demo_model", text="", icon='X')
-        else:  # an empty field means the bundled model: say so
-            split = row.split(factor=0.4, align=True)
-            split.alignment = 'RIGHT'
-            split.label(text="Model")
-            split.label(text=DEMO_MODEL_LABEL)
-        row.operator("coverbal.pick_model", text="", icon='FILEBROWSER')
         col.prop(link, "seed")
         col.prop(link, "gesture_amount", text="Gesturing", slider=True)  # "Gesture Amount" is cut at the default width
         col.prop(link, "beat_timing")
         icon, text = links.status(scene, link)
-        _labels(layout, text, icon)
+        _labels(layout, context, text, icon)
         channel = links.track_channel(scene, link)
         if channel > 0:
             layout.label(text="Gesture track: channel %d" % channel, icon='SEQ_STRIP_DUPLICATE')
@@ -113,7 +147,7 @@ def draw_links(layout, context):
     col.scale_y = 1.3
     col.operator("coverbal.bake_gestures", icon='ARMATURE_DATA')
     row = layout.row(align=True)
-    row.operator("coverbal.resynthesize", text="Resynthesize", icon='FILE_REFRESH')
+    row.operator("coverbal.resynthesize", text="Resynthesize")
     row.operator("coverbal.bake_all", text="Bake All")
     layout.operator("coverbal.add_gesture_span", icon='ADD')
 
@@ -131,24 +165,25 @@ def draw_scene_options(layout, context):
     col.prop(s, "fit_scene_range", text="Fit Range")
 
 
-def draw_bone_map(layout, obj):
+def draw_bone_map(layout, context, obj):
     settings = obj.coverbal
     row = layout.row(align=True)
-    row.label(text=bonemap.preset_label(settings.detected_preset) if settings.detected_preset else obj.name,
+    row.label(text=bonemap.preset_short_label(settings.detected_preset) if settings.detected_preset else obj.name,
               icon='ARMATURE_DATA')
     row.operator("coverbal.auto_bone_map", text="", icon='AUTO')
     row.operator_menu_enum("coverbal.apply_bone_map_preset", "preset", text="", icon='PRESET')
     if not len(settings.bone_map):
         layout.label(text="Empty: press Auto to fill it", icon='INFO')
         return
-    col = layout.column(align=True)
-    for item in settings.bone_map:
-        row = col.row(align=True)
-        split = row.split(factor=0.4, align=True)
-        split.label(text=item.source)
-        split.prop_search(item, "target", obj.data, "bones", text="")
+    # A list of 'joint -> bone' rows, the selected row's bone edited below at the full width (a bone name is
+    # usually longer than its joint's: it would be cut in a split row).
+    layout.template_list("COVERBAL_UL_bone_map", "", settings, "bone_map", settings, "bone_map_index",
+                         rows=min(len(settings.bone_map), 12))
+    if 0 <= settings.bone_map_index < len(settings.bone_map):
+        item = settings.bone_map[settings.bone_map_index]
+        layout.prop_search(item, "target", obj.data, "bones", text="")
     if any(not item.target for item in settings.bone_map):
-        _labels(layout, "An empty row is not driven. Hips (root) is left empty on purpose for rigs whose legs "
+        _labels(layout, context, "An empty row is not driven. Hips (root) is left empty on purpose for rigs whose legs "
                 "must stay planted", 'INFO')
 
 
@@ -171,7 +206,7 @@ def draw_bvh(layout, context):
 
 
 def draw_train(layout, context):
-    _labels(layout, "A folder of BVH takes, each with its audio file", 'INFO')
+    _labels(layout, context, "A folder of BVH takes, each with its audio file", 'INFO')
     layout.operator("coverbal.train_model", icon='EXPERIMENTAL')
 
 
@@ -181,7 +216,7 @@ class _Main:
     bl_category = "Coverbal"
 
     def draw(self, context):
-        _draw_native_status(self.layout)
+        _draw_native_status(self.layout, context)
         draw_links(self.layout, context)
 
 
@@ -210,7 +245,7 @@ def _draw_bone_map_panel(layout, context):
     if obj is None:
         layout.label(text="Select the character", icon='INFO')
     else:
-        draw_bone_map(layout, obj)
+        draw_bone_map(layout, context, obj)
 
 
 def _draw_bvh_panel(layout, context):
@@ -227,7 +262,7 @@ for _parent in (COVERBAL_PT_view3d, COVERBAL_PT_sequencer):
         SUB_PANELS.append(_sub(_parent, "bvh", "BVH Motion", _draw_bvh_panel))
     SUB_PANELS.append(_sub(_parent, "train", "Train Model", draw_train))
 
-CLASSES = (COVERBAL_UL_links, COVERBAL_PT_view3d, COVERBAL_PT_sequencer, *SUB_PANELS)
+CLASSES = (COVERBAL_UL_links, COVERBAL_UL_bone_map, COVERBAL_PT_view3d, COVERBAL_PT_sequencer, *SUB_PANELS)
 
 
 # ---- keeping the sidebar current ------------------------------------------------------------------------

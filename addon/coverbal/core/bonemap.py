@@ -84,6 +84,18 @@ def preset_label(preset_id, default=""):
     return p.label if p else default
 
 
+def preset_short_label(preset_id, default=""):
+    """The preset's name without its parenthesised detail ('Mixamo (mixamorig:)' -> 'Mixamo'), for narrow rows."""
+    return preset_label(preset_id, default).split(" (")[0]
+
+
+def joint_label(joint):
+    """A training joint as a bone-map row shows it: the side last, as rigs name it ('RightForeArm' -> 'ForeArm R'),
+    so the column keeps what tells rows apart within its width."""
+    m = re.fullmatch(r"(Right|Left)(.+)", joint)
+    return "%s %s" % (m.group(2), m.group(1)[0]) if m else joint
+
+
 def _strip_namespace(name):
     """'mixamorig:Hips' -> 'Hips', 'Armature|Hips' -> 'Hips'."""
     return re.split(r"[:|]", name)[-1]
