@@ -160,6 +160,9 @@ class InstallFromZip(unittest.TestCase):
         self.assertIn("coverbal/__init__.py", names)
         self.assertIn("coverbal/blender_manifest.toml", names)
         self.assertIn("coverbal/LICENSE", names)
+        # The documentation the preferences open, with the pictures it shows.
+        self.assertIn("coverbal/docs/addon.md", names)
+        self.assertIn("coverbal/docs/images/sidebar_3d_viewport.png", names)
         # One module per Python the supported Blenders embed (native/python/blender_pythons.txt), this one's too.
         native = sorted(n for n in names if n.startswith("coverbal/native/_coverbal"))
         tags = sorted(re.search(r"\.(cpython-\d+)-", n).group(1) for n in native)
@@ -216,6 +219,12 @@ class InstallFromZip(unittest.TestCase):
         panels = installed_module("blender.panels")
         for cls in (panels.COVERBAL_PT_view3d, panels.COVERBAL_PT_sequencer):
             cls.draw(types.SimpleNamespace(layout=_Anything()), bpy.context)
+        # The preferences entry belongs to the installed package's name and opens the documentation packed in it.
+        preferences = installed_module("blender.preferences")
+        self.assertEqual(preferences.ADDON_ID, MODULE)
+        self.assertIsNotNone(bpy.context.preferences.addons[MODULE].preferences)
+        self.assertEqual(preferences.docs_path(), os.path.join(installed, "docs", "addon.md"))
+        preferences.COVERBAL_AP_preferences.draw(types.SimpleNamespace(layout=_Anything()), bpy.context)
         addon_utils.disable(MODULE, default_set=True)
         self.assertFalse(hasattr(bpy.types.Scene, "coverbal"))
         self.assertFalse(hasattr(bpy.types, "COVERBAL_PT_view3d"))

@@ -404,6 +404,40 @@ class Panel(Session):
         self.assertEqual(row(panels.COVERBAL_UL_bone_map, mapped), [("label", "ForeArm R"), ("label", "forearm.R")])
         self.assertEqual(row(panels.COVERBAL_UL_bone_map, unmapped), [("label", "Hand L"), ("label", "not driven")])
 
+    def test_preferences_open_the_docs_and_write_a_bug_report(self):
+        """The add-on's preferences: its version and module, Documentation (the docs beside the add-on) and Copy
+        Bug Report (clipboard and a file: versions, system, the scene's links, the last internal error)."""
+        from coverbal.blender import jobs, preferences
+        from coverbal.core import version
+        log = Recorder()
+        preferences.COVERBAL_AP_preferences.draw(types.SimpleNamespace(layout=log), bpy.context)
+        self.assertEqual([e[1] for e in log.log if e[0] == "operator"], ["coverbal.open_docs", "coverbal.bug_report"])
+        self.assertIn(("label", "Coverbal " + version.version_text()), log.log)
+        docs = preferences.docs_path()
+        self.assertTrue(docs is not None and docs.endswith(os.path.join("docs", "addon.md")), docs)
+        self.link(fixtures.training_armature("Ada"), self.sound())
+        with open(jobs.error_log_path(), "a") as fh:  # this run's own temporary folder (blender_tests/run.py)
+            fh.write("---- 2026-01-01 00:00:00: Coverbal internal error while an older job\nold traceback\n")
+            fh.write("---- 2026-01-02 00:00:00: Coverbal internal error while baking\nValueError: the last one\n")
+        self.assertEqual(bpy.ops.coverbal.bug_report(), {'FINISHED'})
+        with open(preferences.report_path(), encoding="utf-8") as fh:
+            report = fh.read()
+        self.assertIn("Coverbal: %s (" % version.version_text(), report)
+        self.assertIn("Blender: %s, build " % bpy.app.version_string, report)
+        from coverbal.core import diagnostics, native
+        self.assertIn("Native module: %s (" % native.load().__version__, report)
+        self.assertIn("Speech links: 1\n  Ada <- ", report)
+        self.assertIn("model demo (bundled): Not baked yet", report)
+        self.assertIn("ValueError: the last one", report)
+        self.assertNotIn("old traceback", report)  # the last entry only
+        self.assertEqual(diagnostics.last_log_entry(os.path.join(self.tmp, "none.log")), "")
+        long_log = os.path.join(self.tmp, "long.log")
+        with open(long_log, "w") as fh:
+            fh.write("---- one\n" + "x" * 10000 + "\nend of it\n")
+        entry = diagnostics.last_log_entry(long_log)
+        self.assertTrue(entry.startswith("[... ") and entry.endswith("end of it"), entry[:80])
+        self.assertLessEqual(len(entry), diagnostics.MAX_LOG_CHARS + 60)
+
     def test_redo_panel_says_edited_only_when_the_track_was(self):
         """The redo panel of Bake Gestures (the operator's draw) used to say "The gesture track was edited." after
         every bake; it says so, with the Keep / Replace choice, only when the bake found an edited track."""

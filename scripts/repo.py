@@ -18,6 +18,9 @@ ADDON = os.path.join(ROOT, "addon")
 ASSETS = os.path.join(ROOT, "assets")
 DEMO_MODEL = os.path.join(ADDON, "coverbal", "models", "demo.cvb")
 DEFAULT_BUILD = os.path.join(ROOT, "build")
+# The documentation packed into the add-on as coverbal/docs/ (its preferences open docs/addon.md), by
+# scripts/build_addon.sh and scripts/build_extensions.py: paths relative to the checkout.
+ADDON_DOCS = ("docs/addon.md", "docs/images")
 
 
 class NotBuilt(ImportError):

@@ -27,8 +27,8 @@ for _name in [_n for _n in _sys.modules if _n.startswith(__name__ + ".")]:
 
 def _modules():
     # Imported here, not at module level, so ``coverbal.core`` stays importable without bpy (tests, tools).
-    from .blender import operators, panels, properties, upkeep
-    return (properties, operators, panels, upkeep)
+    from .blender import operators, panels, preferences, properties, upkeep
+    return (properties, operators, panels, preferences, upkeep)
 
 
 def register():
