@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Which texts a windowed Blender really cut short in a sidebar, found from two screenshots.
+"""Which texts a windowed Blender really cut short in a sidebar, found from two pictures of it.
 
 Blender shortens a text that does not fit its widget with an ellipsis (U+2026), in the middle of labels and at
 the end of buttons and fields. Rendering the same sidebar twice, once with the UI font as it is and once with a
@@ -8,7 +8,7 @@ pictures: the ellipses Blender drew. So the measure is the widgets' real widths,
 and list rows at the region's real width and UI scale, and it names no text: it finds where one was cut.
 
 make_probe_fonts() runs anywhere fontTools is (Debian: python3-fonttools, python3-brotli for woff2); the rest
-needs a windowed Blender (bpy.ops.screen.screenshot_area) and numpy.
+needs a windowed Blender (RegionCapture reads the sidebar's framebuffer) and numpy.
 """
 import os
 
@@ -44,21 +44,46 @@ def make_probe_fonts(source, folder):
     return plain, blank
 
 
-def screenshot_region(bpy, window, area, region, path):
-    """The pixels of `region` (inside `area` of `window`) as drawn now: float array [rows from the top][x][RGBA]."""
-    import numpy as np
-    with bpy.context.temp_override(window=window, area=area):
-        bpy.ops.screen.screenshot_area(filepath=path)
-    image = bpy.data.images.load(path)
-    try:
-        w, h = image.size
-        px = np.empty(w * h * 4, np.float32)
-        image.pixels.foreach_get(px)
-    finally:
-        bpy.data.images.remove(image)
-    px = px.reshape(h, w, 4)  # rows from the bottom, as Blender stores images
-    x0, y0 = region.x - area.x, region.y - area.y
-    return px[y0:y0 + region.height, x0:x0 + region.width][::-1].copy()
+class RegionCapture:
+    """The picture a sidebar (the UI region of a 3D viewport or a sequencer) drew, read from its own framebuffer
+    at the end of its draw (a POST_PIXEL handler): the region alone, as Blender drew it, on 3.4 as on 4.x (where
+    screen.screenshot_area gives a black picture under Xvfb)."""
+    SPACES = {'VIEW_3D': "SpaceView3D", 'SEQUENCE_EDITOR': "SpaceSequenceEditor"}
+
+    def __init__(self, bpy):
+        self.bpy = bpy
+        self.wanted = set()
+        self.pictures = {}
+        self.handles = []
+        for kind, space in self.SPACES.items():
+            cls = getattr(bpy.types, space)
+            self.handles.append((cls, cls.draw_handler_add(self._grab, (kind,), 'UI', 'POST_PIXEL')))
+
+    def _grab(self, kind):
+        if kind not in self.wanted:
+            return
+        import gpu
+        import numpy as np
+        region = self.bpy.context.region
+        w, h = region.width, region.height
+        buf = gpu.state.active_framebuffer_get().read_color(0, 0, w, h, 4, 0, 'FLOAT')
+        buf.dimensions = w * h * 4
+        self.pictures[kind] = np.array(buf, dtype=np.float32).reshape(h, w, 4)[::-1].copy()  # rows from the top
+        self.wanted.discard(kind)
+
+    def request(self, kind):
+        """The next draw of a `kind` sidebar is kept (take() returns it)."""
+        self.pictures.pop(kind, None)
+        self.wanted.add(kind)
+
+    def take(self, kind):
+        """[rows from the top][x][RGBA] floats of the draw asked for by request(); KeyError if none happened."""
+        return self.pictures.pop(kind)
+
+    def remove(self):
+        for cls, handle in self.handles:
+            cls.draw_handler_remove(handle, 'UI')
+        self.handles = []
 
 
 def ellipses(plain, blank, tolerance=1.5 / 255):

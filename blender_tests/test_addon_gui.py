@@ -3,14 +3,14 @@
 drawn in the gesture track, a strip rename, and no text of the sidebars cut short.
 
 The text measure is what Blender draws (blender_tests/sidebar_shots.py): the Coverbal tab of the 3D viewport's and
-the sequencer's sidebar at their default widths, every sub-panel open, screenshotted once with the UI font and once
+the sequencer's sidebar at their default widths, every sub-panel open, drawn once with the UI font and once
 with a copy whose ellipsis is blank; any difference is a text Blender cut. Measured at UI scale 1.0 and 0.8, with
 no link yet (the hint) and with two characters linked, one baked from an edited track (list rows, status, bone
 map). A label known to be too long is measured first, so a measure gone blind fails too.
 
 Run like every blender_tests file (--background). It then starts a windowed Blender on a virtual X display
 (xvfb-run, Debian package `xvfb`; skipped when absent) running this same file with `-- --gui`, and checks that
-child's output. COVERBAL_GUI_SHOTS=<folder> keeps the sidebars' screenshots there (docs/images/ come from it).
+child's output. COVERBAL_GUI_SHOTS=<folder> keeps the sidebars' pictures there (docs/images/ come from it).
 """
 import json
 import os
@@ -70,6 +70,7 @@ def gui_main():
         def draw(self, context):
             self.layout.label(text=TOO_LONG)
 
+    capture = shots.RegionCapture(bpy)
     tmp = tempfile.mkdtemp(prefix="coverbal_gui_")
     bvh = os.path.join(tmp, "take.bvh")
     helpers.write_bvh(bvh)
@@ -117,8 +118,10 @@ def gui_main():
         for font in (plain_font, blank_font):
             prefs.view.font_path_ui = font
             yield
+            capture.request(kind)
             redraw()
-            pictures.append(shots.screenshot_region(bpy, win, area, region, os.path.join(tmp, "shot.png")))
+            yield from wait_until(lambda: kind in capture.pictures, 20, "a draw of the %s sidebar" % kind)
+            pictures.append(capture.take(kind))
         prefs.view.font_path_ui = plain_font
         cuts = shots.ellipses(*pictures)
         name = "%s_%s_%d" % (kind.lower(), state_name, round(scale * 100))
@@ -219,6 +222,7 @@ def gui_main():
         except Exception:
             traceback.print_exc()
             print("exception in GUI steps", flush=True)
+        capture.remove()
         shutil.rmtree(tmp, ignore_errors=True)
         bpy.ops.wm.quit_blender()
         return None
