@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "crf/model.h"
 
+#include "crf/fixed_lag.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -95,6 +97,21 @@ Prediction CrfModel::predict(const Eigen::Ref<const Eigen::MatrixXd>& features, 
   p.path_log_probability = best - p.log_partition;
   p.gesture_bias = b;
   return p;
+}
+
+std::vector<int> CrfModel::predict_fixed_lag(const Eigen::Ref<const Eigen::MatrixXd>& features, int lag,
+                                             double gesture_bias) const {
+  if (!std::isfinite(gesture_bias)) throw std::invalid_argument("predict_fixed_lag: the gesture bias is not finite");
+  FrameMatrix unary = unary_scores(features);
+  if (gesture_bias != 0 && num_labels() > 1) unary.rowwise() += gesture_bias * gesture_levels(num_labels());
+  FixedLagViterbi decoder(chain, lag);
+  std::vector<int> labels;
+  labels.reserve(static_cast<std::size_t>(unary.rows()));
+  int label = 0;
+  for (Eigen::Index t = 0; t < unary.rows(); ++t)
+    if (decoder.push(unary.row(t).data(), &label)) labels.push_back(label);
+  decoder.finish(labels);
+  return labels;
 }
 
 }  // namespace coverbal::crf

@@ -68,6 +68,12 @@ class CrfModel {
   // The same with the decision shifted by a Gesture Amount (above; 0 gives predict(features)).
   Prediction predict(const Eigen::Ref<const Eigen::MatrixXd>& features, double gesture_amount,
                      ChainInference* workspace = nullptr) const;
+  // The labels a stream would get: the same unary scores (the observation window included, so a live decoder
+  // waits for its context frames too) decoded frame by frame with a fixed lag (crf/fixed_lag.h), each frame's
+  // label final `lag` frames after it. lag >= T gives predict(features).labels. gesture_bias: b of the Gesture
+  // Amount above, in nats per frame, given instead of solved for (a stream has no whole recording to solve on).
+  std::vector<int> predict_fixed_lag(const Eigen::Ref<const Eigen::MatrixXd>& features, int lag,
+                                     double gesture_bias = 0) const;
 };
 
 }  // namespace coverbal::crf

@@ -80,6 +80,14 @@ crf::Prediction predict_labels(const CoverbalModel& model, const audio::FeatureT
   return model.crf.predict(crf_input_matrix(features, model.crf_input), gesture_amount);
 }
 
+std::vector<int> predict_labels_fixed_lag(const CoverbalModel& model, const audio::FeatureTrack& features, int lag,
+                                          double gesture_bias) {
+  if (!model.has_speech_model)
+    throw std::invalid_argument("this model has no speech model (trained from motion only): pass a label track instead");
+  if (features.values.rows() == 0) throw std::invalid_argument("no audio frames to label");
+  return model.crf.predict_fixed_lag(crf_input_matrix(features, model.crf_input), lag, gesture_bias);
+}
+
 Eigen::VectorXd speech_drive(const audio::FeatureTrack& features, long frames) {
   if (frames < 0) throw std::invalid_argument("speech_drive: negative frame count");
   const Eigen::VectorXd& l = features.loudness_db;

@@ -58,6 +58,10 @@ audio::FeatureTrack speech_features(const CoverbalModel& model, const float* sam
 // Labels of a feature track by the model's CRF: (labels, marginals).
 crf::Prediction predict_labels(const CoverbalModel& model, const audio::FeatureTrack& features,
                                double gesture_amount = 0);
+// The labels the model's CRF gives the same features when it decodes them as a stream, each frame final `lag`
+// frames after it (crf::CrfModel::predict_fixed_lag; gesture_bias in nats per frame, 0 = the model's own).
+std::vector<int> predict_labels_fixed_lag(const CoverbalModel& model, const audio::FeatureTrack& features, int lag,
+                                          double gesture_bias = 0);
 
 // From audio features (the whole speech->motion pipeline). The output has round(duration * fps) frames.
 Generated generate_from_features(const CoverbalModel& model, const audio::FeatureTrack& features,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy
 import pybind11_stubgen.typing_ext
 import typing
-__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DECODINGS', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PoseConfig', 'PredictorConfig', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'decode_synthesis', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'join_generated_runs', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
+__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DECODINGS', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PoseConfig', 'PredictorConfig', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'decode_synthesis', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'join_generated_runs', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'speech_labels', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
 class InputError(ValueError):
     pass
 class Cancelled(KeyboardInterrupt):
@@ -1579,6 +1579,12 @@ def reverberation_time(impulse_response: typing.Any, sample_rate: float) -> floa
 def room_impulse_response(sample_rate: float, rt60: float, seed: int = 0) -> typing.Annotated[numpy.ndarray, numpy.float32]:
     """
     The synthetic room impulse response augmentation convolves with (float32, 1.5 RT60 long).
+    """
+def speech_labels(model: Model, path: str, lag: int | None = None, progress: typing.Any = None) -> list[int]:
+    """
+    Speech file -> the model CRF's label per frame at the model's rate: the whole recording's Viterbi path,
+    or with lag, the labels a stream decodes, each final lag frames after it (crf/fixed_lag.h; the features
+    are still computed from the whole file).
     """
 def synth_transition(ends: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], length: int, forward: typing.Any, backward: typing.Any) -> dict:
     """

@@ -128,6 +128,21 @@ void bind_model(py::module_& m) {
     return std::make_shared<CoverbalModel>(CoverbalModel::load(path));
   }, py::arg("path"), "Loads a model file; raises InputError naming the file on damage or a wrong version.");
 
+  m.def("speech_labels", [](const CoverbalModel& mo, const std::string& path, const std::optional<int>& lag,
+                            const py::object& progress) {
+    const Progress p = make_progress(progress);
+    std::vector<int> labels;
+    {
+      py::gil_scoped_release nogil;
+      const audio::FeatureTrack features = model::speech_features(mo, path, p);
+      labels = lag ? model::predict_labels_fixed_lag(mo, features, *lag) : model::predict_labels(mo, features).labels;
+    }
+    return labels;
+  }, py::arg("model"), py::arg("path"), py::arg("lag") = py::none(), py::arg("progress") = py::none(),
+        "Speech file -> the model CRF's label per frame at the model's rate: the whole recording's Viterbi path,\n"
+        "or with lag, the labels a stream decodes, each final lag frames after it (crf/fixed_lag.h; the features\n"
+        "are still computed from the whole file).");
+
   static const std::string generate_doc = std::string("Speech file -> gestures. ") + kGeneratedDoc;
   m.def("generate", [](const CoverbalModel& mo, const std::string& path, const std::optional<double>& fps,
                        const std::optional<std::uint64_t>& seed, const py::object& progress,

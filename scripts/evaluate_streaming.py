@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""How far the speech model's labels move when the CRF decodes as a stream: fixed-lag Viterbi
+(native/crf/fixed_lag.h) against the whole recording's Viterbi path, for the bundled demo model on real speech.
+
+Only the decoder is streamed here: the speech features are still computed from the whole file (their
+whole-utterance steps, pitch Viterbi, speech-activity level, calibration and normalisation, are not causal yet).
+A lag of L frames at the model's rate adds L / fps seconds of latency, on top of the observation window's context
+frames (docs/crf.md) that any decoder waits for.
+
+For each speech file (the ZEGGS takes with audio and jfk.flac) and lag: agreement with the offline labels (share
+of frames), the gesture share of both, and the number of label runs of both. Nothing is tuned: this is a
+measurement of the demo model as shipped.
+
+Usage: python3 scripts/evaluate_streaming.py [--out out/streaming] [--lags 0,1,2,4,8,16]
+Module and data: as scripts/repo.py finds them.
+"""
+import argparse
+import json
+import os
+import sys
+
+import numpy as np
+
+import repo  # noqa: E402  (scripts/repo.py: this checkout's paths and the _coverbal loader)
+
+
+def runs(labels):
+    labels = np.asarray(labels)
+    return int(1 + np.count_nonzero(labels[1:] != labels[:-1])) if len(labels) else 0
+
+
+def speech_files():
+    out = []
+    zeggs = repo.shared_data("zeggs")
+    if os.path.isdir(zeggs):
+        out += [os.path.join(zeggs, f) for f in sorted(os.listdir(zeggs)) if f.endswith(".wav")]
+    jfk = repo.shared_data("speech", "jfk.flac")
+    if os.path.isfile(jfk):
+        out.append(jfk)
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default=os.path.join(repo.ROOT, "out", "streaming"))
+    ap.add_argument("--lags", default="0,1,2,4,8,16")
+    ap.add_argument("--model", default=repo.DEMO_MODEL)
+    args = ap.parse_args(argv)
+    cb = repo.load_native()
+    model = cb.load_model(args.model)
+    lags = [int(x) for x in args.lags.split(",")]
+    files = speech_files()
+    if not files:
+        print("evaluate_streaming: no speech in %s" % repo.shared_data(), file=sys.stderr)
+        return 1
+    rows = []
+    for path in files:
+        offline = np.asarray(cb.speech_labels(model, path))
+        for lag in lags:
+            stream = np.asarray(cb.speech_labels(model, path, lag=lag))
+            rows.append(dict(speech=os.path.basename(path), frames=len(offline), lag=lag,
+                             latency_s=lag / model.fps, agreement=float(np.mean(stream == offline)),
+                             share_offline=float(np.mean(offline > 0)), share_stream=float(np.mean(stream > 0)),
+                             runs_offline=runs(offline), runs_stream=runs(stream)))
+    os.makedirs(args.out, exist_ok=True)
+    lines = ["| speech | frames | lag (frames) | lag (s) | agreement | gesture share offline / stream | "
+             "label runs offline / stream |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append("| %s | %d | %d | %.3f | %.4f | %.3f / %.3f | %d / %d |" % (
+            r["speech"], r["frames"], r["lag"], r["latency_s"], r["agreement"], r["share_offline"], r["share_stream"],
+            r["runs_offline"], r["runs_stream"]))
+    table = "\n".join(lines) + "\n"
+    with open(os.path.join(args.out, "streaming_crf.md"), "w") as fh:
+        fh.write(table)
+    with open(os.path.join(args.out, "streaming_crf.json"), "w") as fh:
+        json.dump(rows, fh, indent=1)
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,26 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""scripts/evaluate_streaming.py: the table of fixed-lag against offline labels, on the speech it finds."""
+import json
+import os
+
+import evaluate_streaming
+import repo
+
+
+def test_table_rows_and_a_covering_lag(tmp_path, monkeypatch):
+    clip = os.path.join(repo.ASSETS, "speech", "jfk.flac")
+    monkeypatch.setattr(evaluate_streaming, "speech_files", lambda: [clip])
+    assert evaluate_streaming.main(["--out", str(tmp_path), "--lags", "0,1000"]) == 0
+    rows = json.load(open(tmp_path / "streaming_crf.json"))
+    assert [r["lag"] for r in rows] == [0, 1000]
+    covering = rows[1]
+    assert covering["agreement"] == 1.0 and covering["share_stream"] == covering["share_offline"]
+    assert covering["runs_stream"] == covering["runs_offline"]
+    assert 0.9 < rows[0]["agreement"] < 1.0  # lag 0 changes a few frames of jfk.flac (0.964 when measured)
+    table = open(tmp_path / "streaming_crf.md").read()
+    assert table.count("| jfk.flac |") == 2
+
+
+def test_runs_counts_label_runs():
+    assert evaluate_streaming.runs([]) == 0
+    assert evaluate_streaming.runs([1, 1, 0, 0, 1]) == 3
