@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "crf/fixed_lag.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace coverbal::crf {
