@@ -101,61 +101,96 @@ void PitchAnalyzer::analyze(const float* segment, PitchFrame& out) {
   out.count = static_cast<uint8_t>(count);
 }
 
-std::vector<float> track_pitch(const std::vector<PitchFrame>& frames, double global_peak, const PitchConfig& config,
-                               double hop_s) {
-  const size_t T = frames.size();
-  std::vector<float> f0(T, 0.0f);
-  if (T == 0) return f0;
-  constexpr int S = kMaxPitchCandidates + 1;  // state 0 = unvoiced, s >= 1 = candidate s-1
+PitchTracker::PitchTracker(const PitchConfig& config, double hop_s, long lag) : config_(config), lag_(lag) {
+  if (!(hop_s > 0)) throw std::invalid_argument("PitchTracker: hop_s must be > 0");
+  if (lag < 0) throw std::invalid_argument("PitchTracker: lag must be >= 0 frames");
   const double time_correction = 0.01 / hop_s;
-  const double vuc = config.voiced_unvoiced_cost * time_correction;
-  const double ojc = config.octave_jump_cost * time_correction;
-  const double vt = config.voicing_threshold;
-  auto local_strength = [&](const PitchFrame& fr, int s) -> double {
-    if (s == 0) {
-      const double ratio = global_peak > 0 ? fr.local_peak / global_peak : 0.0;
-      return vt + std::max(0.0, 2.0 - ratio / (config.silence_threshold / (1.0 + vt)));
-    }
-    return fr.strength[s - 1];
-  };
-  // score_t(s) = local(t, s) + max_{s'} [score_{t-1}(s') - cost(s', s)]; back[t][s] = argmax.
-  std::vector<uint8_t> back(T * S, 0);
-  double prev[S], cur[S];
-  for (int s = 0; s < S; ++s)
-    prev[s] = s <= frames[0].count ? local_strength(frames[0], s) : -std::numeric_limits<double>::infinity();
-  for (size_t t = 1; t < T; ++t) {
-    const PitchFrame& a = frames[t - 1];
-    const PitchFrame& b = frames[t];
-    for (int s = 0; s < S; ++s) {
-      if (s > b.count) {
-        cur[s] = -std::numeric_limits<double>::infinity();
+  vuc_ = config.voiced_unvoiced_cost * time_correction;
+  ojc_ = config.octave_jump_cost * time_correction;
+  ring_ = static_cast<long long>(lag) + 2;  // the frames to trace back through, and the previous one
+  frames_.resize(static_cast<std::size_t>(ring_));
+  back_.assign(static_cast<std::size_t>(ring_) * kStates, 0);
+  std::fill(score_, score_ + kStates, 0.0);
+}
+
+int PitchTracker::best_state() const {
+  int s = 0;
+  for (int i = 1; i < kStates; ++i)
+    if (score_[i] > score_[s]) s = i;
+  return s;
+}
+
+float PitchTracker::f0_of(long long frame, int state) const {
+  return state == 0 ? 0.0f : frames_[slot(frame)].freq[state - 1];
+}
+
+bool PitchTracker::push(const PitchFrame& frame, double peak, float* f0) {
+  const double vt = config_.voicing_threshold;
+  const double ratio = peak > 0 ? frame.local_peak / peak : 0.0;
+  const double unvoiced = vt + std::max(0.0, 2.0 - ratio / (config_.silence_threshold / (1.0 + vt)));
+  const double minus_inf = -std::numeric_limits<double>::infinity();
+  frames_[slot(pushed_)] = frame;
+  if (pushed_ == 0) {
+    for (int s = 0; s < kStates; ++s) score_[s] = s > frame.count ? minus_inf : s == 0 ? unvoiced : frame.strength[s - 1];
+  } else {
+    const PitchFrame& a = frames_[slot(pushed_ - 1)];
+    uint8_t* back = back_.data() + slot(pushed_) * kStates;
+    double cur[kStates];
+    for (int s = 0; s < kStates; ++s) {
+      if (s > frame.count) {
+        cur[s] = minus_inf;
         continue;
       }
-      double best = -std::numeric_limits<double>::infinity();
+      double best = minus_inf;
       int arg = 0;
       for (int p = 0; p <= a.count; ++p) {
         double cost;
         if (p == 0 && s == 0) cost = 0;
-        else if (p == 0 || s == 0) cost = vuc;
-        else cost = ojc * std::abs(std::log2(static_cast<double>(a.freq[p - 1]) / b.freq[s - 1]));
-        const double v = prev[p] - cost;
+        else if (p == 0 || s == 0) cost = vuc_;
+        else cost = ojc_ * std::abs(std::log2(static_cast<double>(a.freq[p - 1]) / frame.freq[s - 1]));
+        const double v = score_[p] - cost;
         if (v > best) {
           best = v;
           arg = p;
         }
       }
-      cur[s] = best + local_strength(b, s);
-      back[t * S + static_cast<size_t>(s)] = static_cast<uint8_t>(arg);
+      cur[s] = best + (s == 0 ? unvoiced : frame.strength[s - 1]);
+      back[s] = static_cast<uint8_t>(arg);
     }
-    std::copy(cur, cur + S, prev);
+    std::copy(cur, cur + kStates, score_);
   }
-  int s = 0;
-  for (int i = 1; i < S; ++i)
-    if (prev[i] > prev[s]) s = i;
-  for (size_t t = T; t-- > 0;) {
-    f0[t] = s == 0 ? 0.0f : frames[t].freq[s - 1];
-    s = back[t * S + static_cast<size_t>(s)];
+  ++pushed_;
+  if (pushed_ - 1 - lag_ < decided_) return false;
+  int s = best_state();
+  for (long k = 0; k < lag_; ++k) s = back_[slot(pushed_ - 1 - k) * kStates + static_cast<std::size_t>(s)];
+  *f0 = f0_of(pushed_ - 1 - lag_, s);
+  ++decided_;
+  return true;
+}
+
+void PitchTracker::finish(std::vector<float>& out) {
+  const long long left = pushed_ - decided_;
+  if (left > 0) {
+    const std::size_t first = out.size();
+    out.resize(first + static_cast<std::size_t>(left));
+    int s = best_state();
+    for (long long k = 0; k < left; ++k) {  // newest first
+      const long long frame = pushed_ - 1 - k;
+      out[first + static_cast<std::size_t>(left - 1 - k)] = f0_of(frame, s);
+      s = back_[slot(frame) * kStates + static_cast<std::size_t>(s)];
+    }
   }
+  reset();
+}
+
+std::vector<float> track_pitch(const std::vector<PitchFrame>& frames, double global_peak, const PitchConfig& config,
+                               double hop_s) {
+  std::vector<float> f0;
+  f0.reserve(frames.size());
+  PitchTracker tracker(config, hop_s, static_cast<long>(frames.size()));
+  float unused = 0;
+  for (const PitchFrame& frame : frames) tracker.push(frame, global_peak, &unused);
+  tracker.finish(f0);
   return f0;
 }
 
