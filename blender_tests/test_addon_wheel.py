@@ -78,6 +78,10 @@ class WheelExtension(unittest.TestCase):
         self.assertEqual(os.path.basename(os.path.dirname(cb.__file__)), "coverbal_native")
         bpy.ops.object.armature_add()
         self.assertEqual(bpy.ops.coverbal.auto_bone_map(), {'FINISHED'})
+        # The documentation the preferences open is packed in the extension too.
+        self.assertEqual(installed_module("blender.preferences").docs_path(),
+                         os.path.join(installed, "docs", "addon.md"))
+        self.assertTrue(os.path.isfile(os.path.join(installed, "docs", "images", "sidebar_3d_viewport.png")))
 
 
 if __name__ == "__main__":

@@ -203,6 +203,7 @@ def stage_addon(stage, wheels, platforms):
     for w in wheels:
         shutil.copy2(w, os.path.join(dest, "wheels"))
     shutil.copy2(os.path.join(ROOT, "LICENSE"), os.path.join(dest, "LICENSE"))
+    os.makedirs(os.path.join(dest, "docs"))
     for doc in repo.ADDON_DOCS:
         copy = shutil.copytree if os.path.isdir(os.path.join(ROOT, doc)) else shutil.copy2
         copy(os.path.join(ROOT, doc), os.path.join(dest, "docs", os.path.basename(doc)))
