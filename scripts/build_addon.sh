@@ -56,10 +56,11 @@ trap 'rm -rf "$stage"' EXIT
    -print0 | xargs -0 cp --parents -t "$stage")
 # The documentation the add-on's preferences open (scripts/repo.py ADDON_DOCS), as coverbal/docs/.
 mkdir -p "$stage/coverbal/docs"
+docs="$(/usr/bin/python3 -c 'import sys; sys.path.insert(0, sys.argv[1]); import repo; print("\n".join(repo.ADDON_DOCS))' \
+          "$repo/scripts")"
 while IFS= read -r doc; do
   cp -r "$repo/$doc" "$stage/coverbal/docs/"
-done < <(/usr/bin/python3 -c 'import sys; sys.path.insert(0, sys.argv[1]); import repo; print("\n".join(repo.ADDON_DOCS))' \
-           "$repo/scripts")
+done <<<"$docs"
 mkdir -p "$stage/coverbal/native"
 staged=()
 for m in "${modules[@]}"; do

@@ -203,10 +203,13 @@ def stage_addon(stage, wheels, platforms):
     for w in wheels:
         shutil.copy2(w, os.path.join(dest, "wheels"))
     shutil.copy2(os.path.join(ROOT, "LICENSE"), os.path.join(dest, "LICENSE"))
-    os.makedirs(os.path.join(dest, "docs"))
+    os.makedirs(os.path.join(dest, "docs"), exist_ok=True)
     for doc in repo.ADDON_DOCS:
-        copy = shutil.copytree if os.path.isdir(os.path.join(ROOT, doc)) else shutil.copy2
-        copy(os.path.join(ROOT, doc), os.path.join(dest, "docs", os.path.basename(doc)))
+        src_doc, dest_doc = os.path.join(ROOT, doc), os.path.join(dest, "docs", os.path.basename(doc))
+        if os.path.isdir(src_doc):
+            shutil.copytree(src_doc, dest_doc, dirs_exist_ok=True)
+        else:
+            shutil.copy2(src_doc, dest_doc)
     path = os.path.join(dest, "blender_manifest.toml")
     with open(path) as f:
         text = f.read()

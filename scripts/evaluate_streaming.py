@@ -36,8 +36,7 @@ def speech_files():
     if os.path.isdir(zeggs):
         out += [os.path.join(zeggs, f) for f in sorted(os.listdir(zeggs)) if f.endswith(".wav")]
     jfk = repo.shared_data("speech", "jfk.flac")
-    if os.path.isfile(jfk):
-        out.append(jfk)
+    out.append(jfk if os.path.isfile(jfk) else os.path.join(repo.ASSETS, "speech", "jfk.flac"))
     return out
 
 

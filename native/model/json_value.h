@@ -6,7 +6,8 @@
 // fuzzer found the first). json_value<T>(v) converts only values that fit:
 //   - integral T (not bool): a JSON integer within T's range; a float is accepted only if it is a whole number
 //     within that range (writers that print 3 as 3.0 stay readable);
-//   - floating T: any JSON number (a finite double by construction of the parser);
+//   - double: any JSON number (a finite double by construction of the parser); float is not offered (a double
+//     beyond its range would not fit);
 //   - bool and std::string: exactly that JSON type;
 //   - std::vector<U>: a JSON array whose every element reads as U.
 // Anything else throws JsonValueError, a nlohmann::json::exception, so the handlers that already turn
@@ -85,9 +86,9 @@ T json_value(const nlohmann::json& v) {
     return v.get<bool>();
   } else if constexpr (std::is_integral_v<T>) {
     return integer<T>(v);
-  } else if constexpr (std::is_floating_point_v<T>) {
+  } else if constexpr (std::is_same_v<T, double>) {  // not float: a double beyond FLT_MAX would not fit
     if (!v.is_number()) throw JsonValueError(describe(v) + " is not a number");
-    return v.get<T>();
+    return v.get<double>();
   } else if constexpr (std::is_same_v<T, std::string>) {
     if (!v.is_string()) throw JsonValueError(describe(v) + " is not a string");
     return v.get<std::string>();

@@ -130,6 +130,7 @@ void bind_model(py::module_& m) {
 
   m.def("speech_labels", [](const CoverbalModel& mo, const std::string& path, const std::optional<int>& lag,
                             const py::object& progress) {
+    if (lag && *lag < 0) throw py::value_error("speech_labels: lag must be >= 0 frames, not " + std::to_string(*lag));
     const Progress p = make_progress(progress);
     std::vector<int> labels;
     {

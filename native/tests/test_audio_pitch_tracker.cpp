@@ -1,8 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// The fixed-lag pitch tracker (audio/pitch.h PitchTracker) against the whole-recording Viterbi (track_pitch):
+// The fixed-lag pitch tracker (audio/pitch.h PitchTracker), and track_pitch built on it, against the
+// whole-recording Viterbi as it was written before the tracker (reference_track_pitch below, verbatim):
 // the same path when the lag covers the recording, each frame's f0 the offline path of the frames seen so far,
 // agreement on a synthetic voice with pauses and noise, reuse, bad arguments.
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -35,6 +38,65 @@ std::vector<PitchFrame> random_frames(int T, std::mt19937& rng) {
     f.local_peak = static_cast<float>(u(rng));
   }
   return frames;
+}
+
+// The whole-recording path finder as it was before PitchTracker (kept verbatim as an independent reference).
+std::vector<float> reference_track_pitch(const std::vector<PitchFrame>& frames, double global_peak, const PitchConfig& config,
+                               double hop_s) {
+  const size_t T = frames.size();
+  std::vector<float> f0(T, 0.0f);
+  if (T == 0) return f0;
+  constexpr int S = coverbal::audio::kMaxPitchCandidates + 1;  // state 0 = unvoiced, s >= 1 = candidate s-1
+  const double time_correction = 0.01 / hop_s;
+  const double vuc = config.voiced_unvoiced_cost * time_correction;
+  const double ojc = config.octave_jump_cost * time_correction;
+  const double vt = config.voicing_threshold;
+  auto local_strength = [&](const PitchFrame& fr, int s) -> double {
+    if (s == 0) {
+      const double ratio = global_peak > 0 ? fr.local_peak / global_peak : 0.0;
+      return vt + std::max(0.0, 2.0 - ratio / (config.silence_threshold / (1.0 + vt)));
+    }
+    return fr.strength[s - 1];
+  };
+  // score_t(s) = local(t, s) + max_{s'} [score_{t-1}(s') - cost(s', s)]; back[t][s] = argmax.
+  std::vector<uint8_t> back(T * S, 0);
+  double prev[S], cur[S];
+  for (int s = 0; s < S; ++s)
+    prev[s] = s <= frames[0].count ? local_strength(frames[0], s) : -std::numeric_limits<double>::infinity();
+  for (size_t t = 1; t < T; ++t) {
+    const PitchFrame& a = frames[t - 1];
+    const PitchFrame& b = frames[t];
+    for (int s = 0; s < S; ++s) {
+      if (s > b.count) {
+        cur[s] = -std::numeric_limits<double>::infinity();
+        continue;
+      }
+      double best = -std::numeric_limits<double>::infinity();
+      int arg = 0;
+      for (int p = 0; p <= a.count; ++p) {
+        double cost;
+        if (p == 0 && s == 0) cost = 0;
+        else if (p == 0 || s == 0) cost = vuc;
+        else cost = ojc * std::abs(std::log2(static_cast<double>(a.freq[p - 1]) / b.freq[s - 1]));
+        const double v = prev[p] - cost;
+        if (v > best) {
+          best = v;
+          arg = p;
+        }
+      }
+      cur[s] = best + local_strength(b, s);
+      back[t * S + static_cast<size_t>(s)] = static_cast<uint8_t>(arg);
+    }
+    std::copy(cur, cur + S, prev);
+  }
+  int s = 0;
+  for (int i = 1; i < S; ++i)
+    if (prev[i] > prev[s]) s = i;
+  for (size_t t = T; t-- > 0;) {
+    f0[t] = s == 0 ? 0.0f : frames[t].freq[s - 1];
+    s = back[t * S + static_cast<size_t>(s)];
+  }
+  return f0;
 }
 
 std::vector<float> stream(PitchTracker& tracker, const std::vector<PitchFrame>& frames, double peak) {
@@ -76,7 +138,8 @@ TEST(PitchTracker, ALagCoveringTheRecordingIsTrackPitch) {
   const PitchConfig config;
   for (int T : {1, 2, 5, 200}) {
     const auto frames = random_frames(T, rng);
-    const std::vector<float> offline = track_pitch(frames, 0.8, config, kHop);
+    const std::vector<float> offline = reference_track_pitch(frames, 0.8, config, kHop);
+    EXPECT_EQ(track_pitch(frames, 0.8, config, kHop), offline) << "T " << T;
     for (long lag : {static_cast<long>(T), static_cast<long>(T) + 3}) {
       PitchTracker tracker(config, kHop, lag);
       EXPECT_EQ(stream(tracker, frames, 0.8), offline) << "T " << T << " lag " << lag;
@@ -88,14 +151,14 @@ TEST(PitchTracker, EachFrameIsTheOfflinePathOfTheFramesSeenSoFar) {
   std::mt19937 rng(22);
   const PitchConfig config;
   const auto frames = random_frames(80, rng);
-  const std::vector<float> whole = track_pitch(frames, 0.8, config, kHop);
+  const std::vector<float> whole = reference_track_pitch(frames, 0.8, config, kHop);
   for (long lag : {0L, 1L, 3L, 10L}) {
     PitchTracker tracker(config, kHop, lag);
     const std::vector<float> got = stream(tracker, frames, 0.8);
     ASSERT_EQ(got.size(), frames.size());
     for (size_t t = 0; t + static_cast<size_t>(lag) < frames.size(); ++t) {
       const std::vector<PitchFrame> seen(frames.begin(), frames.begin() + static_cast<long>(t) + lag + 1);
-      EXPECT_EQ(got[t], track_pitch(seen, 0.8, config, kHop)[t]) << "lag " << lag << " t " << t;
+      EXPECT_EQ(got[t], reference_track_pitch(seen, 0.8, config, kHop)[t]) << "lag " << lag << " t " << t;
     }
     for (size_t t = frames.size() - static_cast<size_t>(lag); t < frames.size(); ++t) EXPECT_EQ(got[t], whole[t]);
   }
@@ -120,7 +183,8 @@ TEST(PitchTracker, ASyntheticVoiceIsTrackedAlmostAsOfflineWithATenthOfASecond) {
     analyzer.analyze(padded.data() + c - static_cast<size_t>(L / 2), f);
     frames.push_back(f);
   }
-  const std::vector<float> offline = track_pitch(frames, peak, config, kHop);
+  const std::vector<float> offline = reference_track_pitch(frames, peak, config, kHop);
+  ASSERT_EQ(track_pitch(frames, peak, config, kHop), offline);
   long voiced = 0;
   for (float f : offline) voiced += f > 0;
   ASSERT_GT(voiced, static_cast<long>(frames.size()) / 2);  // the glides are found

@@ -7,6 +7,7 @@ The project has no public website or tracker yet, so bl_info and the extension m
 documentation opens from the add-on's own folder (docs/, packed by scripts/build_addon.sh and
 build_extensions.py; from a source tree, the tree's docs/)."""
 import os
+import tempfile
 
 import bpy
 
@@ -69,11 +70,16 @@ class COVERBAL_OT_bug_report(bpy.types.Operator):
                                        _link_lines(context.scene), jobs.error_log_path())
         context.window_manager.clipboard = text
         path = report_path()
-        tmp = path + ".part"
         try:
-            with open(tmp, "w", encoding="utf-8") as fh:
-                fh.write(text)
-            os.replace(tmp, path)
+            # A fresh file beside it, then renamed over it: never a half-written report, never another user's file.
+            fd, tmp = tempfile.mkstemp(prefix=REPORT_NAME + ".", dir=os.path.dirname(path))
+            try:
+                with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                    fh.write(text)
+                os.replace(tmp, path)
+            except BaseException:
+                os.unlink(tmp)
+                raise
         except OSError as e:
             self.report({'WARNING'}, "Coverbal: bug report copied to the clipboard; it could not be saved to %s: %s"
                         % (path, e))

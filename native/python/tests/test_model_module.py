@@ -191,15 +191,16 @@ def test_gesture_amount_moves_the_expected_share_as_documented(model):
 def test_speech_labels_offline_and_as_a_stream(model):
     """speech_labels: the CRF's path over the whole recording, or the labels a fixed-lag stream decodes
     (crf/fixed_lag.h). A lag covering the recording is the offline path; a short one agrees almost everywhere
-    on real speech (jfk.flac: 0.964 / 0.994 / 1.0 at 0 / 1 / 2 frames, scripts/evaluate_streaming.py)."""
+    on real speech (jfk.flac: 0.964 / 1.0 / 1.0 at 0 / 2 / 8 frames, scripts/evaluate_streaming.py)."""
     offline = np.asarray(_coverbal.speech_labels(model, CLIP))
     info = _coverbal.audio_file_info(CLIP)
     assert len(offline) == round(info["frames"] / info["sample_rate"] * model.fps)
     np.testing.assert_array_equal(offline, _coverbal.generate(model, CLIP, seed=0)["labels"][:len(offline)])
     np.testing.assert_array_equal(_coverbal.speech_labels(model, CLIP, lag=len(offline)), offline)
+    np.testing.assert_array_equal(_coverbal.speech_labels(model, CLIP, lag=2**31 - 1), offline)  # memory bounded by T
     agreement = [float(np.mean(np.asarray(_coverbal.speech_labels(model, CLIP, lag=lag)) == offline))
                  for lag in (0, 2, 8)]
     assert agreement[0] < 1.0, agreement  # a lag of 0 does change frames: the comparison can see it
     assert agreement[1] >= 0.97 and agreement[2] >= 0.99, agreement
-    with pytest.raises(ValueError, match="lag"):
+    with pytest.raises(ValueError, match="lag must be >= 0 frames, not -1"):
         _coverbal.speech_labels(model, CLIP, lag=-1)
