@@ -49,12 +49,8 @@ def main(argv=None):
     cb = repo.load_native()
     model = cb.load_model(args.model)
     lags = [int(x) for x in args.lags.split(",")]
-    files = speech_files()
-    if not files:
-        print("evaluate_streaming: no speech in %s" % repo.shared_data(), file=sys.stderr)
-        return 1
     rows = []
-    for path in files:
+    for path in speech_files():  # jfk.flac at least: the bundled copy where no shared data is
         offline = np.asarray(cb.speech_labels(model, path))
         for lag in lags:
             stream = np.asarray(cb.speech_labels(model, path, lag=lag))

@@ -102,7 +102,6 @@ Prediction CrfModel::predict(const Eigen::Ref<const Eigen::MatrixXd>& features, 
 std::vector<int> CrfModel::predict_fixed_lag(const Eigen::Ref<const Eigen::MatrixXd>& features, int lag,
                                              double gesture_bias) const {
   if (!std::isfinite(gesture_bias)) throw std::invalid_argument("predict_fixed_lag: the gesture bias is not finite");
-  if (lag < 0) throw std::invalid_argument("predict_fixed_lag: lag must be >= 0 frames");
   FrameMatrix unary = unary_scores(features);
   if (gesture_bias != 0 && num_labels() > 1) unary.rowwise() += gesture_bias * gesture_levels(num_labels());
   // A lag beyond the recording decides nothing before finish() either: the same labels with memory bounded by T.

@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "crf/chain.h"
-#include "portable_random.h"
+#include "crf_chains.h"
 
 using coverbal::crf::ChainInference;
 using coverbal::crf::ChainWeights;
@@ -18,25 +18,8 @@ using coverbal::crf::path_score;
 
 namespace {
 
-struct Problem {
-  FrameMatrix unary;
-  ChainWeights chain;
-};
-
-Problem random_problem(int T, int K, std::mt19937& rng, double scale = 2.0) {
-  coverbal::testing::normal_distribution<double> n(0.0, scale);
-  Problem p;
-  p.unary.resize(T, K);
-  for (int t = 0; t < T; ++t)
-    for (int k = 0; k < K; ++k) p.unary(t, k) = n(rng);
-  p.chain = ChainWeights::zeros(K);
-  for (int j = 0; j < K; ++j) {
-    p.chain.start[j] = n(rng);
-    p.chain.end[j] = n(rng);
-    for (int k = 0; k < K; ++k) p.chain.transition(j, k) = n(rng);
-  }
-  return p;
-}
+using Problem = coverbal::testing::ChainProblem;
+using coverbal::testing::random_chain_problem;
 
 // Everything by enumeration: log Z, marginals [T][K], pairwise [K][K], best path.
 struct BruteForce {
@@ -93,7 +76,7 @@ TEST(CrfChain, MatchesBruteForceOnTinyChains) {
     for (int T : {1, 2, 3, 5, 7}) {
       if (std::pow(K, T) > 20000) continue;
       for (int trial = 0; trial < 5; ++trial) {
-        const Problem p = random_problem(T, K, rng);
+        const Problem p = random_chain_problem(T, K, rng);
         const BruteForce b = enumerate(p);
         const double log_z = inference.forward_backward(p.unary, p.chain);
         EXPECT_NEAR(log_z, b.log_z, 1e-10) << "K=" << K << " T=" << T;
@@ -164,7 +147,7 @@ TEST(CrfChain, LongChainMatchesExtendedPrecisionReference) {
   // (rounding of messages of that size accumulates); exact probabilities plain exp() would overflow at once.
   std::mt19937 rng(99);
   const int T = 100000, K = 3;
-  const Problem p = random_problem(T, K, rng, 20.0);
+  const Problem p = random_chain_problem(T, K, rng, 20.0);
   ChainInference inference;
   const double log_z = inference.forward_backward(p.unary, p.chain);
   ASSERT_TRUE(std::isfinite(log_z));

@@ -10,7 +10,7 @@
 
 #include "crf/chain.h"
 #include "crf/fixed_lag.h"
-#include "portable_random.h"
+#include "crf_chains.h"
 
 using coverbal::crf::ChainInference;
 using coverbal::crf::ChainWeights;
@@ -20,25 +20,8 @@ using coverbal::crf::path_score;
 
 namespace {
 
-struct Problem {
-  FrameMatrix unary;
-  ChainWeights chain;
-};
-
-Problem random_problem(int T, int K, std::mt19937& rng, double scale = 2.0) {
-  coverbal::testing::normal_distribution<double> n(0.0, scale);
-  Problem p;
-  p.unary.resize(T, K);
-  for (int t = 0; t < T; ++t)
-    for (int k = 0; k < K; ++k) p.unary(t, k) = n(rng);
-  p.chain = ChainWeights::zeros(K);
-  for (int j = 0; j < K; ++j) {
-    p.chain.start[j] = n(rng);
-    p.chain.end[j] = n(rng);
-    for (int k = 0; k < K; ++k) p.chain.transition(j, k) = n(rng);
-  }
-  return p;
-}
+using Problem = coverbal::testing::ChainProblem;
+using coverbal::testing::random_chain_problem;
 
 // Every label the decoder gives for the chain, in frame order: pushed one frame at a time, then finished.
 std::vector<int> decode(FixedLagViterbi& d, const FrameMatrix& unary) {
@@ -85,7 +68,7 @@ TEST(CrfFixedLag, ALagCoveringTheChainGivesTheOfflinePathBitForBit) {
   ChainInference offline;
   for (int K : {1, 2, 3, 5}) {
     for (int T : {1, 2, 3, 7, 40}) {
-      const Problem p = random_problem(T, K, rng);
+      const Problem p = random_chain_problem(T, K, rng);
       std::vector<int> expected;
       offline.viterbi(p.unary, p.chain, expected);
       for (int lag : {T, T + 5}) {
@@ -106,7 +89,7 @@ TEST(CrfFixedLag, EachLabelIsTheOfflinePathOfTheFramesSeenSoFarWithoutEndWeights
   std::mt19937 rng(12);
   ChainInference offline;
   for (int K : {2, 3}) {
-    const Problem p = random_problem(60, K, rng);
+    const Problem p = random_chain_problem(60, K, rng);
     std::vector<int> whole;
     offline.viterbi(p.unary, p.chain, whole);
     ChainWeights open = p.chain;
@@ -136,7 +119,7 @@ TEST(CrfFixedLag, AgreementWithOfflineGrowsWithTheLag) {
     long same = 0, total = 0;
     std::mt19937 chains(99);
     for (int c = 0; c < 40; ++c) {
-      Problem p = random_problem(200, 2, chains);
+      Problem p = random_chain_problem(200, 2, chains);
       p.chain.transition *= 0.5;
       std::vector<int> whole;
       offline.viterbi(p.unary, p.chain, whole);
@@ -156,7 +139,7 @@ TEST(CrfFixedLag, AgreementWithOfflineGrowsWithTheLag) {
 
 TEST(CrfFixedLag, ReusedAfterFinishAndResetAndRefusesBadArguments) {
   std::mt19937 rng(14);
-  const Problem a = random_problem(30, 3, rng), b = random_problem(17, 3, rng);
+  const Problem a = random_chain_problem(30, 3, rng), b = random_chain_problem(17, 3, rng);
   FixedLagViterbi d(a.chain, 4);
   const std::vector<int> first = decode(d, a.unary);
   int label = 0;
@@ -176,7 +159,7 @@ TEST(CrfFixedLag, LongChainsStayExact) {
   // 100k frames: delta is re-centred every frame as offline, so with a lag covering the chain the two agree on
   // every frame; with a 64-frame ring reused 100k times, almost every frame.
   std::mt19937 rng(15);
-  Problem p = random_problem(100000, 2, rng, 1.0);
+  Problem p = random_chain_problem(100000, 2, rng, 1.0);
   p.chain.transition *= 0.5;
   ChainInference offline;
   std::vector<int> whole;

@@ -11,12 +11,4 @@ CLASSES = (ops_bonemap.COVERBAL_OT_auto_bone_map, ops_bonemap.COVERBAL_OT_apply_
            ops_links.COVERBAL_OT_use_demo_model, ops_links.COVERBAL_OT_bake_gestures, ops_links.COVERBAL_OT_bake_all,
            ops_links.COVERBAL_OT_resynthesize, ops_track.COVERBAL_OT_add_gesture_span, ops_train.COVERBAL_OT_train_model)
 
-
-def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(CLASSES)  # in order, and in reverse order

@@ -104,12 +104,4 @@ class COVERBAL_AP_preferences(bpy.types.AddonPreferences):
 
 CLASSES = (COVERBAL_OT_open_docs, COVERBAL_OT_bug_report, COVERBAL_AP_preferences)
 
-
-def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(CLASSES)  # in order, and in reverse order
