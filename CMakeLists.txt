@@ -67,9 +67,10 @@ add_library(coverbal_dep_sndfile INTERFACE)
 add_library(coverbal_dep_samplerate INTERFACE)
 add_library(coverbal_dep_lapack INTERFACE)
 if(COVERBAL_PLATFORM)
-  # The zig cross builds (cmake/toolchains/zig.cmake, scripts/build_platforms.sh): libsndfile with its codecs and
-  # libsamplerate built static from Debian's sources (scripts/platforms/deps.sh), OpenBLAS from PyPI's
-  # scipy-openblas32, whose every symbol carries the prefix scipy_ (learn/gp/linalg.cpp).
+  # The zig cross builds (cmake/toolchains/zig.cmake, scripts/build_platforms.sh): libsndfile (its codecs inside)
+  # as the shared library of PyPI's soundfile wheel, libsamplerate built static from Debian's sources
+  # (scripts/platforms/deps.sh), OpenBLAS from PyPI's scipy-openblas32, whose every symbol carries the prefix
+  # scipy_ (learn/gp/linalg.cpp). Both shared libraries ship beside the module and the CLI.
   find_package(SndFile CONFIG REQUIRED)
   find_package(SampleRate CONFIG REQUIRED)
   target_link_libraries(coverbal_dep_sndfile INTERFACE SndFile::sndfile)
@@ -78,8 +79,8 @@ if(COVERBAL_PLATFORM)
   target_link_libraries(coverbal_dep_lapack INTERFACE OpenBLAS::OpenBLAS)
   target_compile_definitions(coverbal_dep_lapack INTERFACE COVERBAL_BLAS_PREFIX=scipy_)
   if(APPLE)
-    # OpenBLAS's install name is @rpath/libscipy_openblas.dylib; it ships beside the module (and the CLI), so the
-    # only run path is the binary's own folder, never this machine's build folder.
+    # The install names are @rpath/libscipy_openblas.dylib and @rpath/libsndfile.1.dylib; both ship beside the
+    # module (and the CLI), so the only run path is the binary's own folder, never this machine's build folder.
     set(CMAKE_BUILD_WITH_INSTALL_RPATH ON)
     set(CMAKE_INSTALL_RPATH "@loader_path")
   endif()

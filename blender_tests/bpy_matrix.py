@@ -5,10 +5,13 @@
 Which releases, and which Python each embeds, is native/python/blender_pythons.txt (third column: the bpy
 pin). Each venv is BUILD/bpy/<version> (kept between runs), made from a Python of that version found on
 this machine (the distribution's /usr/bin/pythonX.Y, PATH, pyenv), with the wheels cached in BUILD/bpy/wheels.
+With --prune (the test command) each release's venv and wheel are deleted once its tests ran (but the venv of
+the extension builder, EXTENSION_BUILDER_SERIES), and pip keeps no cache of its own: about 2.5 GB of disk at most
+instead of 7 GB for the five releases.
 A release whose Python this machine lacks is reported as skipped, naming the fix. The tests run through
 blender_tests/run.py --bpy VENV (bpy_blender.py plays Blender's command line).
 
-usage: bpy_matrix.py [--build BUILD] [--only 4.5,5.3] [--setup-only] [--list] [-- run.py args and FILES]
+usage: bpy_matrix.py [--build BUILD] [--only 4.5,5.3] [--prune] [--setup-only] [--list] [-- run.py args and FILES]
 """
 import argparse
 import glob
@@ -23,6 +26,12 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 import blender_test_support as support  # noqa: E402
+
+
+# The Blenders whose extension builder makes the Windows and macOS zips (scripts/build_extensions.py), in order of
+# preference (LTSes of blender_pythons.txt): the first whose Python this machine has (Debian 13 has no 3.11;
+# Debian 12 no 3.13 but pyenv's). --prune keeps that one venv for the zips.
+EXTENSION_BUILDER_SERIES = ("4.5", "5.2")
 
 
 def _version_of(exe):
@@ -50,8 +59,9 @@ def find_python(version):
     return None
 
 
-def ensure_venv(build, bpy_version, python_version, log=print):
-    """Path of the python of BUILD/bpy/<bpy_version> with bpy==bpy_version installed (made once)."""
+def ensure_venv(build, bpy_version, python_version, log=print, cache=True):
+    """Path of the python of BUILD/bpy/<bpy_version> with bpy==bpy_version installed (made once). With
+    cache False pip writes nothing to its own cache (the wheel still lands in BUILD/bpy/wheels)."""
     venv = os.path.join(build, "bpy", bpy_version)
     py = os.path.join(venv, "bin", "python")
     stamp = os.path.join(venv, ".coverbal-bpy")
@@ -66,7 +76,7 @@ def ensure_venv(build, bpy_version, python_version, log=print):
     shutil.rmtree(venv, ignore_errors=True)
     log("bpy %s: venv from %s" % (bpy_version, base))
     subprocess.run([base, "-m", "venv", venv], check=True)
-    pip = [py, "-m", "pip", "--disable-pip-version-check", "-q"]
+    pip = [py, "-m", "pip", "--disable-pip-version-check", "-q"] + ([] if cache else ["--no-cache-dir"])
     # The wheels are kept in the build folder: a second run installs without the network.
     if subprocess.run(pip + ["install", "--no-index", "--find-links", wheels, "bpy==" + bpy_version],
                       stderr=subprocess.DEVNULL).returncode != 0:
@@ -77,10 +87,29 @@ def ensure_venv(build, bpy_version, python_version, log=print):
     return py
 
 
+def extension_builder():
+    """The blender_pythons.txt row (blender, python, bpy, note) whose bpy builds the extension zips, or None."""
+    rows = {r[0]: r for r in support.blender_pythons() if r[2]}
+    for series in EXTENSION_BUILDER_SERIES:
+        if series in rows and find_python(rows[series][1]):
+            return rows[series]
+    return None
+
+
+def prune(build, bpy_version):
+    """Deletes the venv of bpy_version and its wheel from BUILD/bpy/wheels (the other wheels stay: numpy and
+    the like are shared and small)."""
+    shutil.rmtree(os.path.join(build, "bpy", bpy_version), ignore_errors=True)
+    for whl in glob.glob(os.path.join(build, "bpy", "wheels", "bpy-%s-*.whl" % bpy_version)):
+        os.remove(whl)
+
+
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--build", default=os.path.join(ROOT, "build"))
     parser.add_argument("--only", help="comma-separated Blender series of blender_pythons.txt (e.g. 4.5,5.3)")
+    parser.add_argument("--prune", action="store_true",
+                        help="delete each release's venv and wheel after its tests; no pip cache")
     parser.add_argument("--setup-only", action="store_true", help="make the venvs, run nothing")
     parser.add_argument("--list", action="store_true", help="print the releases and the Pythons found")
     parser.add_argument("rest", nargs=argparse.REMAINDER, help="-- then run.py arguments and test files")
@@ -96,9 +125,11 @@ def main(argv):
             print("%-6s bpy %-8s Python %-5s %s" % (blender, bpy, python, find_python(python) or "NOT FOUND"))
         return 0
     results = []
+    builder = extension_builder()
+    keep = builder[2] if builder else None  # the extension builder's venv stays for the zips of the platform tests
     for blender, python, bpy, note in rows:
         try:
-            py = ensure_venv(build, bpy, python)
+            py = ensure_venv(build, bpy, python, cache=not args.prune)
         except LookupError as e:
             print("SKIP bpy %s: %s" % (bpy, e), flush=True)
             results.append((bpy, "skipped"))
@@ -120,6 +151,8 @@ def main(argv):
                 skipped += int(m.group(2) or 0)
         sys.stdout.flush()
         rc = proc.wait()
+        if args.prune and bpy != keep:
+            prune(build, bpy)
         results.append((bpy, "%s in %.0f s (%d tests in passing files, %d of them skipped)"
                         % ("passed" if rc == 0 else "FAILED", time.time() - start, ran, skipped)))
     for bpy, result in results:

@@ -37,25 +37,25 @@ sys.path.insert(0, os.path.join(ROOT, "blender_tests"))
 # One row per wheel platform: Blender's platform name, the wheel tag, the libraries bundled beside the module
 # (relative to the platform's deps prefix of scripts/platforms/deps.sh).
 PLATFORMS = {
-    "windows-x64": ("win_amd64", ["bin/coverbal_openblas.dll"]),  # scipy_openblas.dll renamed (deps.sh)
-    "macos-arm64": ("macosx_11_0_arm64", ["lib/libscipy_openblas.dylib"]),
-    "macos-x64": ("macosx_11_0_x86_64", ["lib/libscipy_openblas.dylib"]),
+    # the wheels' scipy_openblas.dll and libsndfile_x64.dll renamed (deps.sh)
+    "windows-x64": ("win_amd64", ["bin/coverbal_openblas.dll", "bin/coverbal_sndfile.dll"]),
+    "macos-arm64": ("macosx_11_0_arm64", ["lib/libscipy_openblas.dylib", "lib/libsndfile.1.dylib"]),
+    "macos-x64": ("macosx_11_0_x86_64", ["lib/libscipy_openblas.dylib", "lib/libsndfile.1.dylib"]),
 }
-# The Blenders whose extension builder may make the zips, in order of preference (LTSes of blender_pythons.txt):
-# the first whose Python this machine has (Debian 13 has no 3.11; Debian 12 no 3.13 but pyenv's).
-BUILDER_BPY = ("4.5", "5.2")
 # What the module holds besides Coverbal: (licence folder, source package, what, licence, how), the texts under
 # coverbal_native/licenses/NAME/:
-# the libraries of scripts/platforms/deps.sh linked in statically, OpenBLAS beside it, the header-only libraries
-# compiled into it. GoogleTest builds only the tests and is not shipped.
+# libsndfile beside it (PyPI's soundfile wheel) with the codecs linked into that library, libsamplerate linked in
+# statically, OpenBLAS beside it, the header-only libraries compiled into it. GoogleTest builds only the tests and
+# is not shipped.
+IN_SNDFILE = "inside libsndfile's shared library"
 BUNDLED = [
-    ("sndfile", "libsndfile", "libsndfile", "LGPL-2.1-or-later", "static"),
-    ("flac", "flac", "libFLAC", "BSD-3-Clause", "static"),
-    ("ogg", "libogg", "libogg", "BSD-3-Clause", "static"),
-    ("vorbis", "libvorbis", "libvorbis, libvorbisenc", "BSD-3-Clause", "static"),
-    ("opus", "opus", "libopus", "BSD-3-Clause", "static"),
-    ("mpg123", "mpg123", "libmpg123", "LGPL-2.1-only", "static"),
-    ("lame", "lame", "libmp3lame", "LGPL-2.0-or-later", "static"),
+    ("sndfile", "soundfile", "libsndfile", "LGPL-2.1-or-later", "shared library beside the module"),
+    ("flac", "flac", "libFLAC", "BSD-3-Clause", IN_SNDFILE),
+    ("ogg", "libogg", "libogg", "BSD-3-Clause", IN_SNDFILE),
+    ("vorbis", "libvorbis", "libvorbis, libvorbisenc", "BSD-3-Clause", IN_SNDFILE),
+    ("opus", "opus", "libopus", "BSD-3-Clause", IN_SNDFILE),
+    ("mpg123", "mpg123", "libmpg123", "LGPL-2.1-only", IN_SNDFILE),
+    ("lame", "lame", "libmp3lame", "LGPL-2.0-or-later", IN_SNDFILE),
     ("samplerate", "libsamplerate", "libsamplerate", "BSD-2-Clause", "static"),
     ("openblas", "scipy_openblas32", "OpenBLAS (scipy-openblas32) with its Fortran runtime", "BSD-3-Clause; runtime exceptions",
      "shared library beside the module"),
@@ -89,14 +89,11 @@ def python_versions():
 def builder_python(build):
     """The python of the bpy venv whose bl_pkg builds and validates the zips."""
     import bpy_matrix
-    rows = {cols[0]: cols for cols in (r.split() for r in open(os.path.join(ROOT, "native", "python",
-                                                                          "blender_pythons.txt"))) if cols}
-    for series in BUILDER_BPY:
-        cols = rows.get(series)
-        if cols and bpy_matrix.find_python(cols[1]):
-            return bpy_matrix.ensure_venv(build, cols[2], cols[1], log=log)
-    raise SystemExit("build_extensions: no Python for any of bpy %s on this machine (blender_pythons.txt; "
-                     "pyenv provides them)" % ", ".join(BUILDER_BPY))
+    row = bpy_matrix.extension_builder()
+    if row is None:
+        raise SystemExit("build_extensions: no Python for any of bpy %s on this machine (blender_pythons.txt; "
+                         "pyenv provides them)" % ", ".join(bpy_matrix.EXTENSION_BUILDER_SERIES))
+    return bpy_matrix.ensure_venv(build, row[2], row[1], log=log)
 
 
 def run_bl_pkg(python, args):

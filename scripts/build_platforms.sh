@@ -5,9 +5,9 @@
 #   windows-x64   x86_64-windows-gnu (links Windows' UCRT, the C runtime of Blender's Python; libc++ static)
 #   macos-arm64   aarch64-macos.11.0 (ad-hoc signed)
 #   macos-x64     x86_64-macos.11.0
-# Steps per platform: scripts/platforms/toolchain.sh (zig), scripts/platforms/deps.sh (libsndfile with FLAC, Ogg,
-# Vorbis and Opus, libsamplerate, GoogleTest, Eigen, nlohmann-json from Debian's sources; OpenBLAS from PyPI's
-# scipy-openblas32), scripts/platforms/python_dev.sh (Python headers; pythonXY.dll import library), then CMake
+# Steps per platform: scripts/platforms/toolchain.sh (zig), scripts/platforms/deps.sh (libsamplerate, GoogleTest,
+# Eigen, nlohmann-json from Debian's sources; libsndfile with its codecs from PyPI's soundfile wheel, OpenBLAS from
+# PyPI's scipy-openblas32), scripts/platforms/python_dev.sh (Python headers; pythonXY.dll import library), then CMake
 # with cmake/toolchains/zig.cmake into BUILD_DIR/platforms/PLATFORM/build. Everything is cached inside BUILD_DIR;
 # nothing is installed outside it except Debian packages (wine for the Windows checks: scripts/apt-packages-test.txt).
 # docs/platforms.md says what each dependency is and why.

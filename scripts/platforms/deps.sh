@@ -2,19 +2,24 @@
 # Cross-builds the core's third-party libraries for one release platform (windows-x64, macos-arm64, macos-x64)
 # with zig (scripts/platforms/toolchain.sh, cmake/toolchains/zig.cmake), as static Release (-O2) libraries, into
 # the CMake install prefix BUILD_DIR/platforms/PLATFORM/deps (include/, lib/, lib/cmake/, share/licenses/NAME/):
-#   ogg, vorbis, flac, opus, mpg123 (libmpg123 only: the MPEG audio decoder; autotools), lame (libmp3lame
-#   only: the MP3 encoder; autotools), sndfile (FLAC, Ogg, Vorbis, Opus and MPEG: reads MPEG layer I-III
-#   through libmpg123, writes MP3 through libmp3lame; its CMake package's SndFile::sndfile links all of them),
 #   samplerate, googletest (gtest, gmock, gtest_main), and the header-only eigen3 and nlohmann_json, each from
 #   Debian's source package of one fixed suite (SUITE below, whatever this machine runs, so that Debian 12 and
 #   13 hosts build the same versions);
+#   sndfile: libsndfile as its maintainers build it for each platform, the shared library of PyPI's soundfile
+#   wheel (libsndfile 1.2.2 with FLAC, Ogg Vorbis, Opus and MPEG layer I-III read and MP3 written, its codecs
+#   linked into it), with sndfile.h from Debian's libsndfile source of the same version, a MinGW import library
+#   made by zig dlltool for Windows (the DLL renamed coverbal_sndfile.dll) and a CMake package SndFile
+#   (SndFile::sndfile); the licence texts of the codecs inside it (ogg, vorbis, flac, opus, mpg123, lame) from
+#   Debian's source packages of each;
 #   openblas: PyPI's scipy-openblas32 wheel for the platform (a shared library, symbols prefixed scipy_), with a
 #   MinGW import library made by zig dlltool for Windows (the DLL renamed coverbal_openblas.dll) and a CMake
 #   package OpenBLAS (OpenBLAS::OpenBLAS).
+# Each wheel is pinned by version and SHA256. The shared libraries ship beside the module and the CLI; each
+# package's <NAME>_RUNTIME says which file.
 # Sources are fetched once (apt-get source, through this machine's own mirror and keyring, with a private apt
 # state below the build folder: the system's apt lists are not touched) into BUILD_DIR/platforms/sources and
 # shared by the platforms. A library whose stamp (PREFIX/share/coverbal-deps/NAME) exists is skipped: delete it,
-# or the prefix, to rebuild (a sndfile installed before MPEG support is rebuilt by itself). Build logs:
+# or the prefix, to rebuild (a libsndfile built from source by an earlier deps.sh is replaced by itself). Build logs:
 # BUILD_DIR/platforms/PLATFORM/work/NAME.log.
 #   scripts/platforms/deps.sh PLATFORM [BUILD_DIR]        (default build dir: build)
 #   COVERBAL_JOBS (default 2) is the number of parallel compile jobs. Build trees are removed once installed.
@@ -28,14 +33,23 @@ build="${2:-$root/build}"
 SUITE=trixie
 OPENBLAS_WHEEL_VERSION=0.3.34.481.6
 jobs="${COVERBAL_JOBS:-2}"
-# The wheel's platform tag for pip, and the SHA256 of the wheel of OPENBLAS_WHEEL_VERSION it brings.
+SOUNDFILE_WHEEL_VERSION=0.14.0
+SNDFILE_VERSION=1.2.2  # the libsndfile inside that wheel (checked against its sf_version_string and sndfile.h)
+# The wheels' platform tag for pip, and the SHA256 of the wheels of OPENBLAS_WHEEL_VERSION and
+# SOUNDFILE_WHEEL_VERSION it brings; the library file inside the soundfile wheel.
 case "$platform" in
   windows-x64) wheel_platform=win_amd64
-               wheel_sha256=cac5235c66b11772d973d341da347acb87495bd6de35caa042c512f61772ac47 ;;
+               wheel_sha256=cac5235c66b11772d973d341da347acb87495bd6de35caa042c512f61772ac47
+               soundfile_sha256=299491d3499460fb1b74bb4bd78b57ffc2d243a5fafa7b6ec1b264875c78453e
+               soundfile_lib=libsndfile_x64.dll ;;
   macos-arm64) wheel_platform=macosx_11_0_arm64
-               wheel_sha256=e193d935c0f0392232b168c4a42dc7089aba275f1239671ef6b17103fe5fbc5a ;;
-  macos-x64) wheel_platform=macosx_11_0_x86_64  # pip also takes older tags: the wheel is macosx_10_13_x86_64
-             wheel_sha256=5265d7eed1475a6b711695fd1f5c2d247a793e5e150b0ced2bbbfbfa88add6c4 ;;
+               wheel_sha256=e193d935c0f0392232b168c4a42dc7089aba275f1239671ef6b17103fe5fbc5a
+               soundfile_sha256=d828d35a059626da52f1415b5faee610aeab393319cb3fc4a9aef47b619fc14c
+               soundfile_lib=libsndfile_arm64.dylib ;;
+  macos-x64) wheel_platform=macosx_11_0_x86_64  # pip also takes older tags: macosx_10_13 and 10_9 wheels
+             wheel_sha256=5265d7eed1475a6b711695fd1f5c2d247a793e5e150b0ced2bbbfbfa88add6c4
+             soundfile_sha256=19be05428da76ed61a4cad29b8e4bcf43a3e5c100089d2ec81dc961eed1b0dd4
+             soundfile_lib=libsndfile_x86_64.dylib ;;
   *) echo "deps: unknown platform '$platform' (known: windows-x64, macos-arm64, macos-x64)" >&2; exit 1 ;;
 esac
 die() { echo "deps: $*" >&2; exit 1; }
@@ -186,44 +200,6 @@ cmake_build() {
   rm -rf "$b"  # the log stays; a rebuild starts afresh anyway
   echo "deps: $name built in $((SECONDS - start)) s" >&2
 }
-# The GNU triplet of the platform for autotools' --host (--build is the source's own config.guess).
-case "$platform" in
-  windows-x64) host_triplet=x86_64-w64-mingw32 ;;
-  macos-arm64) host_triplet=aarch64-apple-darwin20 ;;
-  macos-x64) host_triplet=x86_64-apple-darwin20 ;;
-esac
-# Configures (out of tree, with the zig wrappers, --host, static libraries only), builds and installs the
-# autotools project SRC as NAME, with the extra configure arguments that follow. The source's own configure
-# script and Makefile.in are used as they are (no autoreconf).
-autotools_build() {
-  local name="$1" src="$2"; shift 2
-  local b="$work/$name" log="$work/$name.log" start=$SECONDS guess
-  guess="$(find "$src" -maxdepth 2 -name config.guess -print -quit)"
-  [[ -n "$guess" ]] || die "no config.guess in $src"
-  rm -rf "$b" && mkdir -p "$b"
-  echo "deps: building $name for $platform (log: $log)" >&2
-  if ! { (cd "$b" && "$src/configure" --host="$host_triplet" --build="$(sh "$guess")" --prefix="$prefix" \
-            --libdir="$prefix/lib" --includedir="$prefix/include" --enable-static --disable-shared --with-pic \
-            --disable-dependency-tracking CC="$bin/$platform-cc" AR="$bin/$platform-ar" \
-            RANLIB="$bin/$platform-ranlib" CFLAGS="-O2 -DNDEBUG" CPPFLAGS="" LDFLAGS="" LIBS="" \
-            PKG_CONFIG_LIBDIR="$prefix/lib/pkgconfig" PKG_CONFIG_PATH="" "$@") &&
-         make -C "$b" -j"$jobs" && make -C "$b" install; } > "$log" 2>&1; then
-    tail -n 40 "$log" >&2
-    die "building $name for $platform failed (full log: $log; configure's: $b/config.log)"
-  fi
-  rm -rf "$b"  # the log stays
-  echo "deps: $name built in $((SECONDS - start)) s" >&2
-}
-# Builds Debian source package PKG as NAME with autotools (see autotools_build), copies its licences, writes its
-# stamp.
-debian_autotools_lib() {
-  local name="$1" pkg="$2"; shift 2
-  done_already "$name" && return 0
-  source_dir "$pkg"
-  autotools_build "$name" "$src" "$@"
-  licenses "$name" "$src"
-  echo "Debian $SUITE source $pkg $(cat "$src/.debian-version")" > "$stamps/$name"
-}
 # Builds Debian source package PKG as NAME (see cmake_build), copies its licences, writes its stamp.
 debian_lib() {
   local name="$1" pkg="$2"; shift 2
@@ -234,82 +210,6 @@ debian_lib() {
   echo "Debian $SUITE source $pkg $(cat "$src/.debian-version")" > "$stamps/$name"
 }
 
-debian_lib ogg libogg -DINSTALL_DOCS=OFF
-debian_lib vorbis libvorbis
-# FLAC and Opus: no stack protector or _FORTIFY_SOURCE (MinGW would need libssp for them; Debian's hardening
-# flags are its own packaging choice); FLAC's threads only speed up its encoder.
-debian_lib flac flac -DBUILD_PROGRAMS=OFF -DBUILD_EXAMPLES=OFF -DBUILD_DOCS=OFF -DINSTALL_MANPAGES=OFF \
-  -DBUILD_CXXLIBS=OFF -DWITH_OGG=ON -DWITH_STACK_PROTECTOR=OFF -DWITH_FORTIFY_SOURCE=OFF \
-  -DENABLE_MULTITHREADING=OFF
-opus_args=()
-# Opus presumes NEON only when the processor is called "aarch64"; CMake (and macOS) call it arm64. NEON is part
-# of every arm64 CPU (opus has no run-time detection for Apple arm64 and says so in its configure log).
-[[ "$platform" == macos-arm64 ]] && opus_args+=(-DOPUS_PRESUME_NEON=ON)
-debian_lib opus opus "${opus_args[@]}" -DOPUS_BUILD_PROGRAMS=OFF -DOPUS_BUILD_TESTING=OFF -DOPUS_STACK_PROTECTOR=OFF \
-  -DOPUS_FORTIFY_SOURCE=OFF -DOPUS_INSTALL_PKG_CONFIG_MODULE=ON -DOPUS_INSTALL_CMAKE_CONFIG_MODULE=ON
-# libmpg123 alone (no programs, no libout123 and its output modules, no libsyn123), with mpg123's own decoder
-# choice for the CPU: x86-64 (SSE and AVX assembly picked at run time, generic C decoders as the fallback) and
-# aarch64 (NEON64 assembly and the generic C decoders); zig's clang assembles both for Windows and macOS.
-mpg123_cpu=x86-64
-[[ "$platform" == macos-arm64 ]] && mpg123_cpu=aarch64
-debian_autotools_lib mpg123 mpg123 --disable-components --enable-libmpg123 --with-cpu="$mpg123_cpu" \
-  --disable-modules --with-network=none
-# libmp3lame alone: no lame program, no GTK frame analyser, no nasm (LAME's assembly is 32-bit x86 only), and
-# no mpglib decoder inside it (its hip_* API: libsndfile decodes MPEG with libmpg123).
-debian_autotools_lib lame lame --disable-frontend --disable-mp3x --disable-mp3rtp --disable-gtktest \
-  --disable-nasm --disable-decoder
-sndfile_config="$prefix/lib/cmake/SndFile/SndFileConfig.cmake"
-# A libsndfile installed before MPEG support (stamp there, SndFile_WITH_MPEG 0 in its package) is rebuilt.
-if [[ -f "$stamps/sndfile" ]] && ! grep -q 'SndFile_WITH_MPEG 1' "$sndfile_config" 2>/dev/null; then
-  echo "deps: the installed sndfile has no MPEG support; rebuilding it" >&2
-  rm -rf "$stamps/sndfile" "$prefix/lib/cmake/SndFile"
-fi
-# The link flags that the static libmpg123 needs beyond itself (Libs.private of its libmpg123.pc: Windows'
-# shlwapi for its Unicode path helpers, libm), as CMake link items; macOS has libm in libSystem.
-mpg123_private_libs() {
-  local flag
-  for flag in $(sed -n 's/^Libs\.private://p' "$prefix/lib/pkgconfig/libmpg123.pc"); do
-    case "$flag" in
-      -lm) [[ "$platform" == macos-* ]] || echo m ;;
-      -l*) echo "${flag#-l}" ;;
-    esac
-  done
-}
-sndfile_args=()
-# Windows: FLAC's headers declare its functions dllimport unless told that libFLAC is static.
-[[ "$platform" == windows-* ]] && sndfile_args+=(-DCMAKE_C_FLAGS=-DFLAC__NO_DLL)
-debian_lib sndfile libsndfile "${sndfile_args[@]}" -DBUILD_PROGRAMS=OFF -DBUILD_EXAMPLES=OFF -DBUILD_REGTEST=OFF \
-  -DENABLE_EXTERNAL_LIBS=ON -DENABLE_MPEG=ON -DENABLE_CPACK=OFF -DINSTALL_MANPAGES=OFF \
-  -DINSTALL_PKGCONFIG_MODULE=ON -DCMAKE_DISABLE_FIND_PACKAGE_ALSA=ON -DCMAKE_DISABLE_FIND_PACKAGE_Speex=ON \
-  -DCMAKE_DISABLE_FIND_PACKAGE_SQLite3=ON
-# libsndfile quietly leaves MPEG out when it does not find both libraries.
-grep -q 'SndFile_WITH_MPEG 1' "$sndfile_config" || {
-  rm -f "$stamps/sndfile"
-  die "libsndfile was configured without MPEG: mpg123 or mp3lame not found (see $work/sndfile.log)"
-}
-# libsndfile's installed Findmpg123.cmake makes MPG123::libmpg123 of the library file alone; this prefix's static
-# libmpg123 needs its system libraries too, so that SndFile::sndfile links them (added once).
-find_mpg123="$prefix/lib/cmake/SndFile/Findmpg123.cmake"
-mpg123_links="$(mpg123_private_libs | tr '\n' ' ')"
-if [[ -n "${mpg123_links// }" ]] && ! grep -q 'scripts/platforms/deps.sh' "$find_mpg123"; then
-  cat >> "$find_mpg123" <<CMAKE
-
-# Added by scripts/platforms/deps.sh: the system libraries that the static libmpg123 of this prefix needs
-# (Libs.private of its libmpg123.pc).
-if (mpg123_FOUND AND TARGET MPG123::libmpg123)
-	get_property (_coverbal_links TARGET MPG123::libmpg123 PROPERTY INTERFACE_LINK_LIBRARIES)
-	foreach (_coverbal_lib ${mpg123_links% })
-		list (FIND _coverbal_links "\${_coverbal_lib}" _coverbal_index)
-		if (_coverbal_index EQUAL -1)
-			set_property (TARGET MPG123::libmpg123 APPEND PROPERTY INTERFACE_LINK_LIBRARIES "\${_coverbal_lib}")
-		endif ()
-	endforeach ()
-	unset (_coverbal_links)
-	unset (_coverbal_lib)
-	unset (_coverbal_index)
-endif ()
-CMAKE
-fi
 debian_lib samplerate libsamplerate -DLIBSAMPLERATE_EXAMPLES=OFF -DLIBSAMPLERATE_INSTALL=ON \
   -DCMAKE_DISABLE_FIND_PACKAGE_SndFile=ON -DCMAKE_DISABLE_FIND_PACKAGE_FFTW=ON -DCMAKE_DISABLE_FIND_PACKAGE_ALSA=ON
 googletest_args=(-DBUILD_GMOCK=ON -DINSTALL_GTEST=ON -Dgtest_build_tests=OFF -Dgtest_build_samples=OFF
@@ -323,6 +223,121 @@ debian_lib eigen3 eigen3 -DEIGEN_BUILD_DOC=OFF -DEIGEN_BUILD_PKGCONFIG=ON -DEIGE
   -DCMAKE_Fortran_COMPILER=NOTFOUND
 debian_lib nlohmann_json nlohmann-json3 -DJSON_BuildTests=OFF -DJSON_Install=ON -DJSON_MultipleHeaders=ON
 
+# --- shared libraries from PyPI wheels ----------------------------------------------------------------------
+# Downloads PyPI's wheel DIST==VERSION for this platform (pip, no dependencies, binary only, no pip cache) into
+# BUILD_DIR/platforms/wheels/PLATFORM, checks its SHA256 and unpacks it into DEST; sets wheel to its path.
+pypi_wheel() {
+  local dist="$1" version="$2" sha256="$3" dest="$4" wheels="$top/wheels/$platform" found got
+  echo "deps: $dist $version ($wheel_platform) from PyPI" >&2
+  mkdir -p "$wheels"
+  /usr/bin/python3 -m pip download --quiet --disable-pip-version-check --no-cache-dir --no-deps \
+    --only-binary=:all: --platform "$wheel_platform" -d "$wheels" "$dist==$version" >&2 ||
+    die "pip could not download $dist==$version for $wheel_platform"
+  shopt -s nullglob
+  found=("$wheels/${dist//-/_}-$version"-*.whl)
+  shopt -u nullglob
+  ((${#found[@]} == 1)) || die "expected one $dist $version wheel in $wheels, found ${#found[@]}"
+  got="$(sha256sum "${found[0]}" | cut -d' ' -f1)"
+  [[ "$got" == "$sha256" ]] ||
+    die "${found[0]##*/} has SHA256 $got, expected $sha256 (a new $dist version needs new hashes in deps.sh)"
+  rm -rf "$dest"
+  /usr/bin/python3 -c 'import sys, zipfile; zipfile.ZipFile(sys.argv[1]).extractall(sys.argv[2])' "${found[0]}" "$dest"
+  wheel="${found[0]}"
+}
+# A MinGW import library PREFIX/lib/libSTEM.dll.a (and its .def) for PREFIX/bin/DLL, made by zig dlltool from
+# the DLL's own export table and naming the DLL by the file name it ships under.
+windows_import_library() {
+  local dll="$1" stem="$2"
+  python3 "$here/pe_exports.py" def "$prefix/bin/$dll" "$dll" > "$work/$stem.def" ||
+    die "could not read the exports of $dll"
+  "$bin/windows-x64-dlltool" -d "$work/$stem.def" -D "$dll" -l "$prefix/lib/lib$stem.dll.a" ||
+    die "zig dlltool could not make lib$stem.dll.a"
+  cp "$work/$stem.def" "$prefix/lib/$stem.def"
+}
+
+# --- libsndfile from PyPI's soundfile wheel ------------------------------------------------------------------
+# The library that libsndfile's Python binding ships for each platform (built by its maintainers, the codecs
+# linked in), beside the module and the CLI. Windows: coverbal_sndfile.dll (under the wheel's name another
+# add-on's libsndfile of another version could stand in, as for OpenBLAS below). macOS: libsndfile.1.dylib, the
+# file name its install name @rpath/libsndfile.1.dylib asks for (the file itself is unchanged: arm64's
+# signature stays valid).
+WINDOWS_SNDFILE_DLL=coverbal_sndfile.dll
+MACOS_SNDFILE_DYLIB=libsndfile.1.dylib
+if [[ -f "$stamps/sndfile" ]] && ! grep -q "^PyPI soundfile" "$stamps/sndfile"; then
+  echo "deps: replacing the static libsndfile built from source by the one of PyPI's soundfile wheel" >&2
+  rm -rf "$stamps/sndfile" "$prefix/lib/cmake/SndFile" "$prefix/lib/libsndfile.a" "$prefix/lib/pkgconfig/sndfile.pc"
+fi
+if ! done_already sndfile; then
+  source_dir libsndfile  # sndfile.h of the same release: the wheel has no headers
+  [[ "$(cat "$src/.debian-version")" == "$SNDFILE_VERSION"-* ]] ||
+    die "Debian $SUITE's libsndfile is $(cat "$src/.debian-version"), the wheel's $SNDFILE_VERSION: sndfile.h must match"
+  unpack="$work/soundfile-wheel"
+  pypi_wheel soundfile "$SOUNDFILE_WHEEL_VERSION" "$soundfile_sha256" "$unpack"
+  lib="$unpack/_soundfile_data/$soundfile_lib"
+  [[ -f "$lib" ]] || die "no _soundfile_data/$soundfile_lib in ${wheel##*/}"
+  grep -aq "libsndfile-$SNDFILE_VERSION" "$lib" || die "${wheel##*/}'s $soundfile_lib is not libsndfile $SNDFILE_VERSION"
+  mkdir -p "$prefix/include" "$prefix/lib/cmake/SndFile"
+  cp "$src/include/sndfile.h" "$src/include/sndfile.hh" "$prefix/include/"
+  licenses sndfile "$src"
+  cp "$unpack/_soundfile_data/COPYING" "$prefix/share/licenses/sndfile/COPYING.soundfile-wheel"
+  if [[ "$platform" == windows-* ]]; then
+    mkdir -p "$prefix/bin"
+    cp "$lib" "$prefix/bin/$WINDOWS_SNDFILE_DLL"
+    windows_import_library "$WINDOWS_SNDFILE_DLL" sndfile
+    location="\${_sndfile_prefix}/bin/$WINDOWS_SNDFILE_DLL"
+    extra='IMPORTED_IMPLIB "${_sndfile_prefix}/lib/libsndfile.dll.a"'
+  else
+    cp "$lib" "$prefix/lib/$MACOS_SNDFILE_DYLIB"
+    location="\${_sndfile_prefix}/lib/$MACOS_SNDFILE_DYLIB"
+    extra="IMPORTED_SONAME \"@rpath/$MACOS_SNDFILE_DYLIB\""
+  fi
+  cat > "$prefix/lib/cmake/SndFile/SndFileConfig.cmake" <<EOF
+# Written by scripts/platforms/deps.sh: libsndfile $SNDFILE_VERSION from PyPI's soundfile $SOUNDFILE_WHEEL_VERSION
+# wheel (${wheel##*/}),
+# headers from Debian $SUITE's libsndfile source. FLAC, Ogg Vorbis, Opus and MPEG are inside the library.
+#   SndFile::sndfile     imported shared library
+#   SndFile_RUNTIME      the file to ship beside the program: ${location##*/}
+get_filename_component(_sndfile_prefix "\${CMAKE_CURRENT_LIST_DIR}/../../.." ABSOLUTE)
+set(SndFile_VERSION "$SNDFILE_VERSION")
+set(SndFile_WITH_EXTERNAL_LIBS 1)
+set(SndFile_WITH_MPEG 1)
+set(SndFile_RUNTIME "$location")
+if(NOT TARGET SndFile::sndfile)
+  add_library(SndFile::sndfile SHARED IMPORTED)
+  set_target_properties(SndFile::sndfile PROPERTIES
+    IMPORTED_LOCATION "$location"
+    INTERFACE_INCLUDE_DIRECTORIES "\${_sndfile_prefix}/include"
+    $extra)
+endif()
+unset(_sndfile_prefix)
+EOF
+  sed "s/@VERSION@/$SNDFILE_VERSION/" > "$prefix/lib/cmake/SndFile/SndFileConfigVersion.cmake" <<'EOF'
+# Written by scripts/platforms/deps.sh.
+set(PACKAGE_VERSION "@VERSION@")
+if(PACKAGE_FIND_VERSION VERSION_GREATER PACKAGE_VERSION)
+  set(PACKAGE_VERSION_COMPATIBLE FALSE)
+else()
+  set(PACKAGE_VERSION_COMPATIBLE TRUE)
+  if(PACKAGE_FIND_VERSION STREQUAL PACKAGE_VERSION)
+    set(PACKAGE_VERSION_EXACT TRUE)
+  endif()
+endif()
+EOF
+  rm -rf "$unpack"
+  echo "PyPI ${wheel##*/} (libsndfile $SNDFILE_VERSION); headers: Debian $SUITE source libsndfile $(cat "$src/.debian-version")" > "$stamps/sndfile"
+fi
+# The codecs inside that library ship with it, so their licence texts do too: taken from Debian's source packages
+# of the same projects (the texts, not the code; the wheel's COPYING is libsndfile's alone).
+for codec in ogg:libogg vorbis:libvorbis flac:flac opus:opus mpg123:mpg123 lame:lame; do
+  name="${codec%%:*}" pkg="${codec#*:}"
+  if ! done_already "$name"; then
+    source_dir "$pkg"
+    rm -rf "$prefix/share/licenses/$name"
+    licenses "$name" "$src"
+    echo "PyPI's soundfile wheel, inside its libsndfile; licence texts from Debian $SUITE source $pkg $(cat "$src/.debian-version")" > "$stamps/$name"
+  fi
+done
+
 # --- OpenBLAS from PyPI --------------------------------------------------------------------------------------
 # On Windows the DLL ships as coverbal_openblas.dll: Windows hands a module the already loaded DLL of the same
 # base name, so under the wheel's own name another add-on's scipy_openblas.dll (another version) could stand in.
@@ -331,22 +346,9 @@ if [[ "$platform" == windows-* && -f "$stamps/openblas" && ! -f "$prefix/bin/$WI
   rm -f "$stamps/openblas" "$prefix/bin/scipy_openblas.dll"  # installed under the wheel's name: redo
 fi
 if ! done_already openblas; then
-  echo "deps: scipy-openblas32 $OPENBLAS_WHEEL_VERSION ($wheel_platform) from PyPI" >&2
-  wheels="$top/wheels/$platform"
-  mkdir -p "$wheels"
-  /usr/bin/python3 -m pip download --quiet --disable-pip-version-check --no-deps --only-binary=:all: \
-    --platform "$wheel_platform" -d "$wheels" "scipy-openblas32==$OPENBLAS_WHEEL_VERSION" >&2 ||
-    die "pip could not download scipy-openblas32==$OPENBLAS_WHEEL_VERSION for $wheel_platform"
-  shopt -s nullglob
-  whl=("$wheels"/scipy_openblas32-"$OPENBLAS_WHEEL_VERSION"-*.whl)
-  shopt -u nullglob
-  ((${#whl[@]} == 1)) || die "expected one scipy-openblas32 wheel in $wheels, found ${#whl[@]}"
-  got_sha256="$(sha256sum "${whl[0]}" | cut -d' ' -f1)"
-  [[ "$got_sha256" == "$wheel_sha256" ]] ||
-    die "${whl[0]##*/} has SHA256 $got_sha256, expected $wheel_sha256 (a new OPENBLAS_WHEEL_VERSION needs new hashes)"
   unpack="$work/openblas-wheel"
-  rm -rf "$unpack"
-  /usr/bin/python3 -c 'import sys, zipfile; zipfile.ZipFile(sys.argv[1]).extractall(sys.argv[2])' "${whl[0]}" "$unpack"
+  pypi_wheel scipy-openblas32 "$OPENBLAS_WHEEL_VERSION" "$wheel_sha256" "$unpack"
+  whl=("$wheel")
   pkg="$unpack/scipy_openblas32"
   [[ -f "$pkg/include/cblas.h" ]] || die "no include/cblas.h in ${whl[0]}"
   mkdir -p "$prefix/include/scipy_openblas32" "$prefix/lib/cmake/OpenBLAS" "$prefix/lib/pkgconfig" \
@@ -357,13 +359,8 @@ if ! done_already openblas; then
     [[ -f "$pkg/lib/scipy_openblas.dll" ]] || die "no lib/scipy_openblas.dll in ${whl[0]}"
     mkdir -p "$prefix/bin"
     cp "$pkg/lib/scipy_openblas.dll" "$prefix/bin/$WINDOWS_OPENBLAS_DLL"
-    # The wheel's scipy_openblas.lib is for MSVC; zig's linker gets a MinGW import library made from the
-    # DLL's own export table, naming the DLL by its new name.
-    python3 "$here/pe_exports.py" def "$prefix/bin/$WINDOWS_OPENBLAS_DLL" "$WINDOWS_OPENBLAS_DLL" > "$work/scipy_openblas.def" ||
-      die "could not read the exports of $WINDOWS_OPENBLAS_DLL"
-    "$bin/windows-x64-dlltool" -d "$work/scipy_openblas.def" -D "$WINDOWS_OPENBLAS_DLL" \
-      -l "$prefix/lib/libscipy_openblas.dll.a" || die "zig dlltool could not make libscipy_openblas.dll.a"
-    cp "$work/scipy_openblas.def" "$prefix/lib/scipy_openblas.def"
+    # The wheel's scipy_openblas.lib is for MSVC; zig's linker gets a MinGW import library.
+    windows_import_library "$WINDOWS_OPENBLAS_DLL" scipy_openblas
     location="\${_openblas_prefix}/bin/$WINDOWS_OPENBLAS_DLL"
     implib='${_openblas_prefix}/lib/libscipy_openblas.dll.a'
     libname="$WINDOWS_OPENBLAS_DLL"

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # Checks one platform's cross toolchain and deps (scripts/platforms/toolchain.sh, deps.sh) with the small project
 # scripts/platforms/smoke: builds it with cmake/toolchains/zig.cmake into BUILD_DIR/platforms/PLATFORM/smoke, then
-#   windows-x64: checks that the programs import only Windows' own DLLs and coverbal_openblas.dll, runs ctest and
+#   windows-x64: checks that the programs import only Windows' own DLLs and the bundled DLLs, runs ctest and
 #                the program on AUDIO under Wine (Debian's wine64; a Wine prefix in the build folder), and compares
 #                the frame count and rate it prints with the FLAC file's own STREAMINFO;
 #   macos-*:     links only, then checks with llvm-otool that the programs load only /usr/lib/libSystem*,
-#                /usr/lib/libc++* and @rpath/@loader_path OpenBLAS, that the minimum macOS is at most 11.0, and
+#                /usr/lib/libc++* and @rpath/@loader_path libsndfile and OpenBLAS, that the minimum macOS is at most 11.0, and
 #                that they carry a code signature (required on arm64; a warning on x86_64).
 #   scripts/platforms/smoke.sh PLATFORM [BUILD_DIR] [AUDIO]
 #   (default build dir: build; AUDIO defaults to shared/data/speech/jfk.flac beside the checkout when it exists)
@@ -54,12 +54,14 @@ if [[ "$platform" == windows-* ]]; then
     echo "smoke: $exe.exe imports: $(echo $imports)" >&2
     while read -r dll; do
       case "${dll,,}" in
-        kernel32.dll|ntdll.dll|advapi32.dll|user32.dll|shell32.dll|shlwapi.dll|ole32.dll|ws2_32.dll|bcrypt.dll|api-ms-win-*.dll|ucrtbase.dll|coverbal_openblas.dll) ;;
-        *) die "$exe.exe imports $dll (expected only Windows' own DLLs and coverbal_openblas.dll)" ;;
+        kernel32.dll|ntdll.dll|advapi32.dll|user32.dll|shell32.dll|shlwapi.dll|ole32.dll|ws2_32.dll|bcrypt.dll|api-ms-win-*.dll|ucrtbase.dll|coverbal_openblas.dll|coverbal_sndfile.dll) ;;
+        *) die "$exe.exe imports $dll (expected only Windows' own DLLs, coverbal_sndfile.dll and coverbal_openblas.dll)" ;;
       esac
     done <<< "$imports"
   done
-  [[ -f "$out/scipy_openblas.dll" ]] || die "scipy_openblas.dll is not beside the programs in $out"
+  for dll in coverbal_sndfile.dll coverbal_openblas.dll; do
+    [[ -f "$out/$dll" ]] || die "$dll is not beside the programs in $out"
+  done
   "$bin/windows-x64-run" cmd /c ver > /dev/null 2>&1 || true  # makes the Wine prefix before the timed runs
   (cd "$out" && ctest --output-on-failure) || die "ctest under Wine failed ($out)"
   if [[ -n "$audio" ]]; then
@@ -84,8 +86,8 @@ else
     echo "smoke: $exe loads: $(echo $libs)" >&2
     while read -r lib; do
       case "$lib" in
-        /usr/lib/libSystem*|/usr/lib/libc++*|@rpath/libscipy_openblas.dylib|@loader_path/*) ;;
-        *) die "$exe loads $lib (expected only libSystem, libc++ and @rpath OpenBLAS)" ;;
+        /usr/lib/libSystem*|/usr/lib/libc++*|@rpath/libscipy_openblas.dylib|@rpath/libsndfile.1.dylib|@loader_path/*) ;;
+        *) die "$exe loads $lib (expected only libSystem, libc++ and @rpath libsndfile and OpenBLAS)" ;;
       esac
     done <<< "$libs"
     loads="$("$otool" -l "$f")"

@@ -32,6 +32,7 @@ ROOT = repo.ROOT
 PLATFORMS_DIR = os.path.join(repo.SCRIPTS, "platforms")
 sys.path.insert(0, PLATFORMS_DIR)
 import check_binaries  # noqa: E402
+from build_extensions import PLATFORMS as SHIPPED  # noqa: E402  (the shared libraries shipped beside the module)
 
 BUILD = os.environ.get("COVERBAL_PLATFORMS_BUILD")
 ALL_PLATFORMS = ("windows-x64", "macos-arm64", "macos-x64")
@@ -54,6 +55,11 @@ pytestmark = pytest.mark.skipif(
 
 def top():
     return os.path.join(BUILD, "platforms")
+
+
+def shipped_libraries(platform):
+    """The shared libraries of the platform's deps prefix that ship beside the module and the CLI."""
+    return [os.path.join(top(), platform, "deps", lib) for lib in SHIPPED[platform][1]]
 
 
 def platform_build(platform):
@@ -224,13 +230,14 @@ def test_windows_module_loads_with_only_declared_python_api(version):
     with tempfile.TemporaryDirectory(prefix="coverbal_pyd_", dir=BUILD) as tmp:
         stub_python_dll(version, tmp)
         shutil.copy2(pyd, tmp)
-        shutil.copy2(os.path.join(top(), "windows-x64", "deps", "bin", "coverbal_openblas.dll"), tmp)
+        for lib in shipped_libraries("windows-x64"):
+            shutil.copy2(lib, tmp)
         loader = pyd_loader(tmp)
         env = dict(os.environ, WINEDEBUG="warn+module", WINEPATH="")
         proc = subprocess.run([wine_run(), loader, os.path.join(tmp, os.path.basename(pyd)), "PyInit__coverbal"],
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace",
                               env=env, cwd=tmp)
-        # The module's own imports and those of what it brings (OpenBLAS); the loader program's C runtime start-up
+        # The module's own imports and those of what it brings (OpenBLAS, libsndfile); the loader program's C runtime start-up
         # imports a function this Wine lacks (RtlReportSilentProcessExit), which is not the module's business.
         missing = [l for l in proc.stdout.splitlines() if "No implementation" in l and "pyd_load_check.exe" not in l]
         assert not missing, "\n".join(missing[:20])
@@ -266,12 +273,12 @@ def binaries(platform):
     if platform == "windows-x64":
         found = glob.glob(os.path.join(native, "*.exe")) + glob.glob(os.path.join(native, "*.pyd"))
         found += glob.glob(os.path.join(native, "tests", "*.exe"))
-        found += [os.path.join(top(), platform, "deps", "bin", "coverbal_openblas.dll")]
+        found += shipped_libraries(platform)
     else:
         found = [os.path.join(native, "coverbal")] + glob.glob(os.path.join(native, "_coverbal.*.so"))
         found += [p for p in glob.glob(os.path.join(native, "tests", "test_*")) if os.access(p, os.X_OK)
                   and not os.path.isdir(p)]
-        found += [os.path.join(top(), platform, "deps", "lib", "libscipy_openblas.dylib")]
+        found += shipped_libraries(platform)
     missing = [f for f in found if not os.path.exists(f)]
     assert not missing, "%s: not built: %s" % (platform, missing)
     return sorted(found)
@@ -284,7 +291,9 @@ def test_binaries_import_only_the_system_python_and_what_is_bundled(platform):
     modules = [f for f in files if "_coverbal." in os.path.basename(f)]
     assert len(modules) == len(PYTHONS), modules
     assert any(os.path.basename(f).startswith("coverbal") and "_coverbal" not in f for f in files), files
-    args = ["--bundled", "coverbal_openblas.dll", "--bundled", "libscipy_openblas.dylib"]
+    args = []
+    for lib in SHIPPED[platform][1]:
+        args += ["--bundled", os.path.basename(lib)]
     for v in PYTHONS:
         args += ["--python-api", "%s=%s" % (v, os.path.join(top(), "python", "windows-x64", v, "api.txt"))]
     assert check_binaries.main(args + files) == 0

@@ -1,7 +1,7 @@
 # A small project that checks a platform's deps prefix (scripts/platforms/deps.sh) with the zig toolchain file:
 # a program and a GoogleTest binary that use libsndfile (FLAC, Ogg Vorbis and Opus, MP3 through libmpg123 and
 # libmp3lame), libsamplerate, OpenBLAS (scipy_ names), Eigen, nlohmann_json, std::thread and std::filesystem,
-# linked statically but for OpenBLAS and the system's libraries.
+# linked statically but for libsndfile, OpenBLAS and the system's libraries.
 # scripts/platforms/smoke.sh configures, builds and runs it.
 # SPDX-License-Identifier: GPL-3.0-or-later
 cmake_minimum_required(VERSION 3.20)
@@ -30,9 +30,11 @@ add_executable(smoke_test smoke_test.cpp)
 target_link_libraries(smoke_test PRIVATE smoke_core GTest::gtest_main)
 
 foreach(exe smoke smoke_test)
-  # The shared OpenBLAS beside the program: the DLL for Windows, the dylib (install name @rpath/...) for macOS.
+  # The shared libsndfile and OpenBLAS beside the program: DLLs for Windows, dylibs (install names @rpath/...)
+  # for macOS.
   add_custom_command(TARGET ${exe} POST_BUILD
-                     COMMAND ${CMAKE_COMMAND} -E copy_if_different "${OpenBLAS_RUNTIME}" "$<TARGET_FILE_DIR:${exe}>")
+                     COMMAND ${CMAKE_COMMAND} -E copy_if_different "${SndFile_RUNTIME}" "${OpenBLAS_RUNTIME}"
+                             "$<TARGET_FILE_DIR:${exe}>")
   if(APPLE)
     set_target_properties(${exe} PROPERTIES BUILD_WITH_INSTALL_RPATH ON INSTALL_RPATH "@loader_path")
   endif()
