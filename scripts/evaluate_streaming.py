@@ -1,18 +1,21 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""How far the speech model's labels move when the CRF decodes as a stream: fixed-lag Viterbi
-(native/crf/fixed_lag.h) against the whole recording's Viterbi path, for the bundled demo model on real speech.
+"""How far the speech model's labels move when speech is labelled as a stream, for the bundled demo model on real
+speech, against the offline labels (whole-recording features and Viterbi path):
 
-Only the decoder is streamed here: the speech features are still computed from the whole file (their
-whole-utterance steps, pitch Viterbi, speech-activity level, calibration and normalisation, are not causal yet).
-A lag of L frames at the model's rate adds L / fps seconds of latency, on top of the observation window's context
-frames (docs/crf.md) that any decoder waits for.
+1. streaming_crf.md: only the decoder streamed, fixed-lag Viterbi (native/crf/fixed_lag.h) on the features of the
+   whole file. A lag of L frames at the model's rate adds L / fps seconds of latency, on top of the observation
+   window's context frames (docs/crf.md) that any decoder waits for.
+2. streaming_chain.md: the whole chain streamed (coverbal.stream_speech_labels, native/model/stream_labels.h):
+   causal features (pitch lag, activity lag, pause hold; running levels and calibration), causal CRF inputs
+   (running medians) and the fixed-lag decoder, for each setting of CHAIN, with its algorithmic latency.
 
-For each speech file (the ZEGGS takes with audio and jfk.flac) and lag: agreement with the offline labels (share
-of frames), the gesture share of both, and the number of label runs of both. Nothing is tuned: this is a
-measurement of the demo model as shipped.
+For each speech file (the ZEGGS takes with audio and jfk.flac): agreement with the offline labels (share of
+frames), the gesture share of both, and the number of label runs of both. Nothing is tuned on these figures;
+the pause hold of the features was chosen on the ZEGGS training takes' speech-activity agreement
+(docs/features.md "Streaming").
 
-Usage: python3 scripts/evaluate_streaming.py [--out out/streaming] [--lags 0,1,2,4,8,16]
+Usage: python3 scripts/evaluate_streaming.py [--out out/streaming] [--lags 0,1,2,4,8,16] [--chain all|none]
 Module and data: as scripts/repo.py finds them.
 """
 import argparse
@@ -23,6 +26,10 @@ import sys
 import numpy as np
 
 import repo  # noqa: E402  (scripts/repo.py: this checkout's paths and the _coverbal loader)
+
+
+# (pitch lag, activity lag: 10 ms analysis frames; pause hold: s; CRF lag: motion frames) of the chain measured.
+CHAIN = [(2, 5, 0.3, 1), (5, 15, 0.3, 2), (5, 25, 0.3, 2), (5, 40, 0.3, 4)]
 
 
 def runs(labels):
@@ -45,11 +52,12 @@ def main(argv=None):
     ap.add_argument("--out", default=os.path.join(repo.ROOT, "out", "streaming"))
     ap.add_argument("--lags", default="0,1,2,4,8,16")
     ap.add_argument("--model", default=repo.DEMO_MODEL)
+    ap.add_argument("--chain", choices=("all", "none"), default="all", help="measure the streamed chain too")
     args = ap.parse_args(argv)
     cb = repo.load_native()
     model = cb.load_model(args.model)
     lags = [int(x) for x in args.lags.split(",")]
-    rows = []
+    rows, chain = [], []
     for path in speech_files():  # jfk.flac at least: the bundled copy where no shared data is
         offline = np.asarray(cb.speech_labels(model, path))
         for lag in lags:
@@ -58,6 +66,15 @@ def main(argv=None):
                              latency_s=lag / model.fps, agreement=float(np.mean(stream == offline)),
                              share_offline=float(np.mean(offline > 0)), share_stream=float(np.mean(stream > 0)),
                              runs_offline=runs(offline), runs_stream=runs(stream)))
+        for pitch_lag, activity_lag, hold, crf_lag in (CHAIN if args.chain == "all" else []):
+            got = cb.stream_speech_labels(model, path, pitch_lag=pitch_lag, activity_lag=activity_lag,
+                                          gap_hold_s=hold, crf_lag=crf_lag)
+            stream = np.asarray(got["labels"])
+            chain.append(dict(speech=os.path.basename(path), frames=len(offline), pitch_lag=pitch_lag,
+                              activity_lag=activity_lag, gap_hold_s=hold, crf_lag=crf_lag,
+                              latency_s=got["latency_s"], agreement=float(np.mean(stream == offline)),
+                              share_offline=float(np.mean(offline > 0)), share_stream=float(np.mean(stream > 0)),
+                              runs_offline=runs(offline), runs_stream=runs(stream)))
     os.makedirs(args.out, exist_ok=True)
     lines = ["| speech | frames | lag (frames) | lag (s) | agreement | gesture share offline / stream | "
              "label runs offline / stream |", "|---|---|---|---|---|---|---|"]
@@ -71,6 +88,20 @@ def main(argv=None):
     with open(os.path.join(args.out, "streaming_crf.json"), "w") as fh:
         json.dump(rows, fh, indent=1)
     print(table)
+    if chain:
+        lines = ["| speech | pitch / activity lag (10 ms) | pause hold (s) | CRF lag (frames) | latency (s) | agreement | "
+                 "gesture share offline / stream | label runs offline / stream |",
+                 "|---|---|---|---|---|---|---|---|"]
+        for r in chain:
+            lines.append("| %s | %d / %d | %.2f | %d | %.3f | %.4f | %.3f / %.3f | %d / %d |" % (
+                r["speech"], r["pitch_lag"], r["activity_lag"], r["gap_hold_s"], r["crf_lag"], r["latency_s"],
+                r["agreement"], r["share_offline"], r["share_stream"], r["runs_offline"], r["runs_stream"]))
+        table = "\n".join(lines) + "\n"
+        with open(os.path.join(args.out, "streaming_chain.md"), "w") as fh:
+            fh.write(table)
+        with open(os.path.join(args.out, "streaming_chain.json"), "w") as fh:
+            json.dump(chain, fh, indent=1)
+        print(table)
     return 0
 
 

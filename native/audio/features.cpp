@@ -23,9 +23,7 @@ long motion_frame_count(double duration_s, double fps) {
   return static_cast<long>(std::ceil(duration_s * fps - 1e-9));
 }
 
-namespace {
-
-void check_config(const FeatureConfig& c) {
+void check_feature_config(const FeatureConfig& c) {
   if (!(c.fps > 0 && c.fps <= 1000)) throw std::invalid_argument("FeatureConfig: fps must be in (0, 1000]");
   if (!(c.analysis_rate >= 16000 && c.analysis_rate <= 96000))
     throw std::invalid_argument("FeatureConfig: analysis_rate must be in [16000, 96000] Hz");
@@ -36,6 +34,20 @@ void check_config(const FeatureConfig& c) {
   if (c.use_given_calibration && !(c.calibration.log_naq_scale > 0 && c.calibration.peak_slope_scale > 0))
     throw std::invalid_argument("FeatureConfig: calibration scales must be > 0");
 }
+
+void tenseness_memberships(double naq, double ps, const TensenessCalibration& cal, double width, double* out3) {
+  const double s = 0.5 * ((ps - cal.peak_slope_median) / cal.peak_slope_scale -
+                          (std::log(naq) - cal.log_naq_median) / cal.log_naq_scale);
+  double m[3], sum = 0;
+  for (int i = 0; i < 3; ++i) {
+    const double d = s - (i - 1);
+    m[i] = std::exp(-d * d / (2 * width * width));
+    sum += m[i];
+  }
+  for (int i = 0; i < 3; ++i) out3[i] = sum > 0 ? m[i] / sum : (i == 0 && s < 0) || (i == 2 && s > 0) ? 1.0 : 0.0;
+}
+
+namespace {
 
 // Per analysis frame (j = 0..J-1, centre j * hop).
 struct AnalysisTracks {
@@ -125,18 +137,6 @@ TensenessCalibration calibrate(const FeatureConfig& c, const AnalysisTracks& a) 
   robust(ps, c.min_peak_slope_scale, cal.peak_slope_median, cal.peak_slope_scale);
   cal.frames = static_cast<long>(log_naq.size());
   return cal;
-}
-
-void tenseness(double naq, double ps, const TensenessCalibration& cal, double width, double* out3) {
-  const double s = 0.5 * ((ps - cal.peak_slope_median) / cal.peak_slope_scale -
-                          (std::log(naq) - cal.log_naq_median) / cal.log_naq_scale);
-  double m[3], sum = 0;
-  for (int i = 0; i < 3; ++i) {
-    const double d = s - (i - 1);
-    m[i] = std::exp(-d * d / (2 * width * width));
-    sum += m[i];
-  }
-  for (int i = 0; i < 3; ++i) out3[i] = sum > 0 ? m[i] / sum : (i == 0 && s < 0) || (i == 2 && s > 0) ? 1.0 : 0.0;
 }
 
 bool column_defined(const FeatureTrack& t, long k, int col) {
@@ -235,7 +235,7 @@ AnalysisTracks analyse(SampleSource& source, const FeatureConfig& c, const Progr
 }  // namespace
 
 FeatureTrack compute_features(SampleSource& source, const FeatureConfig& c, const Progress& progress) {
-  check_config(c);
+  check_feature_config(c);
   if (std::abs(source.output_rate() - c.analysis_rate) > 1e-9)
     throw std::invalid_argument("compute_features: source rate differs from FeatureConfig::analysis_rate");
   progress.update(0.0, "speech features");
@@ -301,7 +301,7 @@ FeatureTrack compute_features(SampleSource& source, const FeatureConfig& c, cons
     double p[3] = {1.0 / 3, 1.0 / 3, 1.0 / 3};  // no glottal cycle: tenseness undetermined
     if (voiced && n_naq > 0) {
       row(FeatureTrack::kNaq) = naq / n_naq;
-      tenseness(row(FeatureTrack::kNaq), row(FeatureTrack::kPeakSlope), t.calibration, c.tenseness_width, p);
+      tenseness_memberships(row(FeatureTrack::kNaq), row(FeatureTrack::kPeakSlope), t.calibration, c.tenseness_width, p);
     }
     row(FeatureTrack::kTenseLow) = p[0];
     row(FeatureTrack::kTenseMid) = p[1];
@@ -314,7 +314,7 @@ FeatureTrack compute_features(SampleSource& source, const FeatureConfig& c, cons
 }
 
 FeatureTrack compute_features_file(const std::string& path, const FeatureConfig& config, const Progress& progress) {
-  check_config(config);
+  check_feature_config(config);
   auto source = open_file_source(path, config.analysis_rate);
   if (source->info().source_frames <= 0) throw InputError(path, "audio holds no samples");
   return compute_features(*source, config, progress);
@@ -322,7 +322,7 @@ FeatureTrack compute_features_file(const std::string& path, const FeatureConfig&
 
 FeatureTrack compute_features_samples(const float* samples, size_t n, int channels, double rate,
                                       const FeatureConfig& config, const Progress& progress, const std::string& source) {
-  check_config(config);
+  check_feature_config(config);
   if (n == 0) throw InputError(source, "audio holds no samples");
   if (channels >= 1) {
     const size_t total = n * static_cast<size_t>(channels);

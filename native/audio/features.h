@@ -99,6 +99,14 @@ struct FeatureTrack {
   long voiced_cycles = 0;        // glottal cycles that contributed to NAQ
 };
 
+// Throws std::invalid_argument naming the first setting out of range.
+void check_feature_config(const FeatureConfig& config);
+
+// Tenseness memberships of a frame (FeatureConfig: score s from peak slope and ln NAQ with the calibration,
+// Gaussian memberships of width `width` at -1, 0, +1, normalised): out3 = {lax, modal, tense}.
+void tenseness_memberships(double naq, double peak_slope, const TensenessCalibration& calibration, double width,
+                           double* out3);
+
 // Any file libsndfile reads. Throws InputError naming the file when it cannot be read or holds no samples.
 FeatureTrack compute_features_file(const std::string& path, const FeatureConfig& config, const Progress& progress = {});
 // samples: interleaved [n][channels] at `rate` Hz (n = frames per channel). Throws InputError naming `source`

@@ -15,5 +15,6 @@ void bind_crf(pybind11::module_& m);     // the linear-chain CRF
 void bind_gp(pybind11::module_& m);      // GPDM and latent predictors
 void bind_synth(pybind11::module_& m);   // segment selection, GP interpolation, resampling
 void bind_model(pybind11::module_& m);   // model files, training, generation
+void bind_stream(pybind11::module_& m);  // live speech: causal features, labels as a stream gives them
 
 }  // namespace coverbal::python

@@ -15,4 +15,5 @@ PYBIND11_MODULE(_coverbal, m) {
   bind_gp(m);
   bind_synth(m);
   bind_model(m);
+  bind_stream(m);
 }

@@ -204,3 +204,26 @@ def test_speech_labels_offline_and_as_a_stream(model):
     assert agreement[1] >= 0.97 and agreement[2] >= 0.99, agreement
     with pytest.raises(ValueError, match="lag must be >= 0 frames, not -1"):
         _coverbal.speech_labels(model, CLIP, lag=-1)
+
+
+def test_stream_speech_labels_the_whole_chain_causal(model, tmp_path):
+    """stream_speech_labels: causal features, causal CRF inputs and the fixed-lag decoder, the labels a
+    microphone would give (model/stream_labels.h); its latency adds up the lags; bad input is named."""
+    offline = np.asarray(_coverbal.speech_labels(model, CLIP))
+    got = _coverbal.stream_speech_labels(model, CLIP)
+    assert len(got["labels"]) == len(offline) == len(got["speaking"])
+    assert set(got["speaking"]) <= {0, 1} and 0 < sum(got["speaking"]) < len(offline)
+    agreement = float(np.mean(np.asarray(got["labels"]) == offline))
+    assert 0.9 < agreement < 1.0, agreement  # 0.915 on jfk.flac when measured (scripts/evaluate_streaming.py)
+    longer = _coverbal.stream_speech_labels(model, CLIP, activity_lag=25, crf_lag=4)
+    assert abs(longer["latency_s"] - got["latency_s"] - (0.10 + 2 / model.fps)) < 1e-9
+    with pytest.raises(_coverbal.InputError, match="missing.wav"):
+        _coverbal.stream_speech_labels(model, str(tmp_path / "missing.wav"))
+    empty = tmp_path / "empty.wav"
+    empty.write_bytes(b"")
+    with pytest.raises(_coverbal.InputError, match="empty.wav"):
+        _coverbal.stream_speech_labels(model, str(empty))
+    with pytest.raises(ValueError, match="lags must be in"):
+        _coverbal.stream_speech_labels(model, CLIP, pitch_lag=-1)
+    with pytest.raises(ValueError, match="CRF lag must be >= 0"):
+        _coverbal.stream_speech_labels(model, CLIP, crf_lag=-1)
