@@ -28,8 +28,30 @@ import numpy as np
 import repo  # noqa: E402  (scripts/repo.py: this checkout's paths and the _coverbal loader)
 
 
-# (pitch lag, activity lag: 10 ms analysis frames; pause hold: s; CRF lag: motion frames) of the chain measured.
-CHAIN = [(2, 5, 0.3, 1), (5, 15, 0.3, 2), (5, 25, 0.3, 2), (5, 40, 0.3, 4)]
+# (pitch lag, activity lag: 10 ms analysis frames; pause hold: s; CRF lag, observation rows waited for (-1: the
+# window's whole reach): motion frames) of the chain measured.
+CHAIN = [(2, 5, 0.3, 1, 0), (2, 5, 0.3, 1, 1), (2, 5, 0.3, 1, -1), (5, 15, 0.3, 2, 0), (5, 15, 0.3, 2, -1),
+         (5, 25, 0.3, 2, -1), (5, 40, 0.3, 4, -1)]
+
+
+# The columns both tables end with: (heading, format, key or keys of a row).
+COMMON_COLUMNS = [("agreement", "%.4f", "agreement"),
+                  ("gesture share offline / stream", "%.3f / %.3f", ("share_offline", "share_stream")),
+                  ("label runs offline / stream", "%d / %d", ("runs_offline", "runs_stream"))]
+
+
+def write_table(out, stem, rows, columns):
+    """OUT/STEM.md (a Markdown table of `columns`) and OUT/STEM.json (the rows); prints the table."""
+    lines = ["| " + " | ".join(c[0] for c in columns) + " |", "|" + "---|" * len(columns)]
+    for r in rows:
+        cells = [fmt % tuple(r[k] for k in (key if isinstance(key, tuple) else (key,))) for _, fmt, key in columns]
+        lines.append("| " + " | ".join(cells) + " |")
+    table = "\n".join(lines) + "\n"
+    with open(os.path.join(out, stem + ".md"), "w") as fh:
+        fh.write(table)
+    with open(os.path.join(out, stem + ".json"), "w") as fh:
+        json.dump(rows, fh, indent=1)
+    print(table)
 
 
 def runs(labels):
@@ -66,42 +88,26 @@ def main(argv=None):
                              latency_s=lag / model.fps, agreement=float(np.mean(stream == offline)),
                              share_offline=float(np.mean(offline > 0)), share_stream=float(np.mean(stream > 0)),
                              runs_offline=runs(offline), runs_stream=runs(stream)))
-        for pitch_lag, activity_lag, hold, crf_lag in (CHAIN if args.chain == "all" else []):
+        for pitch_lag, activity_lag, hold, crf_lag, ahead in (CHAIN if args.chain == "all" else []):
             got = cb.stream_speech_labels(model, path, pitch_lag=pitch_lag, activity_lag=activity_lag,
-                                          gap_hold_s=hold, crf_lag=crf_lag)
+                                          gap_hold_s=hold, crf_lag=crf_lag, observation_ahead=ahead)
             stream = np.asarray(got["labels"])
             chain.append(dict(speech=os.path.basename(path), frames=len(offline), pitch_lag=pitch_lag,
-                              activity_lag=activity_lag, gap_hold_s=hold, crf_lag=crf_lag,
+                              activity_lag=activity_lag, gap_hold_s=hold, crf_lag=crf_lag, observation_ahead=ahead,
                               latency_s=got["latency_s"], agreement=float(np.mean(stream == offline)),
                               share_offline=float(np.mean(offline > 0)), share_stream=float(np.mean(stream > 0)),
-                              runs_offline=runs(offline), runs_stream=runs(stream)))
+                              runs_offline=runs(offline), runs_stream=runs(stream),
+                              observation_shown="all" if ahead < 0 else str(ahead)))
     os.makedirs(args.out, exist_ok=True)
-    lines = ["| speech | frames | lag (frames) | lag (s) | agreement | gesture share offline / stream | "
-             "label runs offline / stream |", "|---|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append("| %s | %d | %d | %.3f | %.4f | %.3f / %.3f | %d / %d |" % (
-            r["speech"], r["frames"], r["lag"], r["latency_s"], r["agreement"], r["share_offline"], r["share_stream"],
-            r["runs_offline"], r["runs_stream"]))
-    table = "\n".join(lines) + "\n"
-    with open(os.path.join(args.out, "streaming_crf.md"), "w") as fh:
-        fh.write(table)
-    with open(os.path.join(args.out, "streaming_crf.json"), "w") as fh:
-        json.dump(rows, fh, indent=1)
-    print(table)
+    write_table(args.out, "streaming_crf", rows, [
+        ("speech", "%s", "speech"), ("frames", "%d", "frames"), ("lag (frames)", "%d", "lag"),
+        ("lag (s)", "%.3f", "latency_s")] + COMMON_COLUMNS)
     if chain:
-        lines = ["| speech | pitch / activity lag (10 ms) | pause hold (s) | CRF lag (frames) | latency (s) | agreement | "
-                 "gesture share offline / stream | label runs offline / stream |",
-                 "|---|---|---|---|---|---|---|---|"]
-        for r in chain:
-            lines.append("| %s | %d / %d | %.2f | %d | %.3f | %.4f | %.3f / %.3f | %d / %d |" % (
-                r["speech"], r["pitch_lag"], r["activity_lag"], r["gap_hold_s"], r["crf_lag"], r["latency_s"],
-                r["agreement"], r["share_offline"], r["share_stream"], r["runs_offline"], r["runs_stream"]))
-        table = "\n".join(lines) + "\n"
-        with open(os.path.join(args.out, "streaming_chain.md"), "w") as fh:
-            fh.write(table)
-        with open(os.path.join(args.out, "streaming_chain.json"), "w") as fh:
-            json.dump(chain, fh, indent=1)
-        print(table)
+        write_table(args.out, "streaming_chain", chain, [
+            ("speech", "%s", "speech"), ("pitch / activity lag (10 ms)", "%d / %d", ("pitch_lag", "activity_lag")),
+            ("pause hold (s)", "%.2f", "gap_hold_s"), ("CRF lag (frames)", "%d", "crf_lag"),
+            ("observation rows waited for", "%s", "observation_shown"),
+            ("latency (s)", "%.3f", "latency_s")] + COMMON_COLUMNS)
     return 0
 
 

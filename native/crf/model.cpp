@@ -101,8 +101,12 @@ Prediction CrfModel::predict(const Eigen::Ref<const Eigen::MatrixXd>& features, 
 
 std::vector<int> CrfModel::predict_fixed_lag(const Eigen::Ref<const Eigen::MatrixXd>& features, int lag,
                                              double gesture_bias) const {
+  return decode_fixed_lag(unary_scores(features), lag, gesture_bias);
+}
+
+std::vector<int> CrfModel::decode_fixed_lag(FrameMatrix unary, int lag, double gesture_bias) const {
   if (!std::isfinite(gesture_bias)) throw std::invalid_argument("predict_fixed_lag: the gesture bias is not finite");
-  FrameMatrix unary = unary_scores(features);
+  if (unary.cols() != num_labels()) throw std::invalid_argument("decode_fixed_lag: unary scores must be [T][K]");
   if (gesture_bias != 0 && num_labels() > 1) unary.rowwise() += gesture_bias * gesture_levels(num_labels());
   // A lag beyond the recording decides nothing before finish() either: the same labels with memory bounded by T.
   FixedLagViterbi decoder(chain, static_cast<int>(std::min<Eigen::Index>(lag, unary.rows())));

@@ -74,6 +74,9 @@ class CrfModel {
   // Amount above, in nats per frame, given instead of solved for (a stream has no whole recording to solve on).
   std::vector<int> predict_fixed_lag(const Eigen::Ref<const Eigen::MatrixXd>& features, int lag,
                                      double gesture_bias = 0) const;
+  // The decoding step of predict_fixed_lag on given unary scores [T][K] (e.g. a stream's, crf/observation.h
+  // unary_at).
+  std::vector<int> decode_fixed_lag(FrameMatrix unary, int lag, double gesture_bias = 0) const;
 };
 
 }  // namespace coverbal::crf

@@ -186,6 +186,24 @@ void ObservationMap::unary_scores(const Eigen::Ref<const Eigen::MatrixXd>& base,
   }
 }
 
+void ObservationMap::unary_at(const Eigen::Ref<const Eigen::MatrixXd>& base,
+                              const Eigen::Ref<const Eigen::MatrixXd>& weights, Eigen::Index t, Eigen::Index newest,
+                              double* out) const {
+  const Eigen::Index B = base_dimension(), K = weights.cols();
+  if (base.cols() != B) throw std::invalid_argument("crf observations: base features have the wrong width");
+  if (weights.rows() != state_feature_count())
+    throw std::invalid_argument("crf observations: state weights must be [F][K] with F = " +
+                                std::to_string(state_feature_count()));
+  if (!(0 <= t && t <= newest && newest < base.rows()))
+    throw std::invalid_argument("crf observations: unary_at needs 0 <= t <= newest < T");
+  Eigen::Map<Eigen::RowVectorXd> u(out, K);
+  u = weights.row(0);
+  for (Eigen::Index i = 0; i < window_size(); ++i) {
+    const Eigen::Index frame = std::clamp<Eigen::Index>(t - config_.lag - config_.context + i, 0, newest);
+    u.noalias() += base.row(frame) * weights.middleRows(1 + i * B, B);
+  }
+}
+
 void ObservationMap::accumulate_weight_gradient(const Eigen::Ref<const Eigen::MatrixXd>& base,
                                                 const FrameMatrix& d_unary,
                                                 Eigen::Ref<Eigen::MatrixXd> grad_weights) const {

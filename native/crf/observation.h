@@ -56,6 +56,13 @@ class ObservationMap {
   void unary_scores(const Eigen::Ref<const Eigen::MatrixXd>& base, const Eigen::Ref<const Eigen::MatrixXd>& weights,
                     FrameMatrix& unary) const;
 
+  // The unary scores of frame t when only frames 0..newest have arrived (a stream): the window's frames beyond
+  // `newest` are taken as frame `newest`, as unary_scores takes those beyond the sequence's end as its last. With
+  // newest = T - 1 it is row t of unary_scores (the same terms; the sum's order may differ by rounding).
+  // base: [T][B] (rows after newest are not read), weights: [F][K], out: [K]. Needs 0 <= t <= newest < T.
+  void unary_at(const Eigen::Ref<const Eigen::MatrixXd>& base, const Eigen::Ref<const Eigen::MatrixXd>& weights,
+                Eigen::Index t, Eigen::Index newest, double* out) const;
+
   // Adjoint of unary_scores: grad_weights[f][k] += sum_t window(base)[t][f] d_unary[t][k].
   // base: [T][B], d_unary: [T][K], grad_weights: [F][K] (accumulated into, not cleared).
   void accumulate_weight_gradient(const Eigen::Ref<const Eigen::MatrixXd>& base, const FrameMatrix& d_unary,

@@ -23,14 +23,21 @@ void check(const CoverbalModel& model, const StreamLabelOptions& options) {
   if (!model.has_speech_model)
     throw std::invalid_argument("this model has no speech model (trained from motion only): nothing to stream");
   if (options.crf_lag < 0) throw std::invalid_argument("stream labels: the CRF lag must be >= 0 frames");
+  if (options.observation_ahead < -1)
+    throw std::invalid_argument("stream labels: observation_ahead must be >= 0 frames, or -1 for the whole window");
   if (!(options.input_window_s > 0)) throw std::invalid_argument("stream labels: the input window must be > 0 s");
   if (!std::isfinite(options.gesture_bias)) throw std::invalid_argument("stream labels: the gesture bias is not finite");
 }
 
-double latency_of(const CoverbalModel& model, const StreamLabelOptions& options, const audio::FeatureStream& stream) {
+// Rows of the observation window a frame waits for.
+int observation_wait(const CoverbalModel& model, const StreamLabelOptions& options) {
   const auto& obs = model.crf.observations.config();
-  const int ahead = std::max(0, obs.context - obs.lag);
-  return 0.5 / model.fps + stream.lookahead_seconds() + (ahead + options.crf_lag) / model.fps;
+  const int reach = std::max(0, obs.context - obs.lag);
+  return options.observation_ahead < 0 ? reach : std::min(reach, options.observation_ahead);
+}
+
+double latency_of(const CoverbalModel& model, const StreamLabelOptions& options, const audio::FeatureStream& stream) {
+  return 0.5 / model.fps + stream.lookahead_seconds() + (observation_wait(model, options) + options.crf_lag) / model.fps;
 }
 
 }  // namespace
@@ -70,7 +77,13 @@ StreamLabels stream_speech_labels(const CoverbalModel& model, const std::string&
     inputs.push(out.features[t], row.data());
     for (int c = 0; c < inputs.columns(); ++c) x(static_cast<Eigen::Index>(t), c) = row[static_cast<std::size_t>(c)];
   }
-  out.labels = model.crf.predict_fixed_lag(x, options.crf_lag, options.gesture_bias);
+  // Each frame's unary scores from the rows that have arrived when it is scored: `wait` rows past it.
+  const Eigen::MatrixXd base = model.crf.observations.expand(x);
+  const Eigen::Index T = x.rows(), wait = observation_wait(model, options);
+  crf::FrameMatrix unary(T, model.crf.num_labels());
+  for (Eigen::Index t = 0; t < T; ++t)
+    model.crf.observations.unary_at(base, model.crf.state_weights, t, std::min(T - 1, t + wait), unary.row(t).data());
+  out.labels = model.crf.decode_fixed_lag(std::move(unary), options.crf_lag, options.gesture_bias);
   progress.update(1.0, "speech labels as a stream");
   return out;
 }

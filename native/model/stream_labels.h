@@ -8,11 +8,10 @@
 // Latency (from a sample to the label that depends on it, algorithmic):
 //   half a motion frame (the pooling window reaches 0.5 / fps past the frame's time)
 //   + FeatureStream::lookahead_seconds() (pitch lag, activity lag, analysis windows)
-//   + the CRF's observation window ahead of a frame, max(0, context - observation lag) frames
+//   + the frames of the CRF's observation window waited for: its reach ahead of a frame, max(0, context -
+//     observation lag), or fewer (observation_ahead), the rest of the window then taken as the newest row, as
+//     offline takes the frames past a recording's end as its last (crf/observation.h unary_at)
 //   + crf_lag frames (the fixed-lag decoder).
-// The unary scores are computed on the input rows of the whole recording, which gives each frame the scores a
-// stream gives it once its observation window's rows arrived (the window is clamped at the recording's end
-// either way).
 #pragma once
 
 #include <string>
@@ -28,6 +27,7 @@ struct StreamLabelOptions {
   audio::FeatureStreamConfig features;  // lags, hold, level and calibration windows
   double input_window_s = 60;           // the CRF inputs' running statistics (model/crf_input_stream.h)
   int crf_lag = 2;                      // motion frames the decoder waits before a label is final
+  int observation_ahead = -1;           // rows of the observation window waited for; -1: all it reaches ahead
   double gesture_bias = 0;              // nats per frame on the gesture labels (crf::CrfModel::predict_fixed_lag)
 };
 

@@ -1586,11 +1586,12 @@ def speech_labels(model: Model, path: str, lag: int | None = None, progress: typ
     or with lag, the labels a stream decodes, each final lag frames after it (crf/fixed_lag.h; the features
     are still computed from the whole file).
     """
-def stream_speech_labels(model: Model, path: str, pitch_lag: int = 5, activity_lag: int = 15, gap_hold_s: float = 0.3, crf_lag: int = 2, progress: typing.Any = None) -> dict:
+def stream_speech_labels(model: Model, path: str, pitch_lag: int = 5, activity_lag: int = 15, gap_hold_s: float = 0.3, crf_lag: int = 2, observation_ahead: int = -1, progress: typing.Any = None) -> dict:
     """
     Speech file -> the labels a live stream gives it: the audio pushed 10 ms at a time through causal
     features (pitch_lag and activity_lag in 10 ms analysis frames, gap_hold_s of a pause held as speech),
-    causal CRF inputs and the CRF decoded with a fixed lag (crf_lag frames at the model's rate). Returns
+    causal CRF inputs and the CRF decoded with a fixed lag (crf_lag frames at the model's rate), each frame
+    scored once observation_ahead rows past it arrived (-1: all its observation window reaches). Returns
     {'labels': [T], 'speaking': [T] (0/1), 'latency_s': from a sample to the label that depends on it}.
     """
 def synth_transition(ends: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], length: int, forward: typing.Any, backward: typing.Any) -> dict:

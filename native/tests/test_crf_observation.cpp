@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Observation expansion: standardisation, deltas, quantile bins, and the on-the-fly window against an
 // explicitly materialised window matrix.
+#include <algorithm>
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -78,6 +80,52 @@ TEST(CrfObservation, WindowScoresMatchMaterialisedWindow) {
       const Eigen::MatrixXd expected_grad = window.transpose() * d_unary;
       EXPECT_LT((grad - expected_grad).cwiseAbs().maxCoeff(), 1e-11) << "lag " << lag << " T " << T;
     }
+  }
+}
+
+// Largest |a_k - b_k| (a loop: GCC 12 warns, wrongly, about Eigen's vectorised reduction over 3 doubles).
+static double max_difference(const Eigen::RowVectorXd& a, const Eigen::RowVectorXd& b) {
+  double worst = 0;
+  for (Eigen::Index k = 0; k < a.size(); ++k) worst = std::max(worst, std::abs(a(k) - b(k)));
+  return worst;
+}
+
+TEST(CrfObservation, UnaryAtIsTheMaterialisedWindowOfTheFramesThatArrived) {
+  // unary_at(t, newest): the window of frame t with every frame past `newest` taken as frame `newest` (brute force:
+  // the materialised window of the sequence cut after `newest`), and row t of unary_scores when newest = T - 1.
+  std::mt19937 rng(8);
+  coverbal::testing::normal_distribution<double> n(0.0, 1.0);
+  for (int lag : {-2, 0, 3}) {
+    const int T = 12;
+    ObservationConfig config;
+    config.context = 2;
+    config.lag = lag;
+    config.bins = 3;
+    Eigen::MatrixXd x(T, 2);
+    for (int t = 0; t < T; ++t) x.row(t) << n(rng), n(rng);
+    const ObservationMap map = ObservationMap::fit(config, {x});
+    const Eigen::MatrixXd base = map.expand(x);
+    const Eigen::Index B = map.base_dimension(), F = map.state_feature_count(), K = 3;
+    Eigen::MatrixXd w(F, K);
+    for (Eigen::Index i = 0; i < w.size(); ++i) w.data()[i] = n(rng);
+    FrameMatrix whole;
+    map.unary_scores(base, w, whole);
+    Eigen::RowVectorXd got(K);
+    for (int t = 0; t < T; ++t) {
+      for (int newest = t; newest < T; ++newest) {
+        Eigen::RowVectorXd window(F);
+        window(0) = 1;
+        for (int i = 0; i < 2 * config.context + 1; ++i)
+          window.segment(1 + i * B, B) = base.row(std::clamp(t - lag - config.context + i, 0, newest));
+        map.unary_at(base, w, t, newest, got.data());
+        const Eigen::RowVectorXd expected = window * w;
+        ASSERT_LT(max_difference(got, expected), 1e-12) << "lag " << lag << " t " << t << " newest " << newest;
+      }
+      map.unary_at(base, w, t, T - 1, got.data());
+      EXPECT_LT(max_difference(got, whole.row(t)), 1e-12);
+    }
+    EXPECT_THROW(map.unary_at(base, w, 5, 4, got.data()), std::invalid_argument);
+    EXPECT_THROW(map.unary_at(base, w, 0, T, got.data()), std::invalid_argument);
   }
 }
 

@@ -255,6 +255,22 @@ windows_import_library() {
   cp "$work/$stem.def" "$prefix/lib/$stem.def"
 }
 
+# PREFIX/lib/cmake/NAME/NAMEConfigVersion.cmake for a package of VERSION: any version up to it is compatible.
+config_version() {
+  cat > "$prefix/lib/cmake/$1/$1ConfigVersion.cmake" <<EOF
+# Written by scripts/platforms/deps.sh.
+set(PACKAGE_VERSION "$2")
+if(PACKAGE_FIND_VERSION VERSION_GREATER PACKAGE_VERSION)
+  set(PACKAGE_VERSION_COMPATIBLE FALSE)
+else()
+  set(PACKAGE_VERSION_COMPATIBLE TRUE)
+  if(PACKAGE_FIND_VERSION STREQUAL PACKAGE_VERSION)
+    set(PACKAGE_VERSION_EXACT TRUE)
+  endif()
+endif()
+EOF
+}
+
 # --- libsndfile from PyPI's soundfile wheel ------------------------------------------------------------------
 # The library that libsndfile's Python binding ships for each platform (built by its maintainers, the codecs
 # linked in), beside the module and the CLI. Windows: coverbal_sndfile.dll (under the wheel's name another
@@ -311,18 +327,7 @@ if(NOT TARGET SndFile::sndfile)
 endif()
 unset(_sndfile_prefix)
 EOF
-  sed "s/@VERSION@/$SNDFILE_VERSION/" > "$prefix/lib/cmake/SndFile/SndFileConfigVersion.cmake" <<'EOF'
-# Written by scripts/platforms/deps.sh.
-set(PACKAGE_VERSION "@VERSION@")
-if(PACKAGE_FIND_VERSION VERSION_GREATER PACKAGE_VERSION)
-  set(PACKAGE_VERSION_COMPATIBLE FALSE)
-else()
-  set(PACKAGE_VERSION_COMPATIBLE TRUE)
-  if(PACKAGE_FIND_VERSION STREQUAL PACKAGE_VERSION)
-    set(PACKAGE_VERSION_EXACT TRUE)
-  endif()
-endif()
-EOF
+  config_version SndFile "$SNDFILE_VERSION"
   rm -rf "$unpack"
   echo "PyPI ${wheel##*/} (libsndfile $SNDFILE_VERSION); headers: Debian $SUITE source libsndfile $(cat "$src/.debian-version")" > "$stamps/sndfile"
 fi
@@ -399,18 +404,7 @@ EOF
       >> "$prefix/lib/cmake/OpenBLAS/OpenBLASConfig.cmake"
   fi
   printf 'endif()\nunset(_openblas_prefix)\n' >> "$prefix/lib/cmake/OpenBLAS/OpenBLASConfig.cmake"
-  cat > "$prefix/lib/cmake/OpenBLAS/OpenBLASConfigVersion.cmake" <<EOF
-# Written by scripts/platforms/deps.sh.
-set(PACKAGE_VERSION "$OPENBLAS_WHEEL_VERSION")
-if(PACKAGE_FIND_VERSION VERSION_GREATER PACKAGE_VERSION)
-  set(PACKAGE_VERSION_COMPATIBLE FALSE)
-else()
-  set(PACKAGE_VERSION_COMPATIBLE TRUE)
-  if(PACKAGE_FIND_VERSION STREQUAL PACKAGE_VERSION)
-    set(PACKAGE_VERSION_EXACT TRUE)
-  endif()
-endif()
-EOF
+  config_version OpenBLAS "$OPENBLAS_WHEEL_VERSION"
   cat > "$prefix/lib/pkgconfig/scipy-openblas.pc" <<EOF
 prefix=$prefix
 libdir=\${prefix}/lib

@@ -29,10 +29,10 @@ def test_runs_counts_label_runs():
 def test_the_streamed_chain_table(tmp_path, monkeypatch):
     clip = os.path.join(repo.ASSETS, "speech", "jfk.flac")
     monkeypatch.setattr(evaluate_streaming, "speech_files", lambda: [clip])
-    monkeypatch.setattr(evaluate_streaming, "CHAIN", [(5, 0, 0.0, 0), (5, 15, 0.3, 2)])
+    monkeypatch.setattr(evaluate_streaming, "CHAIN", [(5, 0, 0.0, 0, -1), (5, 15, 0.3, 2, -1), (5, 15, 0.3, 2, 0)])
     assert evaluate_streaming.main(["--out", str(tmp_path), "--lags", "2"]) == 0
     chain = json.load(open(tmp_path / "streaming_chain.json"))
-    assert [(r["pitch_lag"], r["activity_lag"], r["crf_lag"]) for r in chain] == [(5, 0, 0), (5, 15, 2)]
+    assert [(r["pitch_lag"], r["activity_lag"], r["crf_lag"]) for r in chain] == [(5, 0, 0), (5, 15, 2), (5, 15, 2)]
     # Latency grows with the lags: 10 ms per analysis frame of activity lag, 1 / fps per CRF frame (15 fps).
     assert abs(chain[1]["latency_s"] - chain[0]["latency_s"] - (0.15 + 2 / 15)) < 1e-9
     # Causal features and inputs move labels; the lags win most of them back: 0.915 on jfk.flac when measured
@@ -40,4 +40,6 @@ def test_the_streamed_chain_table(tmp_path, monkeypatch):
     assert all(r["frames"] == 165 for r in chain)
     assert 0.9 < chain[1]["agreement"] < 1.0
     assert chain[0]["agreement"] < chain[1]["agreement"]
-    assert open(tmp_path / "streaming_chain.md").read().count("| jfk.flac |") == 2
+    # Not waiting for the observation window's rows ahead (2 at 15 fps) saves 2 frames.
+    assert abs(chain[1]["latency_s"] - chain[2]["latency_s"] - 2 / 15) < 1e-9
+    assert open(tmp_path / "streaming_chain.md").read().count("| jfk.flac |") == 3

@@ -217,6 +217,12 @@ def test_stream_speech_labels_the_whole_chain_causal(model, tmp_path):
     assert 0.9 < agreement < 1.0, agreement  # 0.915 on jfk.flac when measured (scripts/evaluate_streaming.py)
     longer = _coverbal.stream_speech_labels(model, CLIP, activity_lag=25, crf_lag=4)
     assert abs(longer["latency_s"] - got["latency_s"] - (0.10 + 2 / model.fps)) < 1e-9
+    # Scoring each frame without waiting for its observation window's two rows ahead: 2 frames sooner.
+    sooner = _coverbal.stream_speech_labels(model, CLIP, observation_ahead=0)
+    assert abs(got["latency_s"] - sooner["latency_s"] - 2 / model.fps) < 1e-9
+    assert 0.85 < float(np.mean(np.asarray(sooner["labels"]) == offline)) < 1.0  # 0.897 when measured
+    with pytest.raises(ValueError, match="observation_ahead must be >= 0"):
+        _coverbal.stream_speech_labels(model, CLIP, observation_ahead=-2)
     with pytest.raises(_coverbal.InputError, match="missing.wav"):
         _coverbal.stream_speech_labels(model, str(tmp_path / "missing.wav"))
     empty = tmp_path / "empty.wav"
