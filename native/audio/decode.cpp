@@ -13,6 +13,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "audio/resampler.h"
 #include "common/error.h"
 #include "common/path.h"
 
@@ -170,13 +171,16 @@ class ResamplingSource final : public SampleSource {
   ResamplingSource(std::unique_ptr<MonoReader> reader, AudioInfo info, double output_rate)
       : reader_(std::move(reader)), info_(std::move(info)), output_rate_(output_rate) {
     ratio_ = output_rate_ / info_.source_rate;
-    if (!(ratio_ >= 1.0 / 256 && ratio_ <= 256))
-      throw InputError("", "sample rate " + std::to_string(info_.source_rate) + " Hz is out of the supported range");
+    try {
+      check_resample_rates(info_.source_rate, output_rate_);
+    } catch (const std::invalid_argument& e) {
+      throw InputError("", e.what());
+    }
     passthrough_ = std::abs(ratio_ - 1.0) < 1e-12;
     if (!passthrough_) {
       int err = 0;
-      // Medium sinc: 97 dB stop band, passband to ~90 % of Nyquist; fast enough to stay far below the analysis cost.
-      state_ = src_new(SRC_SINC_MEDIUM_QUALITY, 1, &err);
+      // audio/resampler.h: fast enough to stay far below the analysis cost.
+      state_ = src_new(resampler_converter(), 1, &err);
       if (!state_) throw std::runtime_error(std::string("libsamplerate: ") + src_strerror(err));
     }
     in_.resize(kBlockFrames);
