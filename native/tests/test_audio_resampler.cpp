@@ -3,6 +3,7 @@
 // same signal (audio/decode.h memory_source), for 48 and 44.1 kHz into 16 kHz and 8 kHz up to 16 kHz; a tone
 // keeps its frequency and level; equal rates pass through; what is held back stays bounded; bad rates.
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <vector>
 
@@ -70,9 +71,10 @@ TEST(AudioResampler, EqualRatesPassThroughAndTheHeldBackPartIsBounded) {
     r.push(y.data() + i, 480, out);
     most = std::max(most, r.held_samples());
   }
-  // The converter's filter reaches a few hundred output samples at most (tens of milliseconds at 16 kHz).
+  // The converter's filter holds back a few dozen output samples (46 when written: 3 ms at 16 kHz).
+  std::printf("48 kHz -> 16 kHz: at most %.1f output samples held back\n", most);
   EXPECT_GT(most, 0.0);
-  EXPECT_LT(most, 1600.0);
+  EXPECT_LT(most, 160.0);
   r.finish(out);
   EXPECT_NEAR(static_cast<double>(out.size()), 48000.0, 2.0);
 }
