@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace coverbal::crf {
 
@@ -132,31 +133,38 @@ Eigen::MatrixXd ObservationMap::expand(const Eigen::Ref<const Eigen::MatrixXd>& 
                                 std::to_string(raw.cols()));
   check_finite(raw, "features");
   const Eigen::Index T = raw.rows();
-  Eigen::MatrixXd base = Eigen::MatrixXd::Zero(T, base_dimension());
+  // Row by row (expand_row), so that a stream's rows are these rows.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows(T, D), base(T, base_dimension());
+  rows = raw;
+  for (Eigen::Index t = 0; t < T; ++t)
+    expand_row(rows.row(t).data(), t > 0 ? rows.row(t - 1).data() : nullptr, base.row(t).data());
+  return base;
+}
+
+void ObservationMap::expand_row(const double* raw, const double* previous, double* base) const {
+  const Eigen::Index D = input_dimension();
+  if (D == 0) throw std::invalid_argument("crf observations: map is not fitted");
+  for (Eigen::Index d = 0; d < D; ++d)
+    if (!std::isfinite(raw[d])) throw std::invalid_argument("crf observations: features hold a non-finite value");
+  std::fill(base, base + base_dimension(), 0.0);
   Eigen::Index col = 0;
   if (config_.values) {
-    for (Eigen::Index d = 0; d < D; ++d)
-      base.col(col + d) = (raw.col(d).array() - mean_[d]) / scale_[d];
+    for (Eigen::Index d = 0; d < D; ++d) base[col + d] = (raw[d] - mean_[d]) / scale_[d];
     col += D;
   }
   if (config_.deltas) {
-    for (Eigen::Index d = 0; d < D; ++d)
-      for (Eigen::Index t = 1; t < T; ++t)
-        base(t, col + d) = (raw(t, d) - raw(t - 1, d) - delta_mean_[d]) / delta_scale_[d];
+    if (previous)
+      for (Eigen::Index d = 0; d < D; ++d) base[col + d] = (raw[d] - previous[d] - delta_mean_[d]) / delta_scale_[d];
     col += D;
   }
   if (config_.bins > 0) {
     const Eigen::Index edges = bin_edges_.cols();
     for (Eigen::Index d = 0; d < D; ++d) {
-      const Eigen::VectorXd e = bin_edges_.row(d).transpose();  // contiguous copy for upper_bound
-      const double* first = e.data();
-      for (Eigen::Index t = 0; t < T; ++t) {
-        const Eigen::Index bin = std::upper_bound(first, first + edges, raw(t, d)) - first;
-        base(t, col + d * config_.bins + bin) = 1.0;
-      }
+      Eigen::Index bin = 0;  // #{edges <= v}, as std::upper_bound over the row counts them
+      while (bin < edges && bin_edges_(d, bin) <= raw[d]) ++bin;
+      base[col + d * config_.bins + bin] = 1.0;
     }
   }
-  return base;
 }
 
 void ObservationMap::unary_scores(const Eigen::Ref<const Eigen::MatrixXd>& base,
@@ -189,19 +197,29 @@ void ObservationMap::unary_scores(const Eigen::Ref<const Eigen::MatrixXd>& base,
 void ObservationMap::unary_at(const Eigen::Ref<const Eigen::MatrixXd>& base,
                               const Eigen::Ref<const Eigen::MatrixXd>& weights, Eigen::Index t, Eigen::Index newest,
                               double* out) const {
+  if (base.cols() != base_dimension()) throw std::invalid_argument("crf observations: base features have the wrong width");
+  if (!(0 <= t && t <= newest && newest < base.rows()))
+    throw std::invalid_argument("crf observations: unary_at needs 0 <= t <= newest < T");
+  Eigen::RowVectorXd row(base_dimension());
+  std::vector<Eigen::RowVectorXd> window(static_cast<std::size_t>(window_size()), row);
+  std::vector<const double*> rows(static_cast<std::size_t>(window_size()));
+  for (Eigen::Index i = 0; i < window_size(); ++i) {
+    window[static_cast<std::size_t>(i)] = base.row(std::clamp<Eigen::Index>(t - config_.lag - config_.context + i, 0, newest));
+    rows[static_cast<std::size_t>(i)] = window[static_cast<std::size_t>(i)].data();
+  }
+  unary_window(rows.data(), weights, out);
+}
+
+void ObservationMap::unary_window(const double* const* rows, const Eigen::Ref<const Eigen::MatrixXd>& weights,
+                                  double* out) const {
   const Eigen::Index B = base_dimension(), K = weights.cols();
-  if (base.cols() != B) throw std::invalid_argument("crf observations: base features have the wrong width");
   if (weights.rows() != state_feature_count())
     throw std::invalid_argument("crf observations: state weights must be [F][K] with F = " +
                                 std::to_string(state_feature_count()));
-  if (!(0 <= t && t <= newest && newest < base.rows()))
-    throw std::invalid_argument("crf observations: unary_at needs 0 <= t <= newest < T");
   Eigen::Map<Eigen::RowVectorXd> u(out, K);
   u = weights.row(0);
-  for (Eigen::Index i = 0; i < window_size(); ++i) {
-    const Eigen::Index frame = std::clamp<Eigen::Index>(t - config_.lag - config_.context + i, 0, newest);
-    u.noalias() += base.row(frame) * weights.middleRows(1 + i * B, B);
-  }
+  for (Eigen::Index i = 0; i < window_size(); ++i)
+    u.noalias() += Eigen::Map<const Eigen::RowVectorXd>(rows[i], B) * weights.middleRows(1 + i * B, B);
 }
 
 void ObservationMap::accumulate_weight_gradient(const Eigen::Ref<const Eigen::MatrixXd>& base,

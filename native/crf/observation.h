@@ -51,6 +51,9 @@ class ObservationMap {
 
   // base: [T][B] from raw: [T][D]. Throws std::invalid_argument on a wrong D or non-finite values.
   Eigen::MatrixXd expand(const Eigen::Ref<const Eigen::MatrixXd>& raw) const;
+  // One row of expand (a stream's): raw [D] of the frame, previous [D] of the frame before (nullptr for the first
+  // frame: its deltas are 0), base [B]. Throws std::invalid_argument on non-finite values.
+  void expand_row(const double* raw, const double* previous, double* base) const;
 
   // U = window(base) W, see the header comment. base: [T][B], weights: [F][K], unary: resized to [T][K].
   void unary_scores(const Eigen::Ref<const Eigen::MatrixXd>& base, const Eigen::Ref<const Eigen::MatrixXd>& weights,
@@ -62,6 +65,9 @@ class ObservationMap {
   // base: [T][B] (rows after newest are not read), weights: [F][K], out: [K]. Needs 0 <= t <= newest < T.
   void unary_at(const Eigen::Ref<const Eigen::MatrixXd>& base, const Eigen::Ref<const Eigen::MatrixXd>& weights,
                 Eigen::Index t, Eigen::Index newest, double* out) const;
+  // The same from the window's base rows themselves: rows[i] is the base row [B] of offset i = 0..2w (frame
+  // t - lag - w + i, clamped as the caller's frames are), for a stream that keeps its rows in a ring.
+  void unary_window(const double* const* rows, const Eigen::Ref<const Eigen::MatrixXd>& weights, double* out) const;
 
   // Adjoint of unary_scores: grad_weights[f][k] += sum_t window(base)[t][f] d_unary[t][k].
   // base: [T][B], d_unary: [T][K], grad_weights: [F][K] (accumulated into, not cleared).

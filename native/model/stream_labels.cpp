@@ -7,7 +7,6 @@
 
 #include "audio/decode.h"
 #include "common/error.h"
-#include "model/crf_input_stream.h"
 
 namespace coverbal::model {
 
@@ -19,7 +18,7 @@ audio::FeatureConfig stream_feature_config(const CoverbalModel& model) {
   return fc;
 }
 
-void check(const CoverbalModel& model, const StreamLabelOptions& options) {
+const CoverbalModel& checked(const CoverbalModel& model, const StreamLabelOptions& options) {
   if (!model.has_speech_model)
     throw std::invalid_argument("this model has no speech model (trained from motion only): nothing to stream");
   if (options.crf_lag < 0) throw std::invalid_argument("stream labels: the CRF lag must be >= 0 frames");
@@ -27,63 +26,151 @@ void check(const CoverbalModel& model, const StreamLabelOptions& options) {
     throw std::invalid_argument("stream labels: observation_ahead must be >= 0 frames, or -1 for the whole window");
   if (!(options.input_window_s > 0)) throw std::invalid_argument("stream labels: the input window must be > 0 s");
   if (!std::isfinite(options.gesture_bias)) throw std::invalid_argument("stream labels: the gesture bias is not finite");
+  return model;
 }
 
 // Rows of the observation window a frame waits for.
-int observation_wait(const CoverbalModel& model, const StreamLabelOptions& options) {
+long observation_wait(const CoverbalModel& model, const StreamLabelOptions& options) {
   const auto& obs = model.crf.observations.config();
-  const int reach = std::max(0, obs.context - obs.lag);
-  return options.observation_ahead < 0 ? reach : std::min(reach, options.observation_ahead);
+  const long reach = std::max(0, obs.context - obs.lag);
+  return options.observation_ahead < 0 ? reach : std::min<long>(reach, options.observation_ahead);
 }
 
 double latency_of(const CoverbalModel& model, const StreamLabelOptions& options, const audio::FeatureStream& stream) {
-  return 0.5 / model.fps + stream.lookahead_seconds() + (observation_wait(model, options) + options.crf_lag) / model.fps;
+  return 0.5 / model.fps + stream.lookahead_seconds() +
+         static_cast<double>(observation_wait(model, options) + options.crf_lag) / model.fps;
 }
 
 }  // namespace
 
+LabelStream::LabelStream(const CoverbalModel& model, const StreamLabelOptions& options)
+    : model_(checked(model, options)),
+      options_(options),
+      features_(stream_feature_config(model), options.features),
+      inputs_(model.crf_input, static_cast<std::size_t>(std::max(1.0, std::round(options.input_window_s * model.fps)))),
+      decoder_(model.crf.chain, options.crf_lag) {
+  latency_s_ = latency_of(model, options, features_);
+  wait_ = observation_wait(model, options);
+  const auto& obs = model.crf.observations;
+  // A frame's window reaches lag + context rows back from it and wait_ rows ahead are what has arrived.
+  ring_ = wait_ + std::max(0, obs.config().lag + obs.config().context) + 2;
+  B_ = static_cast<long>(obs.base_dimension());
+  base_.assign(static_cast<std::size_t>(ring_ * B_), 0.0);
+  raw_.assign(static_cast<std::size_t>(inputs_.columns()), 0.0);
+  previous_raw_ = raw_;
+  const int K = model.crf.num_labels();
+  unary_.assign(static_cast<std::size_t>(K), 0.0);
+  bias_.assign(static_cast<std::size_t>(K), 0.0);
+  if (options.gesture_bias != 0 && K > 1) {
+    const Eigen::RowVectorXd g = crf::gesture_levels(K);
+    for (int k = 0; k < K; ++k) bias_[static_cast<std::size_t>(k)] = options.gesture_bias * g(k);
+  }
+  window_.assign(static_cast<std::size_t>(obs.window_size()), nullptr);
+  if (obs.input_dimension() != inputs_.columns())
+    throw std::invalid_argument("stream labels: the model's CRF reads " + std::to_string(obs.input_dimension()) +
+                                " columns, its input kind gives " + std::to_string(inputs_.columns()));
+}
+
+void LabelStream::score(long t, long newest, int64_t samples, std::vector<StreamedLabel>& out) {
+  const auto& obs = model_.crf.observations;
+  const long first = t - obs.config().lag - obs.config().context;
+  for (std::size_t i = 0; i < window_.size(); ++i)
+    window_[i] = base_row(std::clamp(first + static_cast<long>(i), 0L, newest));
+  obs.unary_window(window_.data(), model_.crf.state_weights, unary_.data());
+  for (std::size_t k = 0; k < unary_.size(); ++k) unary_[k] += bias_[k];
+  int label = 0;
+  if (decoder_.push(unary_.data(), &label)) out.push_back({decided_++, label, samples});
+}
+
+void LabelStream::take_rows(bool ending, int64_t samples, std::vector<StreamedLabel>& out) {
+  for (const audio::FeatureRow& row : rows_) {
+    if (keep_) keep_->push_back(row);
+    inputs_.push(row, raw_.data());
+    model_.crf.observations.expand_row(raw_.data(), arrived_ > 0 ? previous_raw_.data() : nullptr, base_row(arrived_));
+    std::swap(raw_, previous_raw_);
+    ++arrived_;
+    // Frame t is scored once row t + wait_ arrived.
+    while (scored_ + wait_ < arrived_) {
+      score(scored_, scored_ + wait_, samples, out);
+      ++scored_;
+    }
+  }
+  if (ending)
+    for (; scored_ < arrived_; ++scored_) score(scored_, arrived_ - 1, samples, out);
+}
+
+void LabelStream::push(const float* samples, std::size_t n, std::vector<StreamedLabel>& out, const char* source) {
+  rows_.clear();
+  features_.push(samples, n, rows_, source);
+  take_rows(false, features_.samples_pushed(), out);
+}
+
+void LabelStream::finish(std::vector<StreamedLabel>& out) {
+  const int64_t samples = features_.samples_pushed();
+  rows_.clear();
+  features_.finish(rows_);
+  take_rows(true, samples, out);
+  tail_.clear();
+  decoder_.finish(tail_);
+  for (int label : tail_) out.push_back({decided_++, label, samples});
+  arrived_ = scored_ = decided_ = 0;
+}
+
+const std::vector<StreamPreset>& stream_presets() {
+  static const std::vector<StreamPreset> presets = [] {
+    StreamLabelOptions low;
+    low.features.pitch_lag = 2;
+    low.features.activity_lag = 5;
+    low.crf_lag = 1;
+    low.observation_ahead = 0;
+    return std::vector<StreamPreset>{
+        {"default", "a live character: labels 0.39 s behind the speech (demo model)", StreamLabelOptions{}},
+        {"low", "the lowest latency: 0.19 s behind the speech, a few more label changes", low}};
+  }();
+  return presets;
+}
+
+StreamLabelOptions stream_preset(const std::string& name) {
+  std::string names;
+  for (const StreamPreset& p : stream_presets()) {
+    if (name == p.name) return p.options;
+    names += (names.empty() ? "" : ", ") + std::string(p.name);
+  }
+  throw std::invalid_argument("unknown stream preset '" + name + "' (presets: " + names + ")");
+}
+
 double stream_label_latency(const CoverbalModel& model, const StreamLabelOptions& options) {
-  check(model, options);
+  checked(model, options);
   return latency_of(model, options, audio::FeatureStream(stream_feature_config(model), options.features));
 }
 
 StreamLabels stream_speech_labels(const CoverbalModel& model, const std::string& path,
                                   const StreamLabelOptions& options, const Progress& progress) {
-  check(model, options);
+  LabelStream stream(model, options);
   const audio::FeatureConfig fc = stream_feature_config(model);
   auto source = audio::open_file_source(path, fc.analysis_rate);
   if (source->info().source_frames <= 0) throw InputError(path, "audio holds no samples");
-  audio::FeatureStream stream(fc, options.features);
   StreamLabels out;
-  out.latency_s = latency_of(model, options, stream);
+  out.latency_s = stream.latency_seconds();
+  stream.keep_rows(&out.features);
   const std::size_t chunk = static_cast<std::size_t>(std::lround(fc.hop_s * fc.analysis_rate));
   std::vector<float> buffer(chunk);
+  std::vector<StreamedLabel> labels;
   const double expected = std::max(1.0, source->info().duration_s() * fc.analysis_rate);
   double pushed = 0;
   for (;;) {
     const std::size_t n = source->read(buffer.data(), chunk);
     if (n == 0) break;
-    stream.push(buffer.data(), n, out.features, path.c_str());
+    stream.push(buffer.data(), n, labels, path.c_str());
     pushed += static_cast<double>(n);
-    progress.update(0.9 * std::min(1.0, pushed / expected), "speech labels as a stream");
+    progress.update(std::min(1.0, pushed / expected), "speech labels as a stream");
   }
-  stream.finish(out.features);
+  stream.finish(labels);
   if (out.features.empty()) throw InputError(path, "audio is shorter than one motion frame");
-  CrfInputStream inputs(model.crf_input,
-                        static_cast<std::size_t>(std::max(1.0, std::round(options.input_window_s * model.fps))));
-  Eigen::MatrixXd x(static_cast<Eigen::Index>(out.features.size()), inputs.columns());
-  std::vector<double> row(static_cast<std::size_t>(inputs.columns()));
-  for (std::size_t t = 0; t < out.features.size(); ++t) {
-    inputs.push(out.features[t], row.data());
-    for (int c = 0; c < inputs.columns(); ++c) x(static_cast<Eigen::Index>(t), c) = row[static_cast<std::size_t>(c)];
+  for (const StreamedLabel& l : labels) {
+    out.labels.push_back(l.label);
+    out.decided_at.push_back(l.decided_at);
   }
-  // Each frame's unary scores from the rows that have arrived when it is scored: `wait` rows past it.
-  const Eigen::MatrixXd base = model.crf.observations.expand(x);
-  const Eigen::Index T = x.rows(), wait = observation_wait(model, options);
-  crf::FrameMatrix unary(T, model.crf.num_labels());
-  for (Eigen::Index t = 0; t < T; ++t)
-    model.crf.observations.unary_at(base, model.crf.state_weights, t, std::min(T - 1, t + wait), unary.row(t).data());
-  out.labels = model.crf.decode_fixed_lag(std::move(unary), options.crf_lag, options.gesture_bias);
   progress.update(1.0, "speech labels as a stream");
   return out;
 }

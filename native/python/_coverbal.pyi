@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy
 import pybind11_stubgen.typing_ext
 import typing
-__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DECODINGS', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PoseConfig', 'PredictorConfig', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'decode_synthesis', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'join_generated_runs', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'speech_labels', 'stream_speech_labels', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
+__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DECODINGS', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PoseConfig', 'PredictorConfig', 'STREAM_PRESETS', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'decode_synthesis', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'join_generated_runs', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'speech_labels', 'stream_speech_labels', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
 class InputError(ValueError):
     pass
 class Cancelled(KeyboardInterrupt):
@@ -1586,13 +1586,16 @@ def speech_labels(model: Model, path: str, lag: int | None = None, progress: typ
     or with lag, the labels a stream decodes, each final lag frames after it (crf/fixed_lag.h; the features
     are still computed from the whole file).
     """
-def stream_speech_labels(model: Model, path: str, pitch_lag: int = 5, activity_lag: int = 15, gap_hold_s: float = 0.3, crf_lag: int = 2, observation_ahead: int = -1, progress: typing.Any = None) -> dict:
+def stream_speech_labels(model: Model, path: str, preset: str = 'default', pitch_lag: int | None = None, activity_lag: int | None = None, gap_hold_s: float | None = None, crf_lag: int | None = None, observation_ahead: int | None = None, progress: typing.Any = None) -> dict:
     """
-    Speech file -> the labels a live stream gives it: the audio pushed 10 ms at a time through causal
+    Speech file -> the labels a live stream gives it, with a preset of STREAM_PRESETS ('default': 0.39 s
+    behind the speech with the demo model, 'low': 0.19 s) and any of its settings overridden: the audio
+    pushed 10 ms at a time through causal
     features (pitch_lag and activity_lag in 10 ms analysis frames, gap_hold_s of a pause held as speech),
     causal CRF inputs and the CRF decoded with a fixed lag (crf_lag frames at the model's rate), each frame
     scored once observation_ahead rows past it arrived (-1: all its observation window reaches). Returns
-    {'labels': [T], 'speaking': [T] (0/1), 'latency_s': from a sample to the label that depends on it}.
+    {'labels': [T], 'speaking': [T] (0/1), 'latency_s': from a sample to the label that depends on it,
+    'decided_at': [T] samples of the file read when each label was decided}.
     """
 def synth_transition(ends: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], length: int, forward: typing.Any, backward: typing.Any) -> dict:
     """
@@ -1648,4 +1651,5 @@ DEFAULT_EARLY_STOPPING_POSES: int = 300
 GESTURE_AMOUNT_MAX: float = 1.0
 GESTURE_AMOUNT_MIN: float = -1.0
 MAX_SAMPLE_MAGNITUDE: float = 10000.0
+STREAM_PRESETS: list = ['default', 'low']
 __version__: str = '0.1.0'

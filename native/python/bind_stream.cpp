@@ -1,5 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Live speech: the causal features and the labels a stream gives (audio/feature_stream.h, model/stream_labels.h).
+#include <optional>
+#include <string>
+#include <vector>
+
 #include <pybind11/stl.h>
 
 #include "model/stream_labels.h"
@@ -11,16 +15,19 @@ namespace coverbal::python {
 namespace py = pybind11;
 
 void bind_stream(py::module_& m) {
-  const model::StreamLabelOptions defaults;
-  m.def("stream_speech_labels", [](const model::CoverbalModel& mo, const std::string& path, long pitch_lag,
-                                   long activity_lag, double gap_hold_s, int crf_lag, int observation_ahead,
-                                   const py::object& progress) {
-    model::StreamLabelOptions o;
-    o.features.pitch_lag = pitch_lag;
-    o.features.activity_lag = activity_lag;
-    o.features.gap_hold_s = gap_hold_s;
-    o.crf_lag = crf_lag;
-    o.observation_ahead = observation_ahead;
+  std::vector<std::string> preset_names;
+  for (const auto& p : model::stream_presets()) preset_names.push_back(p.name);
+  m.attr("STREAM_PRESETS") = preset_names;
+  m.def("stream_speech_labels", [](const model::CoverbalModel& mo, const std::string& path, const std::string& preset,
+                                   const std::optional<long>& pitch_lag, const std::optional<long>& activity_lag,
+                                   const std::optional<double>& gap_hold_s, const std::optional<int>& crf_lag,
+                                   const std::optional<int>& observation_ahead, const py::object& progress) {
+    model::StreamLabelOptions o = model::stream_preset(preset);
+    if (pitch_lag) o.features.pitch_lag = *pitch_lag;
+    if (activity_lag) o.features.activity_lag = *activity_lag;
+    if (gap_hold_s) o.features.gap_hold_s = *gap_hold_s;
+    if (crf_lag) o.crf_lag = *crf_lag;
+    if (observation_ahead) o.observation_ahead = *observation_ahead;
     const Progress p = make_progress(progress);
     model::StreamLabels s;
     {
@@ -34,16 +41,19 @@ void bind_stream(py::module_& m) {
     d["labels"] = s.labels;
     d["speaking"] = speaking;
     d["latency_s"] = s.latency_s;
+    d["decided_at"] = s.decided_at;
     return d;
-  }, py::arg("model"), py::arg("path"), py::arg("pitch_lag") = defaults.features.pitch_lag,
-        py::arg("activity_lag") = defaults.features.activity_lag, py::arg("gap_hold_s") = defaults.features.gap_hold_s,
-        py::arg("crf_lag") = defaults.crf_lag, py::arg("observation_ahead") = defaults.observation_ahead,
-        py::arg("progress") = py::none(),
-        "Speech file -> the labels a live stream gives it: the audio pushed 10 ms at a time through causal\n"
+  }, py::arg("model"), py::arg("path"), py::arg("preset") = model::stream_presets().front().name,
+        py::arg("pitch_lag") = py::none(), py::arg("activity_lag") = py::none(), py::arg("gap_hold_s") = py::none(),
+        py::arg("crf_lag") = py::none(), py::arg("observation_ahead") = py::none(), py::arg("progress") = py::none(),
+        "Speech file -> the labels a live stream gives it, with a preset of STREAM_PRESETS ('default': 0.39 s\n"
+        "behind the speech with the demo model, 'low': 0.19 s) and any of its settings overridden: the audio\n"
+        "pushed 10 ms at a time through causal\n"
         "features (pitch_lag and activity_lag in 10 ms analysis frames, gap_hold_s of a pause held as speech),\n"
         "causal CRF inputs and the CRF decoded with a fixed lag (crf_lag frames at the model's rate), each frame\n"
         "scored once observation_ahead rows past it arrived (-1: all its observation window reaches). Returns\n"
-        "{'labels': [T], 'speaking': [T] (0/1), 'latency_s': from a sample to the label that depends on it}.");
+        "{'labels': [T], 'speaking': [T] (0/1), 'latency_s': from a sample to the label that depends on it,\n"
+        "'decided_at': [T] samples of the file read when each label was decided}.");
 }
 
 }  // namespace coverbal::python

@@ -210,17 +210,26 @@ def test_stream_speech_labels_the_whole_chain_causal(model, tmp_path):
     """stream_speech_labels: causal features, causal CRF inputs and the fixed-lag decoder, the labels a
     microphone would give (model/stream_labels.h); its latency adds up the lags; bad input is named."""
     offline = np.asarray(_coverbal.speech_labels(model, CLIP))
+    assert _coverbal.STREAM_PRESETS == ["default", "low"]
     got = _coverbal.stream_speech_labels(model, CLIP)
+    assert got["latency_s"] <= 0.400  # the default preset keeps the live budget
+    low = _coverbal.stream_speech_labels(model, CLIP, preset="low")
+    assert low["latency_s"] <= 0.250 and low["latency_s"] < got["latency_s"]
+    with pytest.raises(ValueError, match="unknown stream preset 'fast'"):
+        _coverbal.stream_speech_labels(model, CLIP, preset="fast")
     assert len(got["labels"]) == len(offline) == len(got["speaking"])
     assert set(got["speaking"]) <= {0, 1} and 0 < sum(got["speaking"]) < len(offline)
+    decided = np.asarray(got["decided_at"]) / model.features.analysis_rate
+    assert np.all(np.diff(decided) >= 0) and np.all(decided <= np.arange(len(offline)) / model.fps + got["latency_s"] + 0.0101)  # 10 ms pushes
     agreement = float(np.mean(np.asarray(got["labels"]) == offline))
-    assert 0.9 < agreement < 1.0, agreement  # 0.915 on jfk.flac when measured (scripts/evaluate_streaming.py)
+    assert 0.85 < agreement < 1.0, agreement  # 0.897 on jfk.flac when measured (scripts/evaluate_streaming.py)
     longer = _coverbal.stream_speech_labels(model, CLIP, activity_lag=25, crf_lag=4)
     assert abs(longer["latency_s"] - got["latency_s"] - (0.10 + 2 / model.fps)) < 1e-9
-    # Scoring each frame without waiting for its observation window's two rows ahead: 2 frames sooner.
-    sooner = _coverbal.stream_speech_labels(model, CLIP, observation_ahead=0)
-    assert abs(got["latency_s"] - sooner["latency_s"] - 2 / model.fps) < 1e-9
-    assert 0.85 < float(np.mean(np.asarray(sooner["labels"]) == offline)) < 1.0  # 0.897 when measured
+    # Waiting for the observation window's two rows ahead (the default waits for none): 2 frames later, closer to
+    # offline on this clip.
+    later = _coverbal.stream_speech_labels(model, CLIP, observation_ahead=-1)
+    assert abs(later["latency_s"] - got["latency_s"] - 2 / model.fps) < 1e-9
+    assert agreement < float(np.mean(np.asarray(later["labels"]) == offline)) < 1.0  # 0.915 when measured
     with pytest.raises(ValueError, match="observation_ahead must be >= 0"):
         _coverbal.stream_speech_labels(model, CLIP, observation_ahead=-2)
     with pytest.raises(_coverbal.InputError, match="missing.wav"):

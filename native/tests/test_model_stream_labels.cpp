@@ -1,0 +1,166 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The speech half as a stream (model/stream_labels.h LabelStream) with the bundled demo model on the bundled
+// jfk.flac:
+//   - its labels are those of the same steps run on whole arrays (causal feature rows, causal CRF inputs, the
+//     observation window cut after the rows that arrived, fixed-lag decoding), for any push size, with and
+//     without a gesture bias;
+//   - every label is decided exactly when its latency says: no later than latency_seconds() after its frame's
+//     time, and no more than one 10 ms analysis step earlier (the latency is neither broken nor overstated);
+//   - a second utterance, bad options.
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "audio/decode.h"
+#include "audio/feature_stream.h"
+#include "model/coverbal_model.h"
+#include "model/crf_input_stream.h"
+#include "model/stream_labels.h"
+#include "test_support.h"
+
+using coverbal::model::CoverbalModel;
+using coverbal::model::LabelStream;
+using coverbal::model::StreamedLabel;
+using coverbal::model::StreamLabelOptions;
+
+namespace {
+
+const CoverbalModel& demo() {
+  static const CoverbalModel model =
+      CoverbalModel::load(coverbal::testing::source_dir() + "/addon/coverbal/models/demo.cvb");
+  return model;
+}
+
+std::vector<float> jfk(double rate) {
+  auto source = coverbal::audio::open_file_source(coverbal::testing::source_dir() + "/assets/speech/jfk.flac", rate);
+  return coverbal::audio::read_all(*source);
+}
+
+std::vector<StreamedLabel> run(const std::vector<float>& x, const StreamLabelOptions& o, size_t chunk,
+                               std::vector<coverbal::audio::FeatureRow>* rows = nullptr) {
+  LabelStream s(demo(), o);
+  s.keep_rows(rows);
+  std::vector<StreamedLabel> out;
+  for (size_t i = 0; i < x.size(); i += chunk) s.push(x.data() + i, std::min(chunk, x.size() - i), out);
+  s.finish(out);
+  return out;
+}
+
+// The same steps on whole arrays: the rows' CRF inputs, their expansion, each frame's unary scores from the rows
+// up to `wait` past it, then the fixed-lag decoder.
+std::vector<int> on_arrays(const std::vector<coverbal::audio::FeatureRow>& rows, const StreamLabelOptions& o) {
+  const CoverbalModel& m = demo();
+  coverbal::model::CrfInputStream inputs(m.crf_input, static_cast<size_t>(std::round(o.input_window_s * m.fps)));
+  Eigen::MatrixXd x(static_cast<Eigen::Index>(rows.size()), inputs.columns());
+  std::vector<double> r(static_cast<size_t>(inputs.columns()));
+  for (size_t t = 0; t < rows.size(); ++t) {
+    inputs.push(rows[t], r.data());
+    for (int c = 0; c < inputs.columns(); ++c) x(static_cast<Eigen::Index>(t), c) = r[static_cast<size_t>(c)];
+  }
+  const auto& obs = m.crf.observations;
+  const Eigen::MatrixXd base = obs.expand(x);
+  const long reach = std::max(0, obs.config().context - obs.config().lag);
+  const long wait = o.observation_ahead < 0 ? reach : std::min<long>(reach, o.observation_ahead);
+  const Eigen::Index T = x.rows();
+  coverbal::crf::FrameMatrix unary(T, m.crf.num_labels());
+  for (Eigen::Index t = 0; t < T; ++t) obs.unary_at(base, m.crf.state_weights, t, std::min<Eigen::Index>(T - 1, t + wait), unary.row(t).data());
+  return m.crf.decode_fixed_lag(unary, o.crf_lag, o.gesture_bias);
+}
+
+std::vector<int> labels_of(const std::vector<StreamedLabel>& s) {
+  std::vector<int> l;
+  for (size_t i = 0; i < s.size(); ++i) {
+    EXPECT_EQ(s[i].frame, static_cast<long>(i));
+    l.push_back(s[i].label);
+  }
+  return l;
+}
+
+StreamLabelOptions low_latency() { return coverbal::model::stream_preset("low"); }
+
+StreamLabelOptions whole_window() {
+  StreamLabelOptions o;
+  o.observation_ahead = -1;
+  return o;
+}
+
+}  // namespace
+
+TEST(ModelStreamLabels, TheStreamsLabelsAreTheArraysForAnyPushSize) {
+  const double rate = demo().features.analysis_rate;
+  const std::vector<float> x = jfk(rate);
+  StreamLabelOptions biased;
+  biased.gesture_bias = 0.5;
+  for (const StreamLabelOptions& o : {StreamLabelOptions{}, low_latency(), whole_window(), biased}) {
+    std::vector<coverbal::audio::FeatureRow> rows;
+    const std::vector<int> reference = labels_of(run(x, o, 160, &rows));
+    ASSERT_EQ(reference.size(), rows.size());
+    EXPECT_EQ(reference, on_arrays(rows, o));
+    for (size_t chunk : {size_t{1}, size_t{4096}, x.size()}) EXPECT_EQ(labels_of(run(x, o, chunk)), reference) << chunk;
+  }
+  // The bias moves labels towards gesture: the comparison can see a difference.
+  EXPECT_NE(labels_of(run(x, biased, 160)), labels_of(run(x, StreamLabelOptions{}, 160)));
+}
+
+TEST(ModelStreamLabels, EachLabelIsDecidedWhenItsLatencySays) {
+  const double rate = demo().features.analysis_rate, fps = demo().fps;
+  const std::vector<float> x = jfk(rate);
+  const double hop = std::round(demo().features.hop_s * rate);
+  for (const StreamLabelOptions& o : {StreamLabelOptions{}, low_latency()}) {
+    LabelStream s(demo(), o);
+    const double latency = s.latency_seconds();
+    std::vector<StreamedLabel> out;
+    for (size_t i = 0; i < x.size(); ++i) s.push(x.data() + i, 1, out);  // one sample at a time: exact stamps
+    const size_t before_finish = out.size();
+    s.finish(out);
+    ASSERT_GT(before_finish, out.size() / 2);
+    for (size_t i = 0; i < before_finish; ++i) {
+      const double due = (static_cast<double>(out[i].frame) / fps + latency) * rate;
+      ASSERT_LE(static_cast<double>(out[i].decided_at), std::ceil(due) + 1) << "frame " << out[i].frame << " late";
+      ASSERT_GE(static_cast<double>(out[i].decided_at), due - hop - 1) << "frame " << out[i].frame << " latency overstated";
+    }
+    std::printf("latency %.3f s: %zu of %zu labels decided while the speech was arriving\n", latency, before_finish,
+                out.size());
+  }
+}
+
+TEST(ModelStreamLabels, ThePresetsKeepTheirLatencyBudgets) {
+  // The budgets for a live character: 400 ms by default, 250 ms at the lowest.
+  ASSERT_EQ(std::string(coverbal::model::stream_presets().front().name), "default");
+  EXPECT_LE(coverbal::model::stream_label_latency(demo(), coverbal::model::stream_preset("default")), 0.400);
+  EXPECT_LE(coverbal::model::stream_label_latency(demo(), coverbal::model::stream_preset("low")), 0.250);
+  EXPECT_LT(coverbal::model::stream_label_latency(demo(), coverbal::model::stream_preset("low")),
+            coverbal::model::stream_label_latency(demo(), StreamLabelOptions{}));
+  try {
+    coverbal::model::stream_preset("fast");
+    FAIL() << "an unknown preset was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("presets: default, low"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ModelStreamLabels, ASecondUtteranceAndBadOptions) {
+  const std::vector<float> x = jfk(demo().features.analysis_rate);
+  LabelStream s(demo(), StreamLabelOptions{});
+  std::vector<StreamedLabel> first, second;
+  s.push(x.data(), x.size(), first);
+  s.finish(first);
+  s.push(x.data(), x.size(), second);
+  s.finish(second);
+  ASSERT_EQ(first.size(), second.size());
+  EXPECT_EQ(second.front().frame, 0);
+  StreamLabelOptions bad;
+  bad.crf_lag = -1;
+  EXPECT_THROW(LabelStream(demo(), bad), std::invalid_argument);
+  bad = StreamLabelOptions{};
+  bad.observation_ahead = -2;
+  EXPECT_THROW(LabelStream(demo(), bad), std::invalid_argument);
+  bad = StreamLabelOptions{};
+  bad.gesture_bias = std::nan("");
+  EXPECT_THROW(LabelStream(demo(), bad), std::invalid_argument);
+  CoverbalModel motion_only = demo();
+  motion_only.has_speech_model = false;
+  EXPECT_THROW(LabelStream(motion_only, StreamLabelOptions{}), std::invalid_argument);
+}
