@@ -5,7 +5,8 @@ so only same-run ratios are comparable between runs):
 
 1. generation real-time factor (speech seconds per wall second) of _coverbal.generate on a held-out take,
    and its ratio to the speech-feature extraction alone (compute_features, the floor of any speech-driven
-   system);
+   system); and the speech half as a stream (stream_speech_labels, each preset): its compute per label (the
+   live budget is 1 ms per output frame) and its ratio to the same features;
 2. training time (train_model: GPDM + predictors + CRF) vs data length (excerpts of one take), as a ratio to
    the shortest excerpt, with the log-log slope;
 3. GPDM evaluation time vs N beside the dense-Cholesky floor (dpotrf + dpotri on the N x N kernel), from the
@@ -69,7 +70,14 @@ def bench_generation(cb, model, wav):
     print("%-28s %9.2f %10.1f" % ("features only (baseline)", t_feat, duration / t_feat))
     print("%-28s %9.2f %10.1f" % ("generate (features->motion)", t_gen, duration / t_gen))
     print("ratio generate / features: %.2f" % (t_gen / t_feat))
-    return {"duration_s": duration, "features_s": t_feat, "generate_s": t_gen}
+    streams = {}
+    for preset in cb.STREAM_PRESETS:
+        got, t = timed(cb.stream_speech_labels, model, wav, preset=preset)
+        frames = len(got["labels"])
+        streams[preset] = {"seconds": t, "frames": frames, "ms_per_label": 1000 * t / frames}
+        print("%-28s %9.2f %10.1f   %.3f ms per label (%d labels), %.2f x the features' time" % (
+            "stream labels, " + preset, t, duration / t, 1000 * t / frames, frames, t / t_feat))
+    return {"duration_s": duration, "features_s": t_feat, "generate_s": t_gen, "stream_labels": streams}
 
 
 def bench_training(cb, bvh, wav, out_dir, lengths, inducing, iterations):
