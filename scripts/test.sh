@@ -52,8 +52,8 @@ py_tests() {
 stage "Python tests (module, stub, scripts)" py_tests
 stage "Blender tests" /usr/bin/python3 "$root/blender_tests/run.py"
 # The same Blender tests on PyPI's bpy for each release of native/python/blender_pythons.txt (4.2, 4.5, 5.0, 5.2, 5.3):
-# one venv at a time in build/bpy/<version>, deleted with its wheel once its tests ran (--prune: about 1.5 GB of
-# disk at a time; bpy_matrix.py without it keeps them for the next run).
+# venvs in build/bpy/<version>, each deleted with its wheel once its tests ran but the extension builder's, which the
+# platform stage's zips use (--prune: about 2.5 GB of disk at most; bpy_matrix.py without it keeps them all).
 if [[ "${COVERBAL_SKIP_BPY:-0}" != 1 ]]; then
   stage "Blender tests on PyPI bpy (4.2, 4.5, 5.0, 5.2, 5.3)" /usr/bin/python3 "$root/blender_tests/bpy_matrix.py" \
     --build "$root/build" --prune
