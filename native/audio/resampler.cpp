@@ -3,6 +3,7 @@
 
 #include <samplerate.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -41,7 +42,8 @@ void StreamResampler::run(const float* in, std::size_t n, bool end, std::vector<
   for (;;) {
     SRC_DATA d{};
     d.data_in = in + used;
-    d.input_frames = static_cast<long>(n - used);
+    // In slices libsamplerate's long counts hold (32 bits on Windows).
+    d.input_frames = static_cast<long>(std::min<std::size_t>(n - used, std::size_t{1} << 24));
     d.data_out = block_.data();
     d.output_frames = static_cast<long>(block_.size());
     d.end_of_input = end ? 1 : 0;

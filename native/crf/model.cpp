@@ -105,7 +105,7 @@ std::vector<int> CrfModel::predict_fixed_lag(const Eigen::Ref<const Eigen::Matri
 }
 
 std::vector<int> CrfModel::decode_fixed_lag(FrameMatrix unary, int lag, double gesture_bias) const {
-  if (!std::isfinite(gesture_bias)) throw std::invalid_argument("predict_fixed_lag: the gesture bias is not finite");
+  if (!std::isfinite(gesture_bias)) throw std::invalid_argument("fixed-lag decoding: the gesture bias is not finite");
   if (unary.cols() != num_labels()) throw std::invalid_argument("decode_fixed_lag: unary scores must be [T][K]");
   if (gesture_bias != 0 && num_labels() > 1) unary.rowwise() += gesture_bias * gesture_levels(num_labels());
   // A lag beyond the recording decides nothing before finish() either: the same labels with memory bounded by T.

@@ -1595,7 +1595,8 @@ def stream_speech_labels(model: Model, path: str, preset: str = 'default', pitch
     causal CRF inputs and the CRF decoded with a fixed lag (crf_lag frames at the model's rate), each frame
     scored once observation_ahead rows past it arrived (-1: all its observation window reaches). Returns
     {'labels': [T], 'speaking': [T] (0/1), 'latency_s': from a sample to the label that depends on it,
-    'decided_at': [T] samples of the file read when each label was decided}.
+    'decided_at': [T] samples at the model's analysis rate (model.features.analysis_rate) that had arrived
+    when each label was decided}.
     """
 def synth_transition(ends: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], length: int, forward: typing.Any, backward: typing.Any) -> dict:
     """

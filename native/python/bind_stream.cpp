@@ -53,7 +53,8 @@ void bind_stream(py::module_& m) {
         "causal CRF inputs and the CRF decoded with a fixed lag (crf_lag frames at the model's rate), each frame\n"
         "scored once observation_ahead rows past it arrived (-1: all its observation window reaches). Returns\n"
         "{'labels': [T], 'speaking': [T] (0/1), 'latency_s': from a sample to the label that depends on it,\n"
-        "'decided_at': [T] samples of the file read when each label was decided}.");
+        "'decided_at': [T] samples at the model's analysis rate (model.features.analysis_rate) that had arrived\n"
+        "when each label was decided}.");
 }
 
 }  // namespace coverbal::python

@@ -108,7 +108,7 @@ TEST(ModelStreamLabels, EachLabelIsDecidedWhenItsLatencySays) {
   const double rate = demo().features.analysis_rate, fps = demo().fps;
   const std::vector<float> x = jfk(rate);
   const double hop = std::round(demo().features.hop_s * rate);
-  for (const StreamLabelOptions& o : {StreamLabelOptions{}, low_latency()}) {
+  for (const StreamLabelOptions& o : {StreamLabelOptions{}, low_latency(), whole_window()}) {
     LabelStream s(demo(), o);
     const double latency = s.latency_seconds();
     std::vector<StreamedLabel> out;
@@ -123,6 +123,46 @@ TEST(ModelStreamLabels, EachLabelIsDecidedWhenItsLatencySays) {
     }
     std::printf("latency %.3f s: %zu of %zu labels decided while the speech was arriving\n", latency, before_finish,
                 out.size());
+  }
+}
+
+TEST(ModelStreamLabels, ObservationWindowsBehindOrAheadOfTheFrame) {
+  // The demo model centres its window on the frame (lag 0); with lag 5 it sees only the past, with -3 it reaches
+  // 5 frames ahead: the base-row ring must hold every row each window reads (the same statistics and weights).
+  const std::vector<float> x = jfk(demo().features.analysis_rate);
+  for (int lag : {5, -3}) {
+    CoverbalModel m = demo();
+    auto config = m.crf.observations.config();
+    config.lag = lag;
+    const auto& o = m.crf.observations;
+    m.crf.observations = coverbal::crf::ObservationMap::from_statistics(config, o.mean(), o.scale(), o.delta_mean(),
+                                                                       o.delta_scale(), o.bin_edges());
+    for (int ahead : {-1, 0, 2}) {
+      StreamLabelOptions opt;
+      opt.observation_ahead = ahead;
+      LabelStream s(m, opt);
+      std::vector<coverbal::audio::FeatureRow> rows;
+      s.keep_rows(&rows);
+      std::vector<StreamedLabel> out;
+      for (size_t i = 0; i < x.size(); i += 160) s.push(x.data() + i, std::min<size_t>(160, x.size() - i), out);
+      s.finish(out);
+      // on_arrays with this model: the same steps as above, written out for it.
+      coverbal::model::CrfInputStream inputs(m.crf_input, static_cast<size_t>(std::round(opt.input_window_s * m.fps)));
+      Eigen::MatrixXd raw(static_cast<Eigen::Index>(rows.size()), inputs.columns());
+      std::vector<double> r(static_cast<size_t>(inputs.columns()));
+      for (size_t t = 0; t < rows.size(); ++t) {
+        inputs.push(rows[t], r.data());
+        for (int c = 0; c < inputs.columns(); ++c) raw(static_cast<Eigen::Index>(t), c) = r[static_cast<size_t>(c)];
+      }
+      const Eigen::MatrixXd base = m.crf.observations.expand(raw);
+      const long reach = std::max(0, config.context - lag);
+      const long wait = ahead < 0 ? reach : std::min<long>(reach, ahead);
+      const Eigen::Index T = raw.rows();
+      coverbal::crf::FrameMatrix unary(T, m.crf.num_labels());
+      for (Eigen::Index t = 0; t < T; ++t)
+        m.crf.observations.unary_at(base, m.crf.state_weights, t, std::min<Eigen::Index>(T - 1, t + wait), unary.row(t).data());
+      EXPECT_EQ(labels_of(out), m.crf.decode_fixed_lag(unary, opt.crf_lag)) << "lag " << lag << ", ahead " << ahead;
+    }
   }
 }
 
@@ -145,12 +185,18 @@ TEST(ModelStreamLabels, ASecondUtteranceAndBadOptions) {
   const std::vector<float> x = jfk(demo().features.analysis_rate);
   LabelStream s(demo(), StreamLabelOptions{});
   std::vector<StreamedLabel> first, second;
-  s.push(x.data(), x.size(), first);
-  s.finish(first);
-  s.push(x.data(), x.size(), second);
-  s.finish(second);
+  for (std::vector<StreamedLabel>* out : {&first, &second}) {
+    for (size_t i = 0; i < x.size(); i += 160) s.push(x.data() + i, std::min<size_t>(160, x.size() - i), *out);
+    s.finish(*out);
+  }
   ASSERT_EQ(first.size(), second.size());
   EXPECT_EQ(second.front().frame, 0);
+  // The second utterance's frames and stamps count from its own start again: each label within its latency.
+  const double rate = demo().features.analysis_rate;
+  for (const StreamedLabel& l : second)
+    ASSERT_LE(static_cast<double>(l.decided_at),
+              std::ceil((static_cast<double>(l.frame) / demo().fps + s.latency_seconds()) * rate) + 160)
+        << "frame " << l.frame;
   StreamLabelOptions bad;
   bad.crf_lag = -1;
   EXPECT_THROW(LabelStream(demo(), bad), std::invalid_argument);
