@@ -145,10 +145,11 @@ def main(argv):
         ran = skipped = 0
         for line in proc.stdout:  # echoed; the per-file summaries counted (run.py: "ok   FILE (...) Ran N tests")
             sys.stdout.write(line)
-            m = re.match(r"^ok   \S+ \(.*?\) Ran (\d+) tests?.*?(?:skipped=(\d+))?\)?$", line.rstrip())
+            m = re.match(r"^ok   \S+ \(.*?\) Ran (\d+) tests?", line.rstrip())
             if m:
                 ran += int(m.group(1))
-                skipped += int(m.group(2) or 0)
+                n = re.search(r"OK \(.*?skipped=(\d+)", line)  # run.py then appends the reasons
+                skipped += int(n.group(1)) if n else 0
         sys.stdout.flush()
         rc = proc.wait()
         if args.prune and bpy != keep:

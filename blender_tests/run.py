@@ -153,6 +153,10 @@ def main(argv):
             else:
                 passed += 1
                 summary = [line for line in out.splitlines() if line.startswith(("Ran ", "OK", "SKIP", "skipped"))]
+                # unittest's verbose lines "test (module.Class) ... skipped 'why'": the reasons, so that a log says
+                # why a test did not run on that machine.
+                summary += ["skipped %s: %s" % (line.split(" ", 1)[0], line.split(" ... skipped ", 1)[1])
+                            for line in out.splitlines() if " ... skipped " in line]
                 print(f"ok   {name} ({seconds:.1f} s) {' | '.join(summary)}")
         if home is not None:
             changed = decoys.changes(before, decoys.snapshot(roots))
