@@ -52,7 +52,7 @@ class SndfileReader final : public MonoReader {
       for (int c = 0; c < channels_; ++c) {
         const float v = interleaved_[static_cast<size_t>(i * channels_ + c)];
         // Float files can hold anything: NaN, infinity or 1e38 would poison every later sum.
-        if (!(std::abs(v) <= kMaxSampleMagnitude)) refuse_sample(frames_read_ + i, c, v);
+        if (!(std::abs(v) <= kMaxSampleMagnitude)) refuse_sample(path_, frames_read_ + i, c, channels_, v);
         sum += v;
       }
       out[i] = sum * scale;
@@ -122,16 +122,6 @@ class SndfileReader final : public MonoReader {
       info.warnings.push_back(path_ + ": " + buf);
       return;
     }
-  }
-
-  [[noreturn]] void refuse_sample(sf_count_t frame, int channel, float v) const {
-    char buf[160];
-    std::snprintf(buf, sizeof buf, "sample %lld%s is %s; audio samples must be finite and within +-%g",
-                  static_cast<long long>(frame),
-                  channels_ > 1 ? (" (channel " + std::to_string(channel) + ")").c_str() : "",
-                  std::isnan(v) ? "NaN" : std::isinf(v) ? "infinite" : std::to_string(v).c_str(),
-                  static_cast<double>(kMaxSampleMagnitude));
-    throw InputError(path_, buf);
   }
 
   std::string path_;
@@ -244,6 +234,23 @@ void check_output_rate(double output_rate) {
 }
 
 }  // namespace
+
+void refuse_sample(const std::string& source, int64_t frame, int channel, int channels, float value) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "sample %lld%s is %s; audio samples must be finite and within +-%g",
+                static_cast<long long>(frame), channels > 1 ? (" (channel " + std::to_string(channel) + ")").c_str() : "",
+                std::isnan(value) ? "NaN" : std::isinf(value) ? "infinite" : std::to_string(value).c_str(),
+                static_cast<double>(kMaxSampleMagnitude));
+  throw InputError(source, buf);
+}
+
+void check_samples(const float* interleaved, std::size_t frames, int channels, const std::string& source,
+                   int64_t first_frame) {
+  const std::size_t c = static_cast<std::size_t>(std::max(channels, 1)), total = frames * c;
+  for (std::size_t i = 0; i < total; ++i)
+    if (!(std::abs(interleaved[i]) <= kMaxSampleMagnitude))
+      refuse_sample(source, first_frame + static_cast<int64_t>(i / c), static_cast<int>(i % c), channels, interleaved[i]);
+}
 
 std::unique_ptr<SampleSource> open_file_source(const std::string& path, double output_rate) {
   check_output_rate(output_rate);

@@ -17,6 +17,13 @@ namespace coverbal::audio {
 // or holding NaN or infinity, are refused naming the sample.
 inline constexpr float kMaxSampleMagnitude = 1e4f;
 
+// Throws InputError naming `source` for the first sample of interleaved [frames][channels] that is NaN, infinite
+// or beyond kMaxSampleMagnitude: "sample F (channel C) is X; ...", F counted from first_frame (a stream's
+// samples so far), the channel said only for more than one. The one check of files, arrays and streams.
+void check_samples(const float* interleaved, std::size_t frames, int channels, const std::string& source,
+                   int64_t first_frame = 0);
+[[noreturn]] void refuse_sample(const std::string& source, int64_t frame, int channel, int channels, float value);
+
 // What the source holds before conversion.
 struct AudioInfo {
   double source_rate = 0;    // Hz

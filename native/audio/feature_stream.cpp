@@ -372,14 +372,7 @@ void FeatureStream::advance(bool ending, std::vector<FeatureRow>& out) {
 }
 
 void FeatureStream::push(const float* samples, std::size_t n, std::vector<FeatureRow>& out, const char* source) {
-  for (std::size_t i = 0; i < n; ++i)
-    if (!(std::abs(samples[i]) <= kMaxSampleMagnitude))
-      throw InputError(source, "sample " + std::to_string(total_ + static_cast<int64_t>(i)) + " is " +
-                                   (std::isnan(samples[i]) ? std::string("NaN")
-                                                           : std::isinf(samples[i]) ? std::string("infinite")
-                                                                                    : std::to_string(samples[i])) +
-                                   "; audio samples must be finite and within +-" +
-                                   std::to_string(static_cast<int>(kMaxSampleMagnitude)));
+  check_samples(samples, n, 1, source, total_);
   buffer_.insert(buffer_.end(), samples, samples + n);
   total_ += static_cast<int64_t>(n);
   advance(false, out);

@@ -324,16 +324,7 @@ FeatureTrack compute_features_samples(const float* samples, size_t n, int channe
                                       const FeatureConfig& config, const Progress& progress, const std::string& source) {
   check_feature_config(config);
   if (n == 0) throw InputError(source, "audio holds no samples");
-  if (channels >= 1) {
-    const size_t total = n * static_cast<size_t>(channels);
-    for (size_t i = 0; i < total; ++i)
-      if (!(std::abs(samples[i]) <= kMaxSampleMagnitude))
-        throw InputError(source, "sample " + std::to_string(i / static_cast<size_t>(channels)) +
-                                     (channels > 1 ? " (channel " + std::to_string(i % static_cast<size_t>(channels)) + ")" : "") +
-                                     " is " + (std::isnan(samples[i]) ? "NaN" : std::isinf(samples[i]) ? "infinite" : std::to_string(samples[i])) +
-                                     "; audio samples must be finite and within +-" +
-                                     std::to_string(static_cast<int>(kMaxSampleMagnitude)));
-  }
+  if (channels >= 1) check_samples(samples, n, channels, source);
   auto mem = memory_source(samples, n, channels, rate, config.analysis_rate);
   return compute_features(*mem, config, progress);
 }

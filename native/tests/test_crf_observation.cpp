@@ -44,19 +44,31 @@ TEST(CrfObservation, StandardisesAndBinsByTrainingQuantiles) {
   EXPECT_EQ(b2(1, 5), 1.0);
 }
 
+// T frames of 2 standard-normal features.
+static Eigen::MatrixXd random_features(int T, std::mt19937& rng) {
+  coverbal::testing::normal_distribution<double> n(0.0, 1.0);
+  Eigen::MatrixXd x(T, 2);
+  for (int t = 0; t < T; ++t) x.row(t) << n(rng), n(rng);
+  return x;
+}
+
+// A map (context 2, the given lag, 3 bins) fitted to T random frames.
+static ObservationMap random_map(int lag, int T, std::mt19937& rng) {
+  ObservationConfig config;
+  config.context = 2;
+  config.lag = lag;
+  config.bins = 3;
+  return ObservationMap::fit(config, {random_features(T, rng)});
+}
+
 TEST(CrfObservation, WindowScoresMatchMaterialisedWindow) {
   std::mt19937 rng(5);
   coverbal::testing::normal_distribution<double> n(0.0, 1.0);
   for (int lag : {-3, 0, 2, 9}) {
     for (int T : {1, 2, 6, 40}) {
-      ObservationConfig config;
-      config.context = 2;
-      config.lag = lag;
-      config.bins = 3;
-      Eigen::MatrixXd x(T, 2);
-      for (int t = 0; t < T; ++t) x.row(t) << n(rng), n(rng);
-      const ObservationMap map = ObservationMap::fit(config, {x});
-      const Eigen::MatrixXd base = map.expand(x);
+      const ObservationMap map = random_map(lag, T, rng);
+      const ObservationConfig& config = map.config();
+      const Eigen::MatrixXd base = map.expand(random_features(T, rng));
       const Eigen::Index B = map.base_dimension(), F = map.state_feature_count(), K = 3;
       // materialised window: row t = [1, base[clamp(t - lag - w)], ..., base[clamp(t - lag + w)]]
       Eigen::MatrixXd window(T, F);
@@ -97,14 +109,9 @@ TEST(CrfObservation, UnaryAtIsTheMaterialisedWindowOfTheFramesThatArrived) {
   coverbal::testing::normal_distribution<double> n(0.0, 1.0);
   for (int lag : {-2, 0, 3}) {
     const int T = 12;
-    ObservationConfig config;
-    config.context = 2;
-    config.lag = lag;
-    config.bins = 3;
-    Eigen::MatrixXd x(T, 2);
-    for (int t = 0; t < T; ++t) x.row(t) << n(rng), n(rng);
-    const ObservationMap map = ObservationMap::fit(config, {x});
-    const Eigen::MatrixXd base = map.expand(x);
+    const ObservationMap map = random_map(lag, T, rng);
+    const ObservationConfig& config = map.config();
+    const Eigen::MatrixXd base = map.expand(random_features(T, rng));
     const Eigen::Index B = map.base_dimension(), F = map.state_feature_count(), K = 3;
     Eigen::MatrixXd w(F, K);
     for (Eigen::Index i = 0; i < w.size(); ++i) w.data()[i] = n(rng);

@@ -50,8 +50,8 @@ std::vector<StreamedLabel> run(const std::vector<float>& x, const StreamLabelOpt
 
 // The same steps on whole arrays: the rows' CRF inputs, their expansion, each frame's unary scores from the rows
 // up to `wait` past it, then the fixed-lag decoder.
-std::vector<int> on_arrays(const std::vector<coverbal::audio::FeatureRow>& rows, const StreamLabelOptions& o) {
-  const CoverbalModel& m = demo();
+std::vector<int> on_arrays(const CoverbalModel& m, const std::vector<coverbal::audio::FeatureRow>& rows,
+                           const StreamLabelOptions& o) {
   coverbal::model::CrfInputStream inputs(m.crf_input, static_cast<size_t>(std::round(o.input_window_s * m.fps)));
   Eigen::MatrixXd x(static_cast<Eigen::Index>(rows.size()), inputs.columns());
   std::vector<double> r(static_cast<size_t>(inputs.columns()));
@@ -97,7 +97,7 @@ TEST(ModelStreamLabels, TheStreamsLabelsAreTheArraysForAnyPushSize) {
     std::vector<coverbal::audio::FeatureRow> rows;
     const std::vector<int> reference = labels_of(run(x, o, 160, &rows));
     ASSERT_EQ(reference.size(), rows.size());
-    EXPECT_EQ(reference, on_arrays(rows, o));
+    EXPECT_EQ(reference, on_arrays(demo(), rows, o));
     for (size_t chunk : {size_t{1}, size_t{4096}, x.size()}) EXPECT_EQ(labels_of(run(x, o, chunk)), reference) << chunk;
   }
   // The bias moves labels towards gesture: the comparison can see a difference.
@@ -146,22 +146,7 @@ TEST(ModelStreamLabels, ObservationWindowsBehindOrAheadOfTheFrame) {
       std::vector<StreamedLabel> out;
       for (size_t i = 0; i < x.size(); i += 160) s.push(x.data() + i, std::min<size_t>(160, x.size() - i), out);
       s.finish(out);
-      // on_arrays with this model: the same steps as above, written out for it.
-      coverbal::model::CrfInputStream inputs(m.crf_input, static_cast<size_t>(std::round(opt.input_window_s * m.fps)));
-      Eigen::MatrixXd raw(static_cast<Eigen::Index>(rows.size()), inputs.columns());
-      std::vector<double> r(static_cast<size_t>(inputs.columns()));
-      for (size_t t = 0; t < rows.size(); ++t) {
-        inputs.push(rows[t], r.data());
-        for (int c = 0; c < inputs.columns(); ++c) raw(static_cast<Eigen::Index>(t), c) = r[static_cast<size_t>(c)];
-      }
-      const Eigen::MatrixXd base = m.crf.observations.expand(raw);
-      const long reach = std::max(0, config.context - lag);
-      const long wait = ahead < 0 ? reach : std::min<long>(reach, ahead);
-      const Eigen::Index T = raw.rows();
-      coverbal::crf::FrameMatrix unary(T, m.crf.num_labels());
-      for (Eigen::Index t = 0; t < T; ++t)
-        m.crf.observations.unary_at(base, m.crf.state_weights, t, std::min<Eigen::Index>(T - 1, t + wait), unary.row(t).data());
-      EXPECT_EQ(labels_of(out), m.crf.decode_fixed_lag(unary, opt.crf_lag)) << "lag " << lag << ", ahead " << ahead;
+      EXPECT_EQ(labels_of(out), on_arrays(m, rows, opt)) << "lag " << lag << ", ahead " << ahead;
     }
   }
 }
