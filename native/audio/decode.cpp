@@ -46,17 +46,9 @@ class SndfileReader final : public MonoReader {
     if (got < 0) throw InputError(path_, std::string("read failed: ") + sf_strerror(file_));
     if (got == 0 && sf_error(file_) != SF_ERR_NO_ERROR)
       throw InputError(path_, std::string("decoding failed: ") + sf_strerror(file_));
-    const float scale = 1.0f / static_cast<float>(channels_);
-    for (sf_count_t i = 0; i < got; ++i) {
-      float sum = 0;
-      for (int c = 0; c < channels_; ++c) {
-        const float v = interleaved_[static_cast<size_t>(i * channels_ + c)];
-        // Float files can hold anything: NaN, infinity or 1e38 would poison every later sum.
-        if (!(std::abs(v) <= kMaxSampleMagnitude)) refuse_sample(path_, frames_read_ + i, c, channels_, v);
-        sum += v;
-      }
-      out[i] = sum * scale;
-    }
+    // Float files can hold anything: NaN, infinity or 1e38 would poison every later sum.
+    check_samples(interleaved_.data(), static_cast<size_t>(got), channels_, path_, frames_read_);
+    mix_down(interleaved_.data(), static_cast<size_t>(got), channels_, out);
     frames_read_ += got;
     return static_cast<size_t>(got);
   }
@@ -136,13 +128,9 @@ class MemoryReader final : public MonoReader {
   MemoryReader(const float* samples, size_t n, int channels) : samples_(samples), n_(n), channels_(channels) {}
   size_t read_mono(float* out, size_t max) override {
     const size_t count = std::min(max, n_ - pos_);
-    const float scale = 1.0f / static_cast<float>(channels_);
-    for (size_t i = 0; i < count; ++i) {
-      const float* frame = samples_ + (pos_ + i) * static_cast<size_t>(channels_);
-      float sum = 0;
-      for (int c = 0; c < channels_; ++c) sum += frame[c];
-      out[i] = std::isfinite(sum) ? sum * scale : 0.0f;
-    }
+    mix_down(samples_ + pos_ * static_cast<size_t>(channels_), count, channels_, out);
+    for (size_t i = 0; i < count; ++i)
+      if (!std::isfinite(out[i])) out[i] = 0.0f;
     pos_ += count;
     return count;
   }
@@ -234,6 +222,20 @@ void check_output_rate(double output_rate) {
 }
 
 }  // namespace
+
+void mix_down(const float* interleaved, std::size_t frames, int channels, float* out) {
+  if (channels == 1) {
+    std::copy(interleaved, interleaved + frames, out);
+    return;
+  }
+  const float scale = 1.0f / static_cast<float>(channels);
+  for (std::size_t i = 0; i < frames; ++i) {
+    const float* frame = interleaved + i * static_cast<std::size_t>(channels);
+    float sum = 0;
+    for (int c = 0; c < channels; ++c) sum += frame[c];
+    out[i] = sum * scale;
+  }
+}
 
 void refuse_sample(const std::string& source, int64_t frame, int channel, int channels, float value) {
   char buf[160];

@@ -22,6 +22,9 @@ inline constexpr float kMaxSampleMagnitude = 1e4f;
 // samples so far), the channel said only for more than one. The one check of files, arrays and streams.
 void check_samples(const float* interleaved, std::size_t frames, int channels, const std::string& source,
                    int64_t first_frame = 0);
+// Interleaved [frames][channels] -> mono out[frames], the mean of the channels (the one mixdown of files, arrays and
+// streams). out may be interleaved itself when channels == 1.
+void mix_down(const float* interleaved, std::size_t frames, int channels, float* out);
 [[noreturn]] void refuse_sample(const std::string& source, int64_t frame, int channel, int channels, float value);
 
 // What the source holds before conversion.
