@@ -5,35 +5,13 @@
 #include <cmath>
 
 #include "audio/decode.h"
+#include "model/gpdm_adapters.h"
 #include "common/error.h"
 #include "motion/kinematics.h"
 #include "motion/pose_vector.h"
-#include "synth/latent_model.h"
 #include "synth/resample.h"
 
 namespace coverbal::model {
-namespace {
-
-// The GPDM's second-order GP predictors and its GP mean, as the synthesis interfaces (synth/latent_model.h).
-class PredictorAdapter final : public synth::LatentPredictor {
- public:
-  explicit PredictorAdapter(const gp::SecondOrderPredictor& p) : p_(p) {}
-  Eigen::VectorXd predict(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const override { return p_.predict(a, b); }
-
- private:
-  const gp::SecondOrderPredictor& p_;
-};
-
-class GpdmDecoder final : public synth::PoseDecoder {
- public:
-  explicit GpdmDecoder(const gp::GpdmModel& g) : g_(g) {}
-  Eigen::MatrixXd decode(const Eigen::MatrixXd& X) const override { return g_.predict_mean(X); }
-
- private:
-  const gp::GpdmModel& g_;
-};
-
-}  // namespace
 
 void GenerateOptions::check() const {
   if (!(fps > 0) || !std::isfinite(fps) || fps > 1000) throw std::invalid_argument("generate: fps must be in (0, 1000]");
@@ -109,6 +87,19 @@ Eigen::VectorXd speech_drive(const audio::FeatureTrack& features, long frames) {
   return drive;
 }
 
+synth::Decoding usable_decoding(const CoverbalModel& model, synth::Decoding requested,
+                                std::vector<std::string>* warnings) {
+  if (requested != synth::Decoding::kCapture || model.training_poses.size() > 0) return requested;
+  if (warnings)
+    warnings->push_back("the model was written before Coverbal stored its training poses: decoded by the GP mean "
+                        "(retrain it for motion played from the capture)");
+  return synth::Decoding::kGpMean;
+}
+
+synth::CaptureData capture_data(const CoverbalModel& model) {
+  return synth::CaptureData{&model.training_poses, &model.gpdm.sequence_lengths};
+}
+
 Eigen::VectorXd training_wrist_speed(const CoverbalModel& model, synth::Decoding decoding) {
   const bool captured = decoding == synth::Decoding::kCapture && model.training_poses.size() > 0;
   const Eigen::MatrixXd& fitted = captured ? model.training_poses : model.gpdm.fitted;
@@ -147,7 +138,7 @@ Generated generate_from_labels(const CoverbalModel& model, const std::vector<int
   Generated g;
   g.labels = labels;
   g.duration_s = duration_s > 0 ? duration_s : labels.size() / model.fps;
-  const PredictorAdapter f(model.forward), b(model.backward);
+  const GpdmPredictor f(model.forward), b(model.backward);
   synth::BeatTarget beat;
   if (options.synthesis.beat_timing) {
     if (!features) throw std::invalid_argument("generate: beat timing needs the speech (audio) the labels belong to");
@@ -163,13 +154,8 @@ Generated generate_from_labels(const CoverbalModel& model, const std::vector<int
   const long frames_out = std::max(1L, std::lround(g.duration_s * options.fps));
   progress.update(0.85, "decoding poses");
   const GpdmDecoder decoder(model.gpdm);
-  g.decoding = options.decoding;
-  if (g.decoding == synth::Decoding::kCapture && model.training_poses.size() == 0) {
-    g.decoding = synth::Decoding::kGpMean;
-    g.warnings.push_back("the model was written before Coverbal stored its training poses: decoded by the GP mean "
-                         "(retrain it for motion played from the capture)");
-  }
-  const synth::CaptureData capture{&model.training_poses, &model.gpdm.sequence_lengths};
+  g.decoding = usable_decoding(model, options.decoding, &g.warnings);
+  const synth::CaptureData capture = capture_data(model);
   g.motion = motion_from_poses(
       model, synth::decode_synthesis(decoder, g.synthesis, g.decoding, capture, model.fps, options.fps, frames_out),
       options.fps);

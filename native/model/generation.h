@@ -103,6 +103,13 @@ Generated generate_for_speech_labels(const CoverbalModel& model, const std::vect
 // root translation from the model's base frame).
 motion::Motion motion_from_poses(const CoverbalModel& model, const Eigen::MatrixXd& poses, double fps);
 
+// The decoding a model can give: `capture` needs its training poses; a model written before they were stored decodes
+// by the GP mean, and a warning saying so is appended to *warnings (when given).
+synth::Decoding usable_decoding(const CoverbalModel& model, synth::Decoding requested,
+                                std::vector<std::string>* warnings = nullptr);
+// The training capture `capture` decoding plays (the model must outlive it).
+synth::CaptureData capture_data(const CoverbalModel& model);
+
 // ---- beat timing (synth/beat_warp.h) ----
 
 // The speech drive [frames]: loudness in dB (FeatureTrack::loudness_db), floored 40 dB below its 95th percentile
