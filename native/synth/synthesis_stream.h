@@ -1,0 +1,115 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Gesture synthesis as a stream: labels arrive one model frame at a time (live, from model/stream_labels.h) and each
+// frame's pose leaves with its label, final. The offline synthesize() (synth/synthesize.h) knows every label run's
+// length and rewrites frames on both sides of a boundary; a stream knows neither, so here:
+//
+//  1. Selection when a run starts (or the piece playing runs out while its label goes on): the offline cost with the
+//     run's length replaced by the typical one, the median length of the training segments with that label:
+//       cost(c) = distance_weight |X[c.start] - x_{t-1}|^2 / latent_variance + length_weight |ln(c.length / median_l)|
+//               + repeat_penalty [c among the last repeat_window segments played] + variation u_c
+//     (no distance term for the first frame of the stream; u_c drawn for every candidate, as offline).
+//  2. Playing. A piece plays its segment at its captured speed, one training row per frame, until the label changes
+//     (cut) or the segment ends (chain the next segment of the same label). Nothing is time-warped: a stream cannot
+//     know how long a run will last.
+//  3. Transition into the new piece, forward only: the known points are the last two frames already emitted,
+//     x_{b-2} and x_{b-1} (a stream's first frame counts twice), and the new segment's rows s + M - 4, s + M - 3
+//     (the piece keeps its timing: row s + k would play at frame b + k); the M - 4 generated frames
+//     (synth/transition.h) take the place of its first M - 4 rows. So no emitted frame is ever rewritten and
+//     a label change moves the pose at its own frame: the stream adds no latency to the labels'. Lengths are
+//     searched as offline (M <= segment length + 2 so that both right known points lie in the segment).
+//  4. Fallback (sec. 3.3.1): no accepted length drops the piece; f runs alone from x_{b-2}, x_{b-1} over the frames
+//     it would have played, then the next piece of the label transitions from that path.
+//  5. Poses. `capture` decoding (synth/pose_decoding.h): a played frame is its captured pose; generated frames are
+//     the GP mean plus join_generated_runs' correction, anchored on the two emitted frames before (their residuals
+//     y - mean(x), whatever they were) and the two captured frames after, so pose and velocity continue on both
+//     sides; the fallback's free run has only the left anchor. `gp-mean` decoding: the GP mean of every frame.
+//
+// Planning happens at a cut or a chain (about once a second of speech) and is where the work and the allocations
+// are (the transition search, the GP mean of the generated frames); a frame that continues a piece only copies a
+// planned row. After push() the next frame's planned pose is known (planned_pose()): what SplineStream
+// (synth/spline_stream.h) needs for its tangent. It is final unless the next label changes.
+//
+// Shapes: Q = table.dimension(), D = the poses' columns (capture.poses, or the decoder's output for gp-mean).
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <random>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "synth/latent_model.h"
+#include "synth/pose_decoding.h"
+#include "synth/segments.h"
+#include "synth/synthesize.h"
+#include "synth/transition.h"
+
+namespace coverbal::synth {
+
+struct SynthesisStreamCounts {
+  long frames = 0;        // frames emitted
+  long pieces = 0;        // pieces that started playing (segments, and fallback runs)
+  long transitions = 0;   // accepted transitions
+  long fallbacks = 0;     // pieces dropped for f's free run
+  long discarded = 0;     // planned chains a label change replaced before they played
+};
+
+class SynthesisStream {
+ public:
+  // The table, predictors, decoder and capture must outlive the stream. capture: the training poses to play
+  // (`capture` decoding), or nullptr for `gp-mean`. config as synthesize()'s, but beat timing is not streamed
+  // (std::invalid_argument) and the length-fit settings (max_time_warp, min_chain_frames) do not apply.
+  SynthesisStream(const SegmentTable& table, const LatentPredictor& forward, const LatentPredictor& backward,
+                  const PoseDecoder& decoder, const CaptureData* capture, const SynthesisConfig& config = {});
+
+  // The label of the next frame (frames() before the call). Returns its pose [D], final. InputError naming the frame
+  // for a label without training segments.
+  const Eigen::VectorXd& push(int label);
+  long frames() const { return counts_.frames; }
+  // The last frame's latent point [Q], and the training row it played (NaN: generated).
+  const Eigen::VectorXd& latent() const { return x_[1]; }
+  double source() const { return last_source_; }
+  // The next frame's pose [D] as planned (valid after the first push).
+  Eigen::VectorXd planned_pose() const { return plan_y_.row(plan_pos_).transpose(); }
+  int dimension() const { return static_cast<int>(D_); }
+  const SynthesisStreamCounts& counts() const { return counts_; }
+  double transition_threshold() const { return search_.threshold; }
+
+ private:
+  int choose(int label, bool first);
+  void plan_start(int segment);
+  void plan_into(int segment);  // transition from the emitted frames, or the fallback
+  void finish_plan(long generated, int segment, bool dropped);
+  void check_label(int label) const;
+
+  const SegmentTable& table_;
+  const LatentPredictor& forward_;
+  const LatentPredictor& backward_;
+  const PoseDecoder& decoder_;
+  const CaptureData* capture_;
+  SynthesisConfig config_;
+  TransitionSearchParams search_;
+  Eigen::Index Q_ = 0, D_ = 0;
+  std::mt19937_64 rng_;
+  std::vector<std::vector<int>> by_label_;
+  std::vector<double> median_length_;  // per label
+  double latent_scale_ = 1;
+  std::deque<int> recent_;
+
+  // The plan: rows [plan_pos_, plan_size_) are the frames to come, in order. Capacity: the longest segment plus the
+  // longest transition.
+  Eigen::MatrixXd plan_x_, plan_y_;
+  Eigen::VectorXd plan_source_;
+  Eigen::Index plan_pos_ = 0, plan_size_ = 0;
+  int plan_segment_ = -1;      // the segment the plan plays (-1: fallback)
+  bool plan_started_ = false;  // its first frame was emitted
+  // The two frames emitted last: x_[0] = x_{t-2}, x_[1] = x_{t-1} (and their poses).
+  Eigen::VectorXd x_[2], y_[2];
+  Eigen::VectorXd pose_;
+  double last_source_ = 0;
+  int label_ = -1;
+  SynthesisStreamCounts counts_;
+};
+
+}  // namespace coverbal::synth

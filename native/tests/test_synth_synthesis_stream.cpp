@@ -1,0 +1,278 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Synthesis as a stream (synth/synthesis_stream.h): a frame's pose depends on no later label, played frames are
+// the capture itself, one training row per frame inside one segment of the frame's label, every transition on the
+// emitted output equals the paper's formula on its own known points and starts at the label change, generated poses
+// are joined so that a residual the capture carries everywhere comes through exactly, the fallback is f's free run,
+// and seeds, decodings and bad input behave.
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/error.h"
+#include "synth/synthesis_stream.h"
+#include "synth/transition.h"
+#include "synthetic_tables.h"
+
+namespace coverbal::synth {
+namespace {
+
+// A smooth nonlinear latent-to-pose map, [Q = 2] -> [D = 4].
+class CurvedDecoder final : public PoseDecoder {
+ public:
+  Eigen::MatrixXd decode(const Eigen::MatrixXd& X) const override {
+    Eigen::MatrixXd Y(X.rows(), 4);
+    for (Eigen::Index t = 0; t < X.rows(); ++t)
+      Y.row(t) << X(t, 0), X(t, 1), X(t, 0) * X(t, 1), std::sin(2 * X(t, 0));
+    return Y;
+  }
+};
+
+struct Streamed {
+  Eigen::MatrixXd poses, latent, planned;
+  Eigen::VectorXd source;
+  SynthesisStreamCounts counts;
+};
+
+Streamed run(SynthesisStream& s, const std::vector<int>& labels) {
+  const Eigen::Index T = static_cast<Eigen::Index>(labels.size());
+  Streamed out;
+  out.poses.resize(T, s.dimension());
+  out.planned.resize(T, s.dimension());
+  out.latent.resize(T, 2);
+  out.source.resize(T);
+  for (Eigen::Index t = 0; t < T; ++t) {
+    out.poses.row(t) = s.push(labels[static_cast<std::size_t>(t)]).transpose();
+    out.latent.row(t) = s.latent().transpose();
+    out.source(t) = s.source();
+    out.planned.row(t) = s.planned_pose().transpose();
+  }
+  out.counts = s.counts();
+  return out;
+}
+
+// The capture: the decoder's poses of the training latent path plus `offset` (a residual the GP never explains).
+Eigen::MatrixXd capture_of(const SegmentTable& table, const Eigen::RowVectorXd& offset) {
+  Eigen::MatrixXd Y = CurvedDecoder().decode(table.latent);
+  Y.rowwise() += offset;
+  return Y;
+}
+
+int segment_of_row(const SegmentTable& table, int row) {
+  for (std::size_t s = 0; s < table.segments.size(); ++s)
+    if (row >= table.segments[s].start && row < table.segments[s].start + table.segments[s].length)
+      return static_cast<int>(s);
+  return -1;
+}
+
+TEST(SynthSynthesisStream, PlayedFramesAreTheCaptureAndTransitionsFollowThePaper) {
+  const DampedPredictor f;
+  const CurvedDecoder decoder;
+  long checked = 0, trials_without_fallback = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    const int classes = 1 + trial % 3;
+    const SegmentTable table = random_table(classes, 4, 8 + trial % 5, 45, static_cast<std::uint64_t>(trial));
+    const Eigen::MatrixXd Y = capture_of(table, Eigen::RowVectorXd::Zero(4));
+    const std::vector<int> lengths{static_cast<int>(table.latent.rows())};
+    const CaptureData capture{&Y, &lengths};
+    std::mt19937_64 rng(100 + trial);
+    const std::vector<int> labels = random_labels(500, classes, 1 + trial % 40, rng);
+    SynthesisConfig config;
+    config.seed = static_cast<std::uint64_t>(trial);
+    SynthesisStream s(table, f, f, decoder, &capture, config);
+    const Streamed r = run(s, labels);
+    const std::string context = "trial " + std::to_string(trial);
+    ASSERT_TRUE(r.poses.allFinite()) << context;
+    long generated_runs = 0;
+    for (Eigen::Index t = 0; t < r.source.size(); ++t) {
+      const int label = labels[static_cast<std::size_t>(t)];
+      if (std::isfinite(r.source(t))) {
+        const int row = static_cast<int>(r.source(t));
+        ASSERT_EQ(static_cast<double>(row), r.source(t)) << context;  // whole rows: nothing is time-warped
+        EXPECT_TRUE(r.poses.row(t) == Y.row(row)) << context << " frame " << t;
+        EXPECT_TRUE(r.latent.row(t) == table.latent.row(row)) << context << " frame " << t;
+        const int seg = segment_of_row(table, row);
+        EXPECT_EQ(table.segments[static_cast<std::size_t>(seg)].label, label) << context << " frame " << t;
+        // Inside a piece the rows advance one per frame.
+        if (t > 0 && std::isfinite(r.source(t - 1)) && labels[static_cast<std::size_t>(t - 1)] == label &&
+            segment_of_row(table, static_cast<int>(r.source(t - 1))) == seg) {
+          EXPECT_EQ(r.source(t - 1) + 1, r.source(t)) << context << " frame " << t;
+        }
+      } else if (t > 0 && std::isfinite(r.source(t - 1))) {
+        ++generated_runs;
+      }
+      // A label change moves the pose at its own frame: it starts a transition (or the fallback).
+      if (t > 0 && label != labels[static_cast<std::size_t>(t - 1)]) {
+        EXPECT_FALSE(std::isfinite(r.source(t))) << context << " frame " << t;
+      }
+    }
+    EXPECT_GT(generated_runs, 0) << context;
+    // Every generated run that ends in played frames, with no label change inside it and no fallback in the stream,
+    // is one paper transition between the two frames before it and the two after (the generated frames stand where
+    // the segment's first rows would); with no residual in the capture its poses are the decoder's.
+    for (Eigen::Index t = 2; t < r.source.size();) {
+      if (std::isfinite(r.source(t))) {
+        ++t;
+        continue;
+      }
+      Eigen::Index end = t;
+      while (end < r.source.size() && !std::isfinite(r.source(end))) ++end;
+      bool one_label = true;
+      for (Eigen::Index k = t + 1; k <= std::min<Eigen::Index>(end + 1, r.source.size() - 1); ++k)
+        one_label = one_label && labels[static_cast<std::size_t>(k)] == labels[static_cast<std::size_t>(t)];
+      EXPECT_LE((r.poses.middleRows(t, end - t) - decoder.decode(r.latent.middleRows(t, end - t))).cwiseAbs().maxCoeff(),
+                1e-12) << context << " frames " << t << "-" << end;
+      if (one_label && r.counts.fallbacks == 0 && end + 1 < r.source.size()) {
+        const Eigen::Index g = end - t;
+        EXPECT_LE(g, config.transition_max_length - 4) << context;
+        const TransitionEnds e{r.latent.row(t - 2).transpose(), r.latent.row(t - 1).transpose(),
+                               r.latent.row(end).transpose(), r.latent.row(end + 1).transpose()};
+        const TransitionPath expected = interpolate_transition(e, static_cast<int>(g) + 4, f, f);
+        EXPECT_LE((r.latent.middleRows(t, g) - expected.path.middleRows(2, g)).cwiseAbs().maxCoeff(), 1e-12)
+            << context << " frames " << t << "-" << end;
+        EXPECT_LE(expected.mean_square_step, s.transition_threshold()) << context;
+        ++checked;
+      }
+      t = end;
+    }
+    if (r.counts.fallbacks == 0) ++trials_without_fallback;
+    EXPECT_EQ(r.counts.frames, static_cast<long>(labels.size())) << context;
+  }
+  EXPECT_GE(trials_without_fallback, 12);
+  EXPECT_GT(checked, 100);
+}
+
+TEST(SynthSynthesisStream, APoseDependsOnNoLaterLabel) {
+  // Two tracks that agree up to frame t give the same poses up to t (and the stream is deterministic).
+  const DampedPredictor f;
+  const CurvedDecoder decoder;
+  const SegmentTable table = random_table(3, 5, 8, 40, 7);
+  const Eigen::MatrixXd Y = capture_of(table, Eigen::RowVectorXd::Constant(4, 0.01));
+  const std::vector<int> lengths{static_cast<int>(table.latent.rows())};
+  const CaptureData capture{&Y, &lengths};
+  std::mt19937_64 rng(3);
+  const std::vector<int> a = random_labels(400, 3, 30, rng);
+  for (int cut : {1, 2, 37, 150, 399}) {
+    std::vector<int> b(a.begin(), a.begin() + cut);
+    std::mt19937_64 other(cut);
+    const std::vector<int> tail = random_labels(400 - cut, 3, 30, other);
+    b.insert(b.end(), tail.begin(), tail.end());
+    SynthesisStream sa(table, f, f, decoder, &capture), sb(table, f, f, decoder, &capture);
+    const Streamed ra = run(sa, a), rb = run(sb, b);
+    EXPECT_TRUE(ra.poses.topRows(cut) == rb.poses.topRows(cut)) << "cut " << cut;
+    EXPECT_TRUE(ra.latent.topRows(cut) == rb.latent.topRows(cut)) << "cut " << cut;
+  }
+}
+
+TEST(SynthSynthesisStream, GeneratedPosesCarryTheCapturesResidualThrough) {
+  // The capture is the decoder's poses plus a constant: join_generated_runs reproduces a straight line of residuals,
+  // so every frame, generated or played, is the decoder's pose plus that constant.
+  const DampedPredictor f;
+  const CurvedDecoder decoder;
+  const SegmentTable table = random_table(2, 6, 10, 40, 11);
+  const Eigen::RowVectorXd offset = (Eigen::RowVectorXd(4) << 0.3, -0.2, 0.05, 0.1).finished();
+  const Eigen::MatrixXd Y = capture_of(table, offset);
+  const std::vector<int> lengths{static_cast<int>(table.latent.rows())};
+  const CaptureData capture{&Y, &lengths};
+  std::mt19937_64 rng(5);
+  const std::vector<int> labels = random_labels(600, 2, 35, rng);
+  SynthesisStream s(table, f, f, decoder, &capture);
+  const Streamed r = run(s, labels);
+  Eigen::MatrixXd expected = decoder.decode(r.latent);
+  expected.rowwise() += offset;
+  EXPECT_LE((r.poses - expected).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GT(r.counts.transitions, 5);
+}
+
+TEST(SynthSynthesisStream, TheNextPlannedPoseIsTheNextPoseUnlessTheLabelChanges) {
+  const DampedPredictor f;
+  const CurvedDecoder decoder;
+  const SegmentTable table = random_table(2, 5, 8, 30, 13);
+  const Eigen::MatrixXd Y = capture_of(table, Eigen::RowVectorXd::Zero(4));
+  const std::vector<int> lengths{static_cast<int>(table.latent.rows())};
+  const CaptureData capture{&Y, &lengths};
+  std::mt19937_64 rng(8);
+  const std::vector<int> labels = random_labels(500, 2, 60, rng);
+  SynthesisStream s(table, f, f, decoder, &capture);
+  const Streamed r = run(s, labels);
+  long changed = 0;
+  for (std::size_t t = 0; t + 1 < labels.size(); ++t) {
+    if (labels[t + 1] != labels[t]) {
+      ++changed;
+      continue;
+    }
+    EXPECT_TRUE(r.planned.row(static_cast<Eigen::Index>(t)) == r.poses.row(static_cast<Eigen::Index>(t + 1))) << t;
+  }
+  EXPECT_GT(changed, 5);
+  EXPECT_GT(r.counts.pieces, changed);  // chains too
+}
+
+TEST(SynthSynthesisStream, FallbackIsTheFreeRunOfF) {
+  // Label 1's only segment is far from everything: no transition into it is short enough, so f runs alone.
+  const DampedPredictor f;
+  const CurvedDecoder decoder;
+  SegmentTable table = random_table(1, 3, 20, 30, 17);
+  const int start = static_cast<int>(table.latent.rows());
+  Eigen::MatrixXd latent(start + 20, 2);
+  latent.topRows(start) = table.latent;
+  for (int k = 0; k < 20; ++k) latent.row(start + k) << 50.0 + 0.01 * k, 50.0;
+  table.latent = latent;
+  table.segments.push_back({1, 0, start, 20});
+  const Eigen::MatrixXd Y = capture_of(table, Eigen::RowVectorXd::Zero(4));
+  const std::vector<int> lengths{static_cast<int>(table.latent.rows())};
+  const CaptureData capture{&Y, &lengths};
+  std::vector<int> labels(15, 0);
+  labels.resize(30, 1);
+  SynthesisStream s(table, f, f, decoder, &capture);
+  const Streamed r = run(s, labels);
+  EXPECT_EQ(r.counts.fallbacks, 1);
+  const Eigen::MatrixXd expected = roll_forward(r.latent.row(13).transpose(), r.latent.row(14).transpose(), 15, f);
+  EXPECT_LE((r.latent.middleRows(15, 15) - expected).cwiseAbs().maxCoeff(), 1e-12);
+  for (int t = 15; t < 30; ++t) EXPECT_FALSE(std::isfinite(r.source(t))) << t;
+}
+
+TEST(SynthSynthesisStream, SeedsVaryAndGpMeanDecodesEveryFrame) {
+  const DampedPredictor f;
+  const CurvedDecoder decoder;
+  const SegmentTable table = random_table(2, 8, 10, 40, 19);
+  std::mt19937_64 rng(21);
+  const std::vector<int> labels = random_labels(400, 2, 30, rng);
+  SynthesisConfig c0, c1;
+  c1.seed = 1;
+  SynthesisStream a(table, f, f, decoder, nullptr, c0), b(table, f, f, decoder, nullptr, c0),
+      c(table, f, f, decoder, nullptr, c1);
+  const Streamed ra = run(a, labels), rb = run(b, labels), rc = run(c, labels);
+  EXPECT_TRUE(ra.poses == rb.poses);
+  EXPECT_FALSE(ra.poses == rc.poses);
+  EXPECT_LE((ra.poses - decoder.decode(ra.latent)).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST(SynthSynthesisStream, MisuseAndBadInput) {
+  const DampedPredictor f;
+  const CurvedDecoder decoder;
+  const SegmentTable table = random_table(2, 2, 8, 20, 23);
+  SynthesisConfig beat;
+  beat.beat_timing = true;
+  EXPECT_THROW(SynthesisStream(table, f, f, decoder, nullptr, beat), std::invalid_argument);
+  EXPECT_THROW(SynthesisStream(SegmentTable{}, f, f, decoder, nullptr), std::invalid_argument);
+  const Eigen::MatrixXd wrong = Eigen::MatrixXd::Zero(3, 4);
+  const std::vector<int> lengths{3};
+  const CaptureData capture{&wrong, &lengths};
+  EXPECT_THROW(SynthesisStream(table, f, f, decoder, &capture), std::invalid_argument);
+  SynthesisStream s(table, f, f, decoder, nullptr);
+  s.push(0);
+  try {
+    s.push(2);
+    FAIL() << "label 2 has no segment";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("frame 1"), std::string::npos) << e.what();
+  }
+  s.push(1);  // the stream goes on after a refused label
+  EXPECT_EQ(s.frames(), 2);
+}
+
+}  // namespace
+}  // namespace coverbal::synth
