@@ -38,9 +38,10 @@ coverbal_concern(synth synth coverbal_gp coverbal_motion)
 find_package(nlohmann_json 3 REQUIRED)
 coverbal_concern(model model coverbal_synth coverbal_crf coverbal_audio coverbal_motion
                  nlohmann_json::nlohmann_json)
+coverbal_concern(stream stream coverbal_model)
 
 add_library(coverbal_core INTERFACE)
-target_link_libraries(coverbal_core INTERFACE coverbal_model coverbal_synth coverbal_gp coverbal_crf
+target_link_libraries(coverbal_core INTERFACE coverbal_stream coverbal_model coverbal_synth coverbal_gp coverbal_crf
                       coverbal_audio coverbal_motion coverbal_optim coverbal_common)
 
 # The coverbal tool: a library of commands (objects, so every command's static registration is linked) and a

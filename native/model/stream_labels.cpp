@@ -124,8 +124,8 @@ const std::vector<StreamPreset>& stream_presets() {
     low.crf_lag = 1;
     low.observation_ahead = 0;
     return std::vector<StreamPreset>{
-        {"default", "a live character: labels 0.39 s behind the speech (demo model)", StreamLabelOptions{}},
-        {"low", "the lowest latency: 0.19 s behind the speech, a few more label changes", low}};
+        {"default", "a live character: labels 0.36 s behind the speech, poses at 30 fps 0.39 s (demo model)", StreamLabelOptions{}},
+        {"low", "the lowest latency: labels 0.19 s behind the speech, poses at 30 fps 0.23 s; a few more label changes", low}};
   }();
   return presets;
 }

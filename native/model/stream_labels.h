@@ -31,9 +31,18 @@
 
 namespace coverbal::model {
 
+// The features of the "default" preset: FeatureStreamConfig's, with an activity lag of 120 ms, the largest that
+// keeps the default preset's poses within 400 ms of the speech at 30 fps (stream/session.h adds the output spline's
+// wait, half a model frame at 30 fps, to the labels' latency).
+inline audio::FeatureStreamConfig default_stream_features() {
+  audio::FeatureStreamConfig f;
+  f.activity_lag = 12;
+  return f;
+}
+
 // The defaults are the "default" preset below.
 struct StreamLabelOptions {
-  audio::FeatureStreamConfig features;  // lags, hold, level and calibration windows
+  audio::FeatureStreamConfig features = default_stream_features();  // lags, hold, level and calibration windows
   double input_window_s = 60;           // the CRF inputs' running statistics (model/crf_input_stream.h)
   int crf_lag = 2;                      // motion frames the decoder waits before a label is final
   int observation_ahead = 0;            // rows of the observation window waited for; -1: all it reaches ahead
@@ -42,11 +51,11 @@ struct StreamLabelOptions {
 
 // Named settings, each with the latency it gives the demo model (15 fps, observation window 2 frames ahead) and
 // what it was measured to cost (docs/features.md "Streaming"; scripts/evaluate_streaming.py):
-//   default  pitch lag 50 ms, activity lag 150 ms, CRF lag 2 frames, no observation rows waited for: 0.388 s
-//            (the 400 ms budget of a live character); labels agree with offline on 0.978 / 0.981 of the ZEGGS
-//            takes' frames, 0.897 of jfk.flac's
-//   low      pitch lag 20 ms, activity lag 50 ms, CRF lag 1 frame, none waited for: 0.191 s (250 ms budget);
-//            0.969 / 0.973, 0.885
+//   default  pitch lag 50 ms, activity lag 120 ms, CRF lag 2 frames, no observation rows waited for: 0.358 s, and
+//            0.391 s for poses at 30 fps (the 400 ms budget of a live character); labels agree with offline on
+//            0.974 / 0.981 of the ZEGGS takes' frames, 0.891 of jfk.flac's
+//   low      pitch lag 20 ms, activity lag 50 ms, CRF lag 1 frame, none waited for: 0.191 s, 0.225 s for poses at
+//            30 fps (250 ms budget); 0.969 / 0.973, 0.885
 struct StreamPreset {
   const char* name;
   const char* description;
