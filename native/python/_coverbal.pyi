@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy
 import pybind11_stubgen.typing_ext
 import typing
-__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DECODINGS', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PoseConfig', 'PredictorConfig', 'STREAM_PRESETS', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'decode_synthesis', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'join_generated_runs', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'speech_labels', 'stream_speech_labels', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
+__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DECODINGS', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PoseConfig', 'PredictorConfig', 'STREAM_PRESETS', 'StreamSession', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'decode_synthesis', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'join_generated_runs', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'motion_from_poses', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'speech_labels', 'stream_speech_labels', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
 class InputError(ValueError):
     pass
 class Cancelled(KeyboardInterrupt):
@@ -1418,6 +1418,54 @@ class Model:
         """
         [N][D] pose vectors of the training frames ([0][D] in models written before they were stored)
         """
+class StreamSession:
+    """
+    Live gestures (stream/session.h): speech samples pushed as they are spoken, poses out at fps as
+    soon as they are final (never revised). preset: one of STREAM_PRESETS; seed and decoding as
+    generate's (beat timing is not streamed). The motion runs on across flush().
+    """
+    def __init__(self, model: Model, preset: str = 'default', fps: float = 30.0, seed: int = 0, decoding: str = 'capture') -> None:
+        ...
+    def flush(self) -> dict:
+        """
+        Ends the utterance: the rest of its poses. Returns dict(poses: [n][D] the model's pose vectors (model.pose_joints, as generate's), frames: [n] output
+        frame indices j (time j / fps on the session clock), labels: [n] the label each pose left with, decided_s:
+        [n] seconds of audio pushed over the session when the pose became final).
+        """
+    def push(self, samples: typing.Any, sample_rate: float) -> dict:
+        """
+        Samples [n] (mono) or [n][channels] at sample_rate Hz (one rate per utterance); the poses
+        that became final. Returns dict(poses: [n][D] the model's pose vectors (model.pose_joints, as generate's), frames: [n] output
+        frame indices j (time j / fps on the session clock), labels: [n] the label each pose left with, decided_s:
+        [n] seconds of audio pushed over the session when the pose became final).
+        """
+    @property
+    def counts(self) -> dict:
+        """
+        model frames emitted, pieces played, transitions, fallbacks, planned chains a label change replaced
+        """
+    @property
+    def decoding(self) -> str:
+        ...
+    @property
+    def dimension(self) -> int:
+        ...
+    @property
+    def fps(self) -> float:
+        ...
+    @property
+    def label_latency_s(self) -> float:
+        """
+        from a sample to the label that depends on it, seconds
+        """
+    @property
+    def latency_s(self) -> float:
+        """
+        how far the output lags the input, seconds: the most a pose leaves after its time
+        """
+    @property
+    def warnings(self) -> list[str]:
+        ...
 def active_speech_power(samples: typing.Any, sample_rate: float) -> float:
     """
     Mean power of the 20-ms frames within 40 dB of the loudest (the level noise SNRs are set against).
@@ -1540,6 +1588,11 @@ def motion_from_pose_vectors(base: Motion, Y: typing.Annotated[numpy.ndarray, nu
     """
     Inverse of pose_vectors: Y [F][3*J] -> Motion on base's skeleton at fps; uncovered joints and the root
     translation come from base's first frame (e.g. Model.skeleton).
+    """
+def motion_from_poses(model: Model, poses: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], fps: float) -> Motion:
+    """
+    Pose vectors [M][D] in the model's layout (a StreamSession's poses, decode_synthesis') -> Motion on the
+    training skeleton at fps (uncovered joints and the root translation from the model's base frame).
     """
 def parse_bvh(text: str, source_name: str = '<bvh>') -> Motion:
     """

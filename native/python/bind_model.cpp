@@ -2,6 +2,7 @@
 // Model files, training and generation (model/): the end-to-end entry points the add-on and scripts use.
 #include "model/coverbal_model.h"
 #include "model/generation.h"
+#include "model/gpdm_adapters.h"
 #include "model/training.h"
 #include "python/bindings.h"
 #include "python/support.h"
@@ -217,12 +218,8 @@ void bind_model(py::module_& m) {
     r.latent = latent;
     r.source = source;
     const synth::Decoding d = decoding ? synth::parse_decoding(*decoding) : synth::kDefaultDecoding;
-    struct Decoder final : synth::PoseDecoder {
-      const gp::GpdmModel& g;
-      explicit Decoder(const gp::GpdmModel& gpdm) : g(gpdm) {}
-      Eigen::MatrixXd decode(const Eigen::MatrixXd& X) const override { return g.predict_mean(X); }
-    } decoder(mo.gpdm);
-    const synth::CaptureData capture{&mo.training_poses, &mo.gpdm.sequence_lengths};
+    const model::GpdmDecoder decoder(mo.gpdm);
+    const synth::CaptureData capture = model::capture_data(mo);
     Eigen::MatrixXd poses;
     {
       py::gil_scoped_release nogil;
@@ -234,6 +231,16 @@ void bind_model(py::module_& m) {
         "A synthesized path (synthesize()'s latent [T][Q] and source [T] at the model rate) -> pose vectors\n"
         "[frames][D] at fps, as generate decodes it (decoding: one of DECODINGS, default the first; 'capture'\n"
         "needs a model with training_poses). synth/pose_decoding.h.");
+
+  m.def("motion_from_poses", [](const CoverbalModel& mo, const Eigen::Ref<const RowMatrix>& poses, double fps) {
+    if (poses.cols() != static_cast<Eigen::Index>(mo.layout().dimension()))
+      throw py::value_error("poses have " + std::to_string(poses.cols()) + " columns; the model's pose vector has " +
+                            std::to_string(mo.layout().dimension()));
+    if (!(fps > 0) || !std::isfinite(fps)) throw py::value_error("fps must be > 0");
+    return model::motion_from_poses(mo, poses, fps);
+  }, py::arg("model"), py::arg("poses"), py::arg("fps"),
+        "Pose vectors [M][D] in the model's layout (a StreamSession's poses, decode_synthesis') -> Motion on the\n"
+        "training skeleton at fps (uncovered joints and the root translation from the model's base frame).");
 
   m.def("train_model", [](const std::vector<std::pair<std::string, std::string>>& takes,
                           const std::optional<model::TrainOptions>& options,

@@ -1,5 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Live speech: the causal features and the labels a stream gives (audio/feature_stream.h, model/stream_labels.h).
+// Live speech: the labels a stream gives (model/stream_labels.h) and the live session, speech in and poses out
+// (stream/session.h).
+#include <algorithm>
+#include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -8,13 +12,108 @@
 
 #include "model/stream_labels.h"
 #include "python/bindings.h"
+#include "stream/session.h"
 #include "python/support.h"
 
 namespace coverbal::python {
 
 namespace py = pybind11;
 
+namespace {
+
+// The poses a push or flush gave, as arrays.
+py::dict poses_dict(const stream::SessionPoses& p, long dimension) {
+  py::dict d;
+  const auto n = static_cast<py::ssize_t>(p.size());
+  py::array_t<double> poses({n, static_cast<py::ssize_t>(dimension)});
+  std::copy(p.poses.begin(), p.poses.end(), poses.mutable_data());
+  d["poses"] = poses;
+  d["frames"] = py::array_t<long long>(n, std::vector<long long>(p.frames.begin(), p.frames.end()).data());
+  d["labels"] = py::array_t<int>(n, p.labels.data());
+  d["decided_s"] = py::array_t<double>(n, p.decided_s.data());
+  return d;
+}
+
+stream::SessionOptions session_options(const std::string& preset, double fps, std::uint64_t seed,
+                                       const std::string& decoding) {
+  stream::SessionOptions o;
+  o.labels = model::stream_preset(preset);
+  o.fps = fps;
+  o.synthesis.seed = seed;
+  o.decoding = synth::parse_decoding(decoding);
+  o.check();
+  return o;
+}
+
+// A session and the buffer its pushes fill (reused: no allocation per push once it is large enough).
+struct PySession {
+  std::shared_ptr<const model::CoverbalModel> model;  // kept alive as long as the session
+  std::unique_ptr<stream::Session> session;
+  stream::SessionPoses out;
+};
+
+constexpr const char* kPosesDoc =
+    "Returns dict(poses: [n][D] the model's pose vectors (model.pose_joints, as generate's), frames: [n] output\n"
+    "frame indices j (time j / fps on the session clock), labels: [n] the label each pose left with, decided_s:\n"
+    "[n] seconds of audio pushed over the session when the pose became final).";
+
+void bind_session(py::module_& m) {
+  py::class_<PySession>(m, "StreamSession",
+                        "Live gestures (stream/session.h): speech samples pushed as they are spoken, poses out at fps as\n"
+                        "soon as they are final (never revised). preset: one of STREAM_PRESETS; seed and decoding as\n"
+                        "generate's (beat timing is not streamed). The motion runs on across flush().")
+      .def(py::init([](std::shared_ptr<model::CoverbalModel> mo, const std::string& preset, double fps,
+                       std::uint64_t seed, const std::string& decoding) {
+             auto s = std::make_unique<PySession>();
+             s->session = std::make_unique<stream::Session>(*mo, session_options(preset, fps, seed, decoding));
+             s->model = std::move(mo);
+             return s;
+           }),
+           py::arg("model"), py::arg("preset") = model::stream_presets().front().name, py::arg("fps") = 30.0,
+           py::arg("seed") = 0, py::arg("decoding") = synth::decoding_name(synth::kDefaultDecoding))
+      .def("push", [](PySession& s, const py::object& samples, double sample_rate) {
+             const SampleArray a = sample_array(samples, "samples");
+             s.out.clear();
+             {
+               py::gil_scoped_release nogil;
+               s.session->push(a.data.data(), a.frames, a.channels, sample_rate, s.out, "samples");
+             }
+             return poses_dict(s.out, s.session->dimension());
+           }, py::arg("samples"), py::arg("sample_rate"),
+           (std::string("Samples [n] (mono) or [n][channels] at sample_rate Hz (one rate per utterance); the poses\n"
+                        "that became final. ") + kPosesDoc).c_str())
+      .def("flush", [](PySession& s) {
+             s.out.clear();
+             {
+               py::gil_scoped_release nogil;
+               s.session->flush(s.out);
+             }
+             return poses_dict(s.out, s.session->dimension());
+           }, (std::string("Ends the utterance: the rest of its poses. ") + kPosesDoc).c_str())
+      .def_property_readonly("latency_s", [](const PySession& s) { return s.session->latency_seconds(); },
+                             "how far the output lags the input, seconds: the most a pose leaves after its time")
+      .def_property_readonly("label_latency_s", [](const PySession& s) { return s.session->label_latency_seconds(); },
+                             "from a sample to the label that depends on it, seconds")
+      .def_property_readonly("dimension", [](const PySession& s) { return s.session->dimension(); })
+      .def_property_readonly("fps", [](const PySession& s) { return s.session->fps(); })
+      .def_property_readonly("decoding", [](const PySession& s) { return std::string(synth::decoding_name(s.session->decoding())); })
+      .def_property_readonly("warnings", [](const PySession& s) { return s.session->warnings(); })
+      .def_property_readonly("counts", [](const PySession& s) {
+             const synth::SynthesisStreamCounts& c = s.session->counts();
+             py::dict d;
+             d["frames"] = c.frames;
+             d["pieces"] = c.pieces;
+             d["transitions"] = c.transitions;
+             d["fallbacks"] = c.fallbacks;
+             d["discarded"] = c.discarded;
+             return d;
+           }, "model frames emitted, pieces played, transitions, fallbacks, planned chains a label change replaced");
+}
+
+}  // namespace
+
 void bind_stream(py::module_& m) {
+  bind_session(m);
   std::vector<std::string> preset_names;
   for (const auto& p : model::stream_presets()) preset_names.push_back(p.name);
   m.attr("STREAM_PRESETS") = preset_names;

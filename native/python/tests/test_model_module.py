@@ -222,9 +222,9 @@ def test_stream_speech_labels_the_whole_chain_causal(model, tmp_path):
     decided = np.asarray(got["decided_at"]) / model.features.analysis_rate
     assert np.all(np.diff(decided) >= 0) and np.all(decided <= np.arange(len(offline)) / model.fps + got["latency_s"] + 0.0101)  # 10 ms pushes
     agreement = float(np.mean(np.asarray(got["labels"]) == offline))
-    assert 0.85 < agreement < 1.0, agreement  # 0.897 on jfk.flac when measured (scripts/evaluate_streaming.py)
+    assert 0.85 < agreement < 1.0, agreement  # 0.891 on jfk.flac when measured (scripts/evaluate_streaming.py)
     longer = _coverbal.stream_speech_labels(model, CLIP, activity_lag=25, crf_lag=4)
-    assert abs(longer["latency_s"] - got["latency_s"] - (0.10 + 2 / model.fps)) < 1e-9
+    assert abs(longer["latency_s"] - got["latency_s"] - (0.13 + 2 / model.fps)) < 1e-9  # default: 12 frames, 2
     # Waiting for the observation window's two rows ahead (the default waits for none): 2 frames later, closer to
     # offline on this clip.
     later = _coverbal.stream_speech_labels(model, CLIP, observation_ahead=-1)
@@ -242,3 +242,60 @@ def test_stream_speech_labels_the_whole_chain_causal(model, tmp_path):
         _coverbal.stream_speech_labels(model, CLIP, pitch_lag=-1)
     with pytest.raises(ValueError, match="CRF lag must be >= 0"):
         _coverbal.stream_speech_labels(model, CLIP, crf_lag=-1)
+
+
+def stream_all(session, samples, rate, chunk):
+    parts = [session.push(samples[i:i + chunk], rate) for i in range(0, len(samples), chunk)] + [session.flush()]
+    return {k: np.concatenate([p[k] for p in parts]) for k in ("poses", "frames", "labels", "decided_s")}
+
+
+def test_stream_session_speech_in_poses_out(model):
+    """StreamSession (stream/session.h): stereo 44.1 kHz pushed as it would arrive; poses at 30 fps, final, each
+    leaving within latency_s of its time; the same for any push size and in two threads at once; a Motion from
+    them; bad input named, the session going on."""
+    audio = decode_flac(CLIP)
+    session = _coverbal.StreamSession(model)
+    assert session.fps == 30 and session.decoding == "capture" and session.warnings == []
+    assert session.dimension == 3 * len(model.pose_joints)
+    got = stream_all(session, audio, 44100, 441)
+    n = len(got["frames"])
+    assert got["poses"].shape == (n, session.dimension) and np.all(np.isfinite(got["poses"]))
+    assert abs(n - len(audio) / 44100 * 30) <= 3
+    np.testing.assert_array_equal(got["frames"], np.arange(n))
+    assert np.all(np.diff(got["decided_s"]) >= 0)
+    late = got["decided_s"] - got["frames"] / 30  # decided_s counts whole 10 ms pushes
+    assert late.max() <= session.latency_s + 0.01 + 1e-9 and late.max() > session.latency_s - 0.03, (late.max(), session.latency_s)
+    assert session.latency_s <= 0.400 and session.label_latency_s < session.latency_s
+    assert set(np.unique(got["labels"])) == {0, 1}
+    counts = session.counts
+    assert counts["transitions"] > 3 and counts["frames"] == abs(counts["frames"])
+    # Any push size, and two sessions in two threads (the GIL is released in push), give the same poses.
+    results = {}
+    threads = [threading.Thread(target=lambda c=c: results.__setitem__(c, stream_all(
+        _coverbal.StreamSession(model), audio, 44100, c))) for c in (4410, 1000)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for c, r in results.items():
+        np.testing.assert_array_equal(r["poses"], got["poses"], err_msg=str(c))
+    motion = _coverbal.motion_from_poses(model, got["poses"], 30.0)
+    assert motion.frames == n
+    low = _coverbal.StreamSession(model, preset="low", fps=24.0, seed=3)
+    assert low.latency_s <= 0.25 + 0.5 / model.fps and low.fps == 24.0
+    with pytest.raises(ValueError, match="unknown stream preset 'fast'"):
+        _coverbal.StreamSession(model, preset="fast")
+    with pytest.raises(ValueError, match="unknown decoding"):
+        _coverbal.StreamSession(model, decoding="nearest")
+    s = _coverbal.StreamSession(model)
+    s.push(audio[:4410], 44100)
+    with pytest.raises(ValueError, match="flush"):
+        s.push(audio[:4410], 48000)
+    bad = audio[:4410].copy()
+    bad[100, 1] = np.nan
+    with pytest.raises(_coverbal.InputError, match="samples: sample 4510 \\(channel 1\\) is NaN"):
+        s.push(bad, 44100)
+    s.push(audio[4410:8820], 44100)
+    assert len(s.flush()["frames"]) > 0
+    with pytest.raises(ValueError, match="columns"):
+        _coverbal.motion_from_poses(model, got["poses"][:, :5], 30.0)
