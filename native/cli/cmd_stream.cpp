@@ -1,0 +1,200 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// coverbal stream MODEL: live gestures. Speech read as it arrives (raw samples on standard input, as arecord, ffmpeg
+// or a TTS engine write them, or a sound file), poses out as soon as they are final (stream/session.h), as JSON
+// lines, VMC or plain OSC (cli/stream_output.h).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <ostream>
+#include <thread>
+#include <vector>
+
+#ifdef _WIN32
+#include <fcntl.h>
+#include <io.h>
+#endif
+
+#include "audio/decode.h"
+#include "cli/args.h"
+#include "cli/command.h"
+#include "cli/progress_display.h"
+#include "cli/stream_output.h"
+#include "common/error.h"
+#include "model/coverbal_model.h"
+#include "model/stream_labels.h"
+#include "stream/bone_frames.h"
+#include "stream/session.h"
+
+namespace coverbal::cli {
+namespace {
+
+enum class RawFormat { kS16le, kF32le };
+
+RawFormat parse_format(const std::string& s) {
+  if (s == "s16le") return RawFormat::kS16le;
+  if (s == "f32le") return RawFormat::kF32le;
+  throw UsageError("--format must be s16le or f32le, not '" + s + "'");
+}
+
+// Little-endian raw samples -> floats (full scale 1).
+void decode_raw(const unsigned char* bytes, std::size_t values, RawFormat format, float* out) {
+  for (std::size_t i = 0; i < values; ++i) {
+    if (format == RawFormat::kS16le) {
+      const auto v = static_cast<int16_t>(static_cast<uint16_t>(bytes[2 * i] | (bytes[2 * i + 1] << 8)));
+      out[i] = static_cast<float>(v) / 32768.0f;
+    } else {
+      const uint32_t u = static_cast<uint32_t>(bytes[4 * i]) | (static_cast<uint32_t>(bytes[4 * i + 1]) << 8) |
+                         (static_cast<uint32_t>(bytes[4 * i + 2]) << 16) | (static_cast<uint32_t>(bytes[4 * i + 3]) << 24);
+      std::memcpy(&out[i], &u, sizeof u);
+    }
+  }
+}
+
+int run(const Args& args, Io& io) {
+  if (args.positionals().size() != 1) throw UsageError("expected MODEL");
+  const std::string model_path = args.positionals()[0];
+  stream::SessionOptions options;
+  try {
+    options.labels = model::stream_preset(args.get("preset", model::stream_presets().front().name));
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  options.fps = args.get_double("fps", options.fps);
+  if (!(options.fps > 0 && options.fps <= 1000)) throw UsageError("--fps must be in (0, 1000]");
+  const long long seed = args.get_int("seed", 0);
+  if (seed < 0) throw UsageError("--seed must be >= 0");
+  options.synthesis.seed = static_cast<std::uint64_t>(seed);
+  OutputTarget target;
+  try {
+    target = parse_output_target(args.get("out", "-"));
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  const std::string input = args.get("input", "-");
+  const bool raw = input == "-";
+  const RawFormat format = parse_format(args.get("format", "s16le"));
+  const double rate = args.get_double("rate", 16000);
+  const long long channels = args.get_int("channels", 1);
+  if (raw && !(rate > 0 && std::isfinite(rate))) throw UsageError("--rate must be > 0");
+  if (channels < 1 || channels > 64) throw UsageError("--channels must be in 1..64");
+  const double chunk_s = args.get_double("chunk-ms", 10) / 1000;
+  if (!(chunk_s > 0 && chunk_s <= 1)) throw UsageError("--chunk-ms must be in (0, 1000]");
+  const double metres = args.get_double("metres-per-unit", 0.01);
+  if (!(metres > 0)) throw UsageError("--metres-per-unit must be > 0");
+
+  const model::CoverbalModel model = model::CoverbalModel::load(model_path);
+  stream::Session session(model, options);
+  for (const std::string& w : session.warnings()) io.err << "coverbal stream: warning: " << w << "\n";
+  const std::string map_name = args.get("bone-map", target.kind == OutputTarget::kVmc ? "vmc" : "skeleton");
+  const stream::BoneFrames bones(model, stream::bone_map(map_name, model), target.space(), metres, map_name);
+  std::unique_ptr<PoseSink> sink = open_sink(target, io.out);
+  io.err << "coverbal stream: " << (raw ? "raw samples on standard input" : input) << " -> "
+         << args.get("out", "-") << ", latency " << session.latency_seconds() << " s\n";
+
+#ifdef _WIN32
+  if (raw) _setmode(_fileno(stdin), _O_BINARY);
+#endif
+  ProgressDisplay signals(ProgressMode::kNone, io);  // Ctrl-C ends the stream after the poses of what was read
+  std::unique_ptr<audio::SampleSource> file;
+  double push_rate = rate;
+  int push_channels = static_cast<int>(channels);
+  if (!raw) {
+    push_rate = model.features.analysis_rate;
+    push_channels = 1;
+    file = audio::open_file_source(input, push_rate);
+  }
+  const std::size_t frames = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(chunk_s * push_rate)));
+  const std::size_t bytes_per_frame = static_cast<std::size_t>(channels) * (format == RawFormat::kS16le ? 2 : 4);
+  std::vector<unsigned char> bytes(frames * bytes_per_frame);
+  std::vector<float> samples(frames * static_cast<std::size_t>(push_channels));
+  std::vector<stream::BonePose> pose_bones;
+  stream::SessionPoses out;
+  const bool realtime = args.has("realtime");
+  const auto start = std::chrono::steady_clock::now();
+  double read_s = 0;
+  std::size_t carried = 0;  // bytes of an incomplete sample frame kept for the next read
+  auto emit = [&] {
+    const std::size_t D = static_cast<std::size_t>(session.dimension());
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      bones.convert(out.poses.data() + i * D, pose_bones);
+      sink->send({out.frames[i], static_cast<double>(out.frames[i]) / options.fps, out.labels[i], out.decided_s[i]},
+                 pose_bones);
+    }
+    out.clear();
+  };
+  while (!ProgressDisplay::interrupted()) {
+    std::size_t n = 0;
+    if (raw) {
+      std::cin.read(reinterpret_cast<char*>(bytes.data() + carried), static_cast<std::streamsize>(bytes.size() - carried));
+      const std::size_t got = carried + static_cast<std::size_t>(std::cin.gcount());
+      n = got / bytes_per_frame;
+      decode_raw(bytes.data(), n * static_cast<std::size_t>(channels), format, samples.data());
+      carried = got - n * bytes_per_frame;
+      if (carried) std::memmove(bytes.data(), bytes.data() + n * bytes_per_frame, carried);
+      if (n == 0 && !std::cin) break;
+    } else {
+      n = file->read(samples.data(), frames);
+      if (n == 0) break;
+    }
+    if (realtime) std::this_thread::sleep_until(start + std::chrono::duration<double>(read_s));
+    read_s += static_cast<double>(n) / push_rate;
+    session.push(samples.data(), n, push_channels, push_rate, out, raw ? "standard input" : input.c_str());
+    emit();
+  }
+  if (carried) io.err << "coverbal stream: warning: the input ended inside a sample frame (" << carried << " bytes left out)\n";
+  session.flush(out);
+  emit();
+  sink->finish();
+  const auto& c = session.counts();
+  io.err << "coverbal stream: " << read_s << " s of speech, " << c.frames << " model frames, " << c.transitions
+         << " transitions, " << c.fallbacks << " fallbacks\n";
+  return ProgressDisplay::interrupted() ? kCancelled : kOk;
+}
+
+std::string preset_help() {
+  std::string s;
+  for (const model::StreamPreset& p : model::stream_presets())
+    s += std::string(s.empty() ? "" : "; ") + p.name + ": " + p.description;
+  return s;
+}
+
+const CommandRegistration reg({
+    "stream",
+    "live gestures: speech in as it arrives, poses out (JSON lines, VMC, OSC)",
+    "MODEL [--input -|SPEECH] [--format s16le|f32le] [--rate HZ] [--channels N] [--preset P]\n"
+    "                         [--out -|FILE|vmc://HOST:PORT|osc://HOST:PORT] [--bone-map vmc|skeleton|FILE]",
+    "Reads speech as it arrives and sends each pose as soon as it is final, never revised: the speech model's\n"
+    "labels decided with a bounded lookahead, segments joined forward only (stream/session.h). Standard input\n"
+    "takes raw little-endian samples, e.g.\n"
+    "  arecord -f S16_LE -r 16000 -c 1 -t raw | coverbal stream MODEL --out vmc://127.0.0.1:39539\n"
+    "  ffmpeg -i talk.mp3 -f s16le -ac 1 -ar 16000 - | coverbal stream MODEL > poses.jsonl\n"
+    "Ends at the end of the input, or on Ctrl-C after the poses of what was read. The latency (how far a pose\n"
+    "leaves after its time) is printed first: a TTS player delays its sound by it to line sound and motion up.",
+    {
+        {"input", 'i', true, false, "raw samples on standard input (-, the default) or a sound file", "-|SPEECH"},
+        {"format", 0, true, false, "raw sample format: s16le (default) or f32le", "F"},
+        {"rate", 0, true, false, "raw sample rate in Hz (default 16000; any, e.g. 48000)", "HZ"},
+        {"channels", 0, true, false, "raw channels, interleaved (default 1; mixed down)", "N"},
+        {"chunk-ms", 0, true, false, "how much input is read per push, ms (default 10)", "MS"},
+        {"preset", 0, true, false, preset_help(), "P"},
+        {"fps", 0, true, false, "output frame rate (default 30)", "FPS"},
+        {"seed", 0, true, false, "variation seed (default 0)", "N"},
+        {"out", 'o', true, false,
+         "- (JSON lines on standard output, the default), a JSON lines file, vmc://HOST:PORT (VMC receivers listen on "
+         "39539) or osc://HOST:PORT" + std::string(osc_available() ? "" : " (not in this build: no liblo)"), "TARGET"},
+        {"bone-map", 0, true, false,
+         "joint names sent: vmc (Unity humanoid names, the default for vmc://), skeleton (the training skeleton's, "
+         "the default otherwise) or a file of 'JOINT NAME' lines", "MAP"},
+        {"metres-per-unit", 0, true, false, "skeleton units to metres for positions (default 0.01: centimetres)", "S"},
+        {"realtime", 0, false, false, "read a sound file at the pace it would be spoken (standard input is read as "
+                                      "it comes)", ""},
+    },
+    run,
+});
+
+}  // namespace
+}  // namespace coverbal::cli

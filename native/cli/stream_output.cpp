@@ -1,0 +1,142 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "cli/stream_output.h"
+
+#include <cstdio>
+#include <fstream>
+#include <ostream>
+#include <stdexcept>
+
+#include "common/error.h"
+
+#ifdef COVERBAL_HAVE_LIBLO
+#include <lo/lo.h>
+#endif
+
+namespace coverbal::cli {
+namespace {
+
+class JsonLines final : public PoseSink {
+ public:
+  explicit JsonLines(std::ostream& out) : out_(out) {}
+  JsonLines(const std::string& path) : file_(std::make_unique<std::ofstream>(path, std::ios::binary)), out_(*file_) {
+    if (!*file_) throw InputError(path, "cannot write");
+  }
+  void send(const StreamFrame& f, const std::vector<stream::BonePose>& bones) override {
+    line_.clear();
+    append("{\"frame\": %ld, \"time_s\": %.6f, \"label\": %d, \"decided_s\": %.6f, \"bones\": {", f.frame, f.time_s,
+           f.label, f.decided_s);
+    for (std::size_t b = 0; b < bones.size(); ++b) {
+      const stream::BonePose& p = bones[b];
+      // Joint names are the skeleton's or a bone map's: BVH names hold no quotes or backslashes (the map's parser
+      // splits on spaces), so they are written as they are.
+      append("%s\"%s\": [%.6g, %.6g, %.6g, %.9g, %.9g, %.9g, %.9g]", b ? ", " : "", p.name->c_str(), p.position.x(),
+             p.position.y(), p.position.z(), p.rotation.x(), p.rotation.y(), p.rotation.z(), p.rotation.w());
+    }
+    line_ += "}}\n";
+    out_ << line_;
+    out_.flush();  // a reader downstream sees each frame as it is final
+    if (!out_) throw InputError(file_ ? "JSON lines output" : "standard output", "write failed");
+  }
+
+ private:
+  template <typename... A>
+  void append(const char* format, A... a) {
+    char buf[512];
+    const int n = std::snprintf(buf, sizeof buf, format, a...);
+    if (n > 0) line_.append(buf, static_cast<std::size_t>(std::min<int>(n, sizeof buf - 1)));
+  }
+  std::unique_ptr<std::ofstream> file_;
+  std::ostream& out_;
+  std::string line_;
+};
+
+#ifdef COVERBAL_HAVE_LIBLO
+class OscSink final : public PoseSink {
+ public:
+  OscSink(const OutputTarget& t) : vmc_(t.kind == OutputTarget::kVmc), where_(t.host + ":" + t.port) {
+    address_ = lo_address_new_with_proto(LO_UDP, t.host.c_str(), t.port.c_str());
+    if (!address_) throw InputError(where_, "cannot open an OSC address");
+  }
+  ~OscSink() override { lo_address_free(address_); }
+  void send(const StreamFrame& f, const std::vector<stream::BonePose>& bones) override {
+    lo_bundle bundle = lo_bundle_new(LO_TT_IMMEDIATE);
+    auto add = [&](const char* path, lo_message m) { lo_bundle_add_message(bundle, path, m); };
+    auto bone = [&](const std::string& name, const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+      lo_message m = lo_message_new();
+      lo_message_add_string(m, name.c_str());
+      for (double v : {p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w()}) lo_message_add_float(m, static_cast<float>(v));
+      return m;
+    };
+    if (vmc_) {
+      lo_message ok = lo_message_new();
+      lo_message_add_int32(ok, 1);
+      add("/VMC/Ext/OK", ok);
+      lo_message t = lo_message_new();
+      lo_message_add_float(t, static_cast<float>(f.time_s));
+      add("/VMC/Ext/T", t);
+      add("/VMC/Ext/Root/Pos", bone("root", Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity()));
+      for (const stream::BonePose& b : bones) add("/VMC/Ext/Bone/Pos", bone(*b.name, b.position, b.rotation));
+    } else {
+      lo_message m = lo_message_new();
+      lo_message_add_int32(m, static_cast<int32_t>(f.frame));
+      lo_message_add_float(m, static_cast<float>(f.time_s));
+      lo_message_add_int32(m, f.label);
+      lo_message_add_float(m, static_cast<float>(f.decided_s));
+      add("/coverbal/frame", m);
+      for (const stream::BonePose& b : bones) add("/coverbal/bone", bone(*b.name, b.position, b.rotation));
+    }
+    const int sent = lo_send_bundle(address_, bundle);
+    lo_bundle_free_recursive(bundle);
+    if (sent < 0) throw InputError(where_, std::string("OSC send failed: ") + lo_address_errstr(address_));
+  }
+
+ private:
+  bool vmc_;
+  std::string where_;
+  lo_address address_ = nullptr;
+};
+#endif
+
+}  // namespace
+
+bool osc_available() {
+#ifdef COVERBAL_HAVE_LIBLO
+  return true;
+#else
+  return false;
+#endif
+}
+
+OutputTarget parse_output_target(const std::string& text) {
+  OutputTarget t;
+  for (auto [scheme, kind] : {std::pair{"vmc://", OutputTarget::kVmc}, std::pair{"osc://", OutputTarget::kOsc}}) {
+    const std::string s = scheme;
+    if (text.compare(0, s.size(), s) != 0) continue;
+    const std::string rest = text.substr(s.size());
+    const std::size_t colon = rest.rfind(':');
+    if (colon == std::string::npos || colon == 0 || colon + 1 == rest.size())
+      throw std::invalid_argument("--out " + text + ": expected " + s + "HOST:PORT");
+    t.kind = kind;
+    t.host = rest.substr(0, colon);
+    t.port = rest.substr(colon + 1);
+    for (char c : t.port)
+      if (c < '0' || c > '9') throw std::invalid_argument("--out " + text + ": the port must be a number");
+    return t;
+  }
+  t.path = text.empty() ? "-" : text;
+  return t;
+}
+
+std::unique_ptr<PoseSink> open_sink(const OutputTarget& target, std::ostream& standard_output) {
+  if (target.kind == OutputTarget::kJsonLines) {
+    if (target.path == "-") return std::make_unique<JsonLines>(standard_output);
+    return std::make_unique<JsonLines>(target.path);
+  }
+#ifdef COVERBAL_HAVE_LIBLO
+  return std::make_unique<OscSink>(target);
+#else
+  throw std::invalid_argument("this build of coverbal has no OSC output (built without liblo): use JSON lines");
+#endif
+}
+
+}  // namespace coverbal::cli

@@ -1,0 +1,49 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Where `coverbal stream` sends its poses, one frame at a time, named through a bone map (stream/bone_frames.h):
+//   -  or FILE          JSON lines: {"frame": j, "time_s": j / fps, "label": l, "decided_s": audio seconds read when
+//                       it was final, "bones": {"NAME": [px, py, pz, qx, qy, qz, qw], ...}} (skeleton space)
+//   vmc://HOST:PORT     the VMC protocol over OSC/UDP (humanoid space: T-pose relative, Unity's frame), one bundle per frame: /VMC/Ext/OK 1,
+//                       /VMC/Ext/T time, /VMC/Ext/Root/Pos "root" at the origin, /VMC/Ext/Bone/Pos NAME px py pz
+//                       qx qy qz qw per bone. Port 39539 is what VMC receivers listen on by default.
+//   osc://HOST:PORT     plain OSC (skeleton space), one bundle per frame: /coverbal/frame j time label decided,
+//                       /coverbal/bone NAME px py pz qx qy qz qw per bone
+// OSC goes through liblo; a build without it (COVERBAL_HAVE_LIBLO unset, e.g. the Windows and macOS builds) refuses
+// the two OSC forms saying so.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "stream/bone_frames.h"
+
+namespace coverbal::cli {
+
+struct StreamFrame {
+  long frame = 0;
+  double time_s = 0;
+  int label = 0;
+  double decided_s = 0;
+};
+
+class PoseSink {
+ public:
+  virtual ~PoseSink() = default;
+  virtual void send(const StreamFrame& frame, const std::vector<stream::BonePose>& bones) = 0;
+  virtual void finish() {}
+};
+
+struct OutputTarget {
+  enum Kind { kJsonLines, kVmc, kOsc } kind = kJsonLines;
+  std::string path = "-";   // JSON lines: "-" is standard output
+  std::string host, port;   // OSC
+  stream::BoneSpace space() const { return kind == kVmc ? stream::BoneSpace::kHumanoid : stream::BoneSpace::kSkeleton; }
+};
+
+// "-", a file, vmc://HOST:PORT or osc://HOST:PORT; std::invalid_argument for a URL without host or port.
+OutputTarget parse_output_target(const std::string& text);
+bool osc_available();
+// std::invalid_argument for OSC in a build without liblo; InputError naming the file or address that cannot be used.
+std::unique_ptr<PoseSink> open_sink(const OutputTarget& target, std::ostream& standard_output);
+
+}  // namespace coverbal::cli

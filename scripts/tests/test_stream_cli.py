@@ -1,0 +1,173 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""`coverbal stream` end to end: raw samples piped in as arecord or ffmpeg write them, poses out as JSON lines (the
+same labels and frames as the Python StreamSession on the same samples) and as VMC over OSC/UDP, received by a real
+OSC receiver (liblo's oscdump) with the bones named through the bone map; bad arguments refused by name."""
+import json
+import os
+import queue
+import shutil
+import socket
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+import repo
+
+SPEECH = os.path.join(repo.ASSETS, "speech", "jfk.flac")
+VMC_BONES = {"Hips", "Spine", "Chest", "UpperChest", "RightShoulder", "RightUpperArm", "RightLowerArm", "RightHand",
+             "LeftShoulder", "LeftUpperArm", "LeftLowerArm", "LeftHand"}
+
+
+def coverbal():
+    path = os.path.join(repo.module_dir(), "coverbal")
+    if not os.access(path, os.X_OK):
+        pytest.skip("no coverbal binary at %s: build it with scripts/setup.sh" % path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def speech_s16(tmp_path_factory):
+    """jfk.flac as raw 16 kHz mono s16le, decoded by ffmpeg (as a user's pipe would)."""
+    raw = subprocess.run(["ffmpeg", "-v", "error", "-i", SPEECH, "-f", "s16le", "-ac", "1", "-ar", "16000", "-"],
+                         check=True, stdout=subprocess.PIPE, timeout=120).stdout
+    return raw
+
+
+def stream(args, data, timeout=300):
+    return subprocess.run([coverbal(), "stream", repo.DEMO_MODEL] + args, input=data, stdout=subprocess.PIPE,
+                          stderr=subprocess.PIPE, timeout=timeout)
+
+
+def test_json_lines_from_a_pipe_match_the_python_session(speech_s16):
+    proc = stream([], speech_s16)
+    assert proc.returncode == 0, proc.stderr.decode()
+    lines = [json.loads(line) for line in proc.stdout.decode().splitlines()]
+    assert "latency 0.39" in proc.stderr.decode()
+    assert [f["frame"] for f in lines] == list(range(len(lines)))
+    assert abs(len(lines) - len(speech_s16) / 2 / 16000 * 30) <= 3
+    cb = repo.load_native()
+    model = cb.load_model(repo.DEMO_MODEL)
+    assert set(lines[0]["bones"]) == set(model.pose_joints)  # the skeleton map by default
+    for f in lines[::25]:
+        for name, v in f["bones"].items():
+            assert len(v) == 7 and abs(np.linalg.norm(v[3:]) - 1) < 1e-6, (name, v)
+    # The Python session on the same samples gives the same frames and labels, and decisions as late.
+    samples = np.frombuffer(speech_s16, dtype="<i2").astype(np.float32) / 32768
+    session = cb.StreamSession(model)
+    parts = [session.push(samples[i:i + 160], 16000) for i in range(0, len(samples), 160)] + [session.flush()]
+    labels = np.concatenate([p["labels"] for p in parts])
+    np.testing.assert_array_equal([f["label"] for f in lines], labels)
+    decided = np.concatenate([p["decided_s"] for p in parts])
+    np.testing.assert_allclose([f["decided_s"] for f in lines], decided, atol=1e-6)
+
+
+def test_raw_input_that_ends_inside_a_sample_frame_is_said(speech_s16):
+    proc = stream(["--format", "s16le", "--channels", "2"], speech_s16[:16001 * 4 + 3])
+    assert proc.returncode == 0, proc.stderr.decode()
+    assert "ended inside a sample frame (3 bytes left out)" in proc.stderr.decode()
+
+
+class OscDump:
+    """liblo's oscdump on a free UDP port, its lines collected by a thread; ready once a probe came through."""
+
+    def __init__(self):
+        for tool in ("oscdump", "oscsend"):
+            if not shutil.which(tool):
+                pytest.skip("%s (Debian's liblo-tools) is not installed" % tool)
+        self.lines = queue.Queue()
+        for _ in range(20):
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+                s.bind(("127.0.0.1", 0))
+                self.port = s.getsockname()[1]
+            self.proc = subprocess.Popen(["oscdump", "-L", str(self.port)], stdout=subprocess.PIPE,
+                                         stderr=subprocess.STDOUT, universal_newlines=True)
+            threading.Thread(target=self._read, daemon=True).start()
+            if self._probe():
+                return
+            self.close()
+        pytest.fail("oscdump never received a probe on any port tried")
+
+    def _read(self):
+        for line in self.proc.stdout:
+            self.lines.put(line.rstrip("\n"))
+        self.lines.put(None)
+
+    def _probe(self):
+        while self.proc.poll() is None:  # a port taken meanwhile ends oscdump: try another
+            subprocess.run(["oscsend", "127.0.0.1", str(self.port), "/probe", "i", "1"], check=True, timeout=60)
+            try:
+                line = self.lines.get(timeout=2)  # a probe lost before oscdump listened is sent again
+            except queue.Empty:
+                continue
+            if line is None:
+                return False
+            if "/probe" in line:
+                return True
+        return False
+
+    def until(self, predicate):
+        """Lines up to and including the first that satisfies predicate."""
+        got = []
+        while True:
+            line = self.lines.get(timeout=120)
+            assert line is not None, "oscdump ended"
+            got.append(line)
+            if predicate(line):
+                return got
+
+    def close(self):
+        self.proc.kill()
+        self.proc.wait()
+
+
+def test_vmc_over_osc_reaches_a_real_receiver_with_the_bone_map(speech_s16, tmp_path):
+    if "not in this build" in subprocess.run([coverbal(), "stream", "--help"], stdout=subprocess.PIPE,
+                                             universal_newlines=True, timeout=60).stdout:
+        pytest.skip("this coverbal was built without liblo (no OSC output)")
+    clip = speech_s16[:2 * 16000 * 3]  # 3 s
+    dump = OscDump()
+    try:
+        proc = stream(["--out", "vmc://127.0.0.1:%d" % dump.port], clip)
+        assert proc.returncode == 0, proc.stderr.decode()
+        frames = len(stream([], clip).stdout.decode().splitlines())
+        assert frames > 80
+        # Every frame is a bundle: OK, time, root, then the bones; the last frame's time closes the wait.
+        last = "/VMC/Ext/T f %.6f" % ((frames - 1) / 30)
+        got = dump.until(lambda line: line.endswith(last))
+        got += dump.until(lambda line: "LeftHand" in line)
+        bones = [line.split()[3].strip('"') for line in got if "/VMC/Ext/Bone/Pos" in line]
+        assert set(bones) == VMC_BONES
+        assert len(bones) == frames * len(VMC_BONES)
+        assert sum("/VMC/Ext/T " in line for line in got) == frames
+        sample = next(line for line in got if '"RightUpperArm"' in line).split()
+        assert sample[2] == "sfffffff" and len(sample) == 4 + 7
+        # A bone map file: only its bones, under its names.
+        mapping = tmp_path / "map.txt"
+        mapping.write_text("# joint  name sent\nRightArm  R_UpperArm\nRightForeArm=R_LowerArm\n")
+        proc = stream(["--out", "vmc://127.0.0.1:%d" % dump.port, "--bone-map", str(mapping)], clip[:2 * 16000])
+        assert proc.returncode == 0, proc.stderr.decode()
+        n = len(stream([], clip[:2 * 16000]).stdout.decode().splitlines())
+        got = dump.until(lambda line: line.endswith("/VMC/Ext/T f %.6f" % ((n - 1) / 30)))
+        got += dump.until(lambda line: "R_LowerArm" in line)
+        names = {line.split()[3].strip('"') for line in got if "/VMC/Ext/Bone/Pos" in line}
+        assert names == {"R_UpperArm", "R_LowerArm"}
+    finally:
+        dump.close()
+
+
+def test_bad_arguments_are_named(speech_s16, tmp_path):
+    for args, code, text in [(["--out", "vmc://127.0.0.1"], 2, "expected vmc://HOST:PORT"),
+                             (["--out", "osc://host:port"], 2, "the port must be a number"),
+                             (["--format", "s24"], 2, "--format must be s16le or f32le"),
+                             (["--preset", "fast"], 2, "unknown stream preset 'fast'"),
+                             (["--rate", "0"], 2, "--rate must be > 0"),
+                             (["--bone-map", str(tmp_path / "none.txt")], 1, "none.txt"),
+                             (["--input", str(tmp_path / "missing.wav")], 1, "missing.wav")]:
+        proc = stream(args, speech_s16[:3200])
+        assert proc.returncode == code, (args, proc.stderr.decode())
+        assert text in proc.stderr.decode(), (args, proc.stderr.decode())
+    proc = subprocess.run([coverbal(), "stream", str(tmp_path / "nomodel.cvb")], input=b"", stderr=subprocess.PIPE,
+                          timeout=60)
+    assert proc.returncode == 1 and "nomodel.cvb" in proc.stderr.decode()
