@@ -49,16 +49,12 @@ SynthesisStream::SynthesisStream(const SegmentTable& table, const LatentPredicto
     longest = std::max(longest, s.length);
   }
   by_label_.resize(static_cast<std::size_t>(max_label + 1));
-  median_length_.assign(by_label_.size(), 1.0);
   for (std::size_t s = 0; s < table.segments.size(); ++s)
     by_label_[static_cast<std::size_t>(table.segments[s].label)].push_back(static_cast<int>(s));
+  run_lengths_.resize(by_label_.size());
   for (std::size_t l = 0; l < by_label_.size(); ++l) {
-    std::vector<double> lengths;
-    for (int s : by_label_[l]) lengths.push_back(table.segments[static_cast<std::size_t>(s)].length);
-    if (lengths.empty()) continue;
-    std::sort(lengths.begin(), lengths.end());
-    const std::size_t n = lengths.size();
-    median_length_[l] = n % 2 ? lengths[n / 2] : 0.5 * (lengths[n / 2 - 1] + lengths[n / 2]);
+    for (int seg : by_label_[l]) run_lengths_[l].push_back(table.segments[static_cast<std::size_t>(seg)].length);
+    std::sort(run_lengths_[l].begin(), run_lengths_[l].end());
   }
   const LatentStepStatistics stats = latent_step_statistics(table, config.transition_threshold_quantile);
   latent_scale_ = stats.latent_variance > 0 ? stats.latent_variance : 1.0;
@@ -81,10 +77,19 @@ void SynthesisStream::check_label(int label) const {
                                    " has no training segment");
 }
 
+double SynthesisStream::expected_remaining(int label, long elapsed) const {
+  const std::vector<int>& lengths = run_lengths_[static_cast<std::size_t>(label)];
+  const auto first = std::upper_bound(lengths.begin(), lengths.end(), elapsed);
+  if (first == lengths.end()) return std::max(1.0, static_cast<double>(lengths.back()) / 2);
+  double sum = 0;
+  for (auto it = first; it != lengths.end(); ++it) sum += static_cast<double>(*it - elapsed);
+  return sum / static_cast<double>(lengths.end() - first);
+}
+
 int SynthesisStream::choose(int label, bool first) {
   int best = -1;
   double best_cost = std::numeric_limits<double>::infinity();
-  const double typical = median_length_[static_cast<std::size_t>(label)];
+  const double typical = expected_remaining(label, label == label_ ? run_elapsed_ : 0);
   for (int c : by_label_[static_cast<std::size_t>(label)]) {
     const MotionSegment& seg = table_.segments[static_cast<std::size_t>(c)];
     double cost = config_.length_weight * std::abs(std::log(static_cast<double>(seg.length) / typical));
@@ -204,6 +209,7 @@ const Eigen::VectorXd& SynthesisStream::push(int label) {
   y_[1] = plan_y_.row(k).transpose();
   last_source_ = plan_source_(k);
   pose_ = y_[1];
+  run_elapsed_ = label == label_ ? run_elapsed_ + 1 : 1;
   label_ = label;
   ++counts_.frames;
   // The piece ran out: plan the next one of the same label now, so that the next frame is always planned.

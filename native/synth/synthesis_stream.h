@@ -4,8 +4,10 @@
 // length and rewrites frames on both sides of a boundary; a stream knows neither, so here:
 //
 //  1. Selection when a run starts (or the piece playing runs out while its label goes on): the offline cost with the
-//     run's length replaced by the typical one, the median length of the training segments with that label:
-//       cost(c) = distance_weight |X[c.start] - x_{t-1}|^2 / latent_variance + length_weight |ln(c.length / median_l)|
+//     run's remaining length, which a stream cannot know, replaced by its expectation from the training runs of that
+//     label: with e frames of the run played so far (0 at a label change), r_l(e) = the mean of (L - e) over the
+//     training segments of label l longer than e (half the longest when none is):
+//       cost(c) = distance_weight |X[c.start] - x_{t-1}|^2 / latent_variance + length_weight |ln(c.length / r_l(e))|
 //               + repeat_penalty [c among the last repeat_window segments played] + variation u_c
 //     (no distance term for the first frame of the stream; u_c drawn for every candidate, as offline).
 //  2. Playing. A piece plays its segment at its captured speed, one training row per frame, until the label changes
@@ -78,6 +80,7 @@ class SynthesisStream {
 
  private:
   int choose(int label, bool first);
+  double expected_remaining(int label, long elapsed) const;
   void plan_start(int segment);
   void plan_into(int segment);  // transition from the emitted frames, or the fallback
   void finish_plan(long generated, int segment, bool dropped);
@@ -93,7 +96,8 @@ class SynthesisStream {
   Eigen::Index Q_ = 0, D_ = 0;
   std::mt19937_64 rng_;
   std::vector<std::vector<int>> by_label_;
-  std::vector<double> median_length_;  // per label
+  std::vector<std::vector<int>> run_lengths_;  // per label: its training segments' lengths, sorted
+  long run_elapsed_ = 0;                        // frames of the current label run emitted
   double latent_scale_ = 1;
   std::deque<int> recent_;
 
