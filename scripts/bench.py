@@ -6,7 +6,8 @@ so only same-run ratios are comparable between runs):
 1. generation real-time factor (speech seconds per wall second) of _coverbal.generate on a held-out take,
    and its ratio to the speech-feature extraction alone (compute_features, the floor of any speech-driven
    system); and the speech half as a stream (stream_speech_labels, each preset): its compute per label (the
-   live budget is 1 ms per output frame) and its ratio to the same features;
+   live budget is 1 ms per output frame) and its ratio to the same features; and the live session (StreamSession,
+   speech pushed 10 ms at a time): compute per 30 fps pose and per push (p50 / p99 / max; the budget is p99 <= 5 ms);
 2. training time (train_model: GPDM + predictors + CRF) vs data length (excerpts of one take), as a ratio to
    the shortest excerpt, with the log-log slope;
 3. GPDM evaluation time vs N beside the dense-Cholesky floor (dpotrf + dpotri on the N x N kernel), from the
@@ -33,6 +34,7 @@ import wave
 import numpy as np
 
 import repo
+from eval.audio import read_audio_mono
 
 ROOT = repo.ROOT
 
@@ -77,7 +79,32 @@ def bench_generation(cb, model, wav):
         streams[preset] = {"seconds": t, "frames": frames, "ms_per_label": 1000 * t / frames}
         print("%-28s %9.2f %10.1f   %.3f ms per label (%d labels), %.2f x the features' time" % (
             "stream labels, " + preset, t, duration / t, 1000 * t / frames, frames, t / t_feat))
-    return {"duration_s": duration, "features_s": t_feat, "generate_s": t_gen, "stream_labels": streams}
+    sessions = {}
+    samples, rate = read_audio_mono(wav)
+    samples = samples.astype(np.float32)
+    chunk = int(round(rate / 100))  # 10 ms pushes, as a sound device delivers them
+    for preset in cb.STREAM_PRESETS:
+        session = cb.StreamSession(model, preset=preset, fps=30.0)
+        pushes, poses = [], 0
+        for i in range(0, len(samples), chunk):
+            t0 = time.perf_counter()
+            out = session.push(samples[i:i + chunk], rate)
+            pushes.append(time.perf_counter() - t0)
+            poses += len(out["frames"])
+        t0 = time.perf_counter()
+        poses += len(session.flush()["frames"])
+        pushes.append(time.perf_counter() - t0)
+        total = float(np.sum(pushes))
+        ms = np.asarray(pushes) * 1000
+        sessions[preset] = {"seconds": total, "poses": poses, "ms_per_pose": 1000 * total / poses,
+                            "push_ms_p50": float(np.percentile(ms, 50)), "push_ms_p99": float(np.percentile(ms, 99)),
+                            "push_ms_max": float(ms.max())}
+        print("%-28s %9.2f %10.1f   %.3f ms per 30 fps pose (%d), 10 ms pushes: p50 %.3f / p99 %.3f / max %.2f ms;"
+              " %.2f x the features' time" % ("live session, " + preset, total, duration / total, 1000 * total / poses,
+                                             poses, np.percentile(ms, 50), np.percentile(ms, 99),
+                                             ms.max(), total / t_feat))
+    return {"duration_s": duration, "features_s": t_feat, "generate_s": t_gen, "stream_labels": streams,
+            "sessions": sessions}
 
 
 def bench_training(cb, bvh, wav, out_dir, lengths, inducing, iterations):

@@ -9,6 +9,12 @@ speech, against the offline labels (whole-recording features and Viterbi path):
 2. streaming_chain.md: the whole chain streamed (coverbal.stream_speech_labels, native/model/stream_labels.h):
    causal features (pitch lag, activity lag, pause hold; running levels and calibration), causal CRF inputs
    (running medians) and the fixed-lag decoder, for each setting of CHAIN, with its algorithmic latency.
+3. streaming_motion.md: the live session (coverbal.StreamSession, native/stream/session.h), speech pushed 10 ms
+   at a time, poses at 30 fps, against generate() on the same file: the smoothness measures of scripts/evaluate.py
+   (jerk, acceleration, wrist speed, 4-15 Hz wrist power over the wrists and elbows, eval/metrics.py, glitch-free
+   frames) as ratios to the mean of generate() over five variation seeds, the stream's mean over the same seeds,
+   each with its band (least and most over the seeds), the real take of the speech where there is one, the gesture share and label runs per minute, and the
+   latency the poses left with (the most a pose left after its time), for each preset.
 
 For each speech file (the ZEGGS takes with audio and jfk.flac): agreement with the offline labels (share of
 frames), the gesture share of both, and the number of label runs of both. Nothing is tuned on these figures;
@@ -16,6 +22,7 @@ the pause hold of the features was chosen on the ZEGGS training takes' speech-ac
 (docs/features.md "Streaming").
 
 Usage: python3 scripts/evaluate_streaming.py [--out out/streaming] [--lags 0,1,2,4,8,16] [--chain all|none]
+                                            [--motion all|none]
 Module and data: as scripts/repo.py finds them.
 """
 import argparse
@@ -26,11 +33,14 @@ import sys
 import numpy as np
 
 import repo  # noqa: E402  (scripts/repo.py: this checkout's paths and the _coverbal loader)
+from eval.audio import read_audio_mono  # noqa: E402
+from eval.metrics import smoothness  # noqa: E402
 
 
 # (pitch lag, activity lag: 10 ms analysis frames; pause hold: s; CRF lag, observation rows waited for (-1: the
 # window's whole reach): motion frames) of the chain measured.
-CHAIN = [(2, 5, 0.3, 1, 0), (2, 5, 0.3, 1, 1), (2, 5, 0.3, 1, -1), (5, 15, 0.3, 2, 0), (5, 15, 0.3, 2, -1),
+CHAIN = [(2, 5, 0.3, 1, 0), (2, 5, 0.3, 1, 1), (2, 5, 0.3, 1, -1), (5, 12, 0.3, 2, 0), (5, 15, 0.3, 2, 0),
+         (5, 15, 0.3, 2, -1),
          (5, 25, 0.3, 2, -1), (5, 40, 0.3, 4, -1)]
 
 
@@ -59,6 +69,86 @@ def runs(labels):
     return int(1 + np.count_nonzero(labels[1:] != labels[:-1])) if len(labels) else 0
 
 
+MOTION_FPS = 30
+MOTION_JOINTS = ["RightHand", "LeftHand", "RightForeArm", "LeftForeArm"]  # wrists first (scripts/evaluate.py)
+SMOOTHNESS = ("jerk", "acceleration", "wrist_speed", "band_power")
+
+
+def positions(cb, motion):
+    names = motion.joint_names
+    return np.asarray(cb.world_positions(motion))[:, [names.index(j) for j in MOTION_JOINTS], :]
+
+
+def streamed(cb, model, samples, rate, preset, seed=0):
+    """The session's poses for samples pushed 10 ms at a time: (motion, model-rate labels, latency_s, latest, counts)."""
+    session = cb.StreamSession(model, preset=preset, fps=MOTION_FPS, seed=seed)
+    chunk = max(1, int(round(rate / 100)))
+    parts = [session.push(samples[i:i + chunk], rate) for i in range(0, len(samples), chunk)] + [session.flush()]
+    joined = {k: np.concatenate([p[k] for p in parts]) for k in ("poses", "frames", "labels", "decided_s")}
+    latest = float(np.max(joined["decided_s"] - joined["frames"] / MOTION_FPS))
+    return (cb.motion_from_poses(model, joined["poses"], float(MOTION_FPS)), joined["labels"], session.latency_s,
+            latest, session.counts)
+
+
+OFFLINE_SEEDS = (0, 1, 2, 3, 4)  # the offline band: generate() with these variation seeds
+
+
+def real_take(cb, model, path):
+    """The capture of this speech (a ZEGGS take's BVH beside its WAV) in the model's canonical frame, or None."""
+    bvh = os.path.splitext(path)[0] + ".bvh"
+    if not os.path.isfile(bvh):
+        return None
+    from evaluate import canonical  # noqa: E402  (scripts/evaluate.py: every system measured in one frame)
+    raw = cb.resample(cb.read_bvh(bvh), float(MOTION_FPS))
+    return canonical(cb, raw, model.skeleton, list(model.pose_joints), float(MOTION_FPS))[0]
+
+
+def motion_rows(cb, model, path, presets):
+    """The real take (where there is one), offline generate() over OFFLINE_SEEDS (its mean, and the band: the least
+    and most of each measure over the seeds), and the live session over the same seeds (its mean and band), measured alike; ratios to the offline mean."""
+    name = os.path.basename(path)
+    samples, rate = read_audio_mono(path)
+    samples = samples.astype(np.float32)
+    minutes = len(samples) / rate / 60
+    offline = []
+    for seed in OFFLINE_SEEDS:
+        g = cb.generate(model, path, fps=float(MOTION_FPS), seed=seed)
+        offline.append(smoothness(positions(cb, g["motion"]), MOTION_FPS))
+    labels = np.asarray(g["labels"])
+    mean = {k: float(np.mean([o[k] for o in offline])) for k in SMOOTHNESS}
+
+    def row(system, m, **extra):
+        r = dict(speech=name, system=system, latency_s=float("nan"), latest_s=float("nan"), **extra)
+        r.update({k: m[k] for k in SMOOTHNESS})
+        r.update({k + "_ratio": m[k] / mean[k] for k in SMOOTHNESS})
+        r.update({k + "_band": "%.2f-%.2f" % (min(o[k] for o in offline) / mean[k], max(o[k] for o in offline) / mean[k])
+                  for k in SMOOTHNESS})
+        return r
+
+    rows = []
+    real = real_take(cb, model, path)
+    if real is not None:
+        rows.append(row("real take", smoothness(positions(cb, real), MOTION_FPS), share=float("nan"),
+                        runs_per_min=float("nan")))
+    rows.append(row("offline (%d seeds)" % len(OFFLINE_SEEDS), mean, share=float(np.mean(labels > 0)),
+                    runs_per_min=runs(labels) / minutes))
+    for preset in presets:
+        measured = []
+        for seed in OFFLINE_SEEDS:
+            motion, out_labels, latency, latest, counts = streamed(cb, model, samples, rate, preset, seed)
+            measured.append(smoothness(positions(cb, motion), MOTION_FPS))
+        # The output's labels, one per 30 fps frame, back at the model rate: every other frame (the same every seed).
+        model_labels = out_labels[::int(round(MOTION_FPS / model.fps))]
+        m = {k: float(np.mean([o[k] for o in measured])) for k in SMOOTHNESS}
+        r = row("stream %s (%d seeds)" % (preset, len(OFFLINE_SEEDS)), m, share=float(np.mean(model_labels > 0)),
+                runs_per_min=runs(model_labels) / minutes)
+        r.update(latency_s=latency, latest_s=latest)
+        r.update({k + "_band": "%.2f-%.2f" % (min(o[k] for o in measured) / mean[k], max(o[k] for o in measured) / mean[k])
+                  for k in SMOOTHNESS})
+        rows.append(r)
+    return rows
+
+
 def speech_files():
     out = []
     zeggs = repo.shared_data("zeggs")
@@ -75,11 +165,13 @@ def main(argv=None):
     ap.add_argument("--lags", default="0,1,2,4,8,16")
     ap.add_argument("--model", default=repo.DEMO_MODEL)
     ap.add_argument("--chain", choices=("all", "none"), default="all", help="measure the streamed chain too")
+    ap.add_argument("--motion", choices=("all", "none"), default="all",
+                    help="measure the live session's motion against generate() too")
     args = ap.parse_args(argv)
     cb = repo.load_native()
     model = cb.load_model(args.model)
     lags = [int(x) for x in args.lags.split(",")]
-    rows, chain = [], []
+    rows, chain, motion = [], [], []
     for path in speech_files():  # jfk.flac at least: the bundled copy where no shared data is
         offline = np.asarray(cb.speech_labels(model, path))
         for lag in lags:
@@ -98,6 +190,8 @@ def main(argv=None):
                               share_offline=float(np.mean(offline > 0)), share_stream=float(np.mean(stream > 0)),
                               runs_offline=runs(offline), runs_stream=runs(stream),
                               observation_shown="all" if ahead < 0 else str(ahead)))
+        if args.motion == "all":
+            motion += motion_rows(cb, model, path, cb.STREAM_PRESETS)
     os.makedirs(args.out, exist_ok=True)
     write_table(args.out, "streaming_crf", rows, [
         ("speech", "%s", "speech"), ("frames", "%d", "frames"), ("lag (frames)", "%d", "lag"),
@@ -108,6 +202,18 @@ def main(argv=None):
             ("pause hold (s)", "%.2f", "gap_hold_s"), ("CRF lag (frames)", "%d", "crf_lag"),
             ("observation rows waited for", "%s", "observation_shown"),
             ("latency (s)", "%.3f", "latency_s")] + COMMON_COLUMNS)
+    if motion:
+        write_table(args.out, "streaming_motion", motion, [
+            ("speech", "%s", "speech"), ("system", "%s", "system"),
+            ("latency / slowest pose (s)", "%.3f / %.3f", ("latency_s", "latest_s")),
+            ("jerk (cm/s^3)", "%.0f", "jerk"), ("x offline (band)", "%.2f (%s)", ("jerk_ratio", "jerk_band")),
+            ("acceleration", "%.0f", "acceleration"),
+            ("x offline (band)", "%.2f (%s)", ("acceleration_ratio", "acceleration_band")),
+            ("wrist speed (cm/s)", "%.1f", "wrist_speed"),
+            ("x offline (band)", "%.2f (%s)", ("wrist_speed_ratio", "wrist_speed_band")),
+            ("4-15 Hz power", "%.0f", "band_power"),
+            ("x offline (band)", "%.2f (%s)", ("band_power_ratio", "band_power_band")),
+            ("gesture share", "%.3f", "share"), ("label runs / min", "%.1f", "runs_per_min")])
     return 0
 
 

@@ -43,3 +43,23 @@ def test_the_streamed_chain_table(tmp_path, monkeypatch):
     # Not waiting for the observation window's rows ahead (2 at 15 fps) saves 2 frames.
     assert abs(chain[1]["latency_s"] - chain[2]["latency_s"] - 2 / 15) < 1e-9
     assert open(tmp_path / "streaming_chain.md").read().count("| jfk.flac |") == 3
+
+
+def test_the_live_motion_table(tmp_path, monkeypatch):
+    clip = os.path.join(repo.ASSETS, "speech", "jfk.flac")
+    monkeypatch.setattr(evaluate_streaming, "speech_files", lambda: [clip])
+    monkeypatch.setattr(evaluate_streaming, "OFFLINE_SEEDS", (0, 1))
+    assert evaluate_streaming.main(["--out", str(tmp_path), "--lags", "2", "--chain", "none"]) == 0
+    rows = json.load(open(tmp_path / "streaming_motion.json"))
+    assert [r["system"] for r in rows] == ["offline (2 seeds)", "stream default (2 seeds)", "stream low (2 seeds)"]
+    offline, default, low = rows
+    assert all(offline[k + "_ratio"] == 1.0 for k in evaluate_streaming.SMOOTHNESS)
+    for r in (default, low):
+        # Poses leave within the session's latency (10 ms pushes), inside each preset's budget at 30 fps.
+        assert r["latest_s"] <= r["latency_s"] + 0.0101
+        assert r["latency_s"] <= (0.400 if r is default else 0.250)
+        # Speed and jerk of the same order as offline (0.95 and 0.89 for the default preset when measured).
+        assert 0.5 < r["wrist_speed_ratio"] < 2 and 0.5 < r["jerk_ratio"] < 2, r
+        lo, hi = (float(x) for x in r["jerk_band"].split("-"))
+        assert lo <= r["jerk_ratio"] <= hi
+    assert open(tmp_path / "streaming_motion.md").read().count("| jfk.flac |") == 3
