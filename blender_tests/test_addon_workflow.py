@@ -371,7 +371,7 @@ class Panel(Session):
         ops = [e[1] for e in log if e[0] == "operator"]
         self.assertEqual(ops, ["coverbal.link_strip", "coverbal.unlink_strip", "coverbal.pick_model",
                                "coverbal.bake_gestures", "coverbal.resynthesize", "coverbal.bake_all",
-                               "coverbal.add_gesture_span"])
+                               "coverbal.add_gesture_span", "coverbal.live_gestures"])
         props = [e[1] for e in log if e[0] == "prop"]
         self.assertEqual(props[:2], ["armature", "strip"])
         self.assertNotIn("bake_mode", props)        # scene options live in their own sub-panel
@@ -496,7 +496,7 @@ class Panel(Session):
 
     def test_redo_panel_hides_the_link_index(self):
         for op in (bpy.ops.coverbal.bake_gestures, bpy.ops.coverbal.resynthesize,
-                   bpy.ops.coverbal.add_gesture_span):
+                   bpy.ops.coverbal.add_gesture_span, bpy.ops.coverbal.live_gestures):
             self.assertTrue(op.get_rna_type().properties["link_index"].is_hidden, op)
 
 

@@ -150,6 +150,9 @@ def draw_links(layout, context):
     row.operator("coverbal.resynthesize", text="Resynthesize")
     row.operator("coverbal.bake_all", text="Bake All")
     layout.operator("coverbal.add_gesture_span", icon='ADD')
+    row = layout.row(align=True)
+    row.operator("coverbal.live_gestures", text="Live", icon='PLAY')
+    row.prop(scene.coverbal, "live_record", text="Record", toggle=True, icon='REC')
 
 
 def draw_scene_options(layout, context):
@@ -163,6 +166,7 @@ def draw_scene_options(layout, context):
     col.prop(s, "root_motion")
     col.prop(s, "plant_legs", text="Feet Planted")
     col.prop(s, "fit_scene_range", text="Fit Range")
+    col.prop(s, "live_preset", text="Live")
 
 
 def draw_bone_map(layout, context, obj):

@@ -79,6 +79,21 @@ class CoverbalStripLink(bpy.types.PropertyGroup):
                                               "the model still decides where. Used by Bake Gestures and Bake All")
 
 
+_LIVE_PRESETS = []  # Blender keeps no reference to an items callback's list: this one lives as long as the add-on
+
+
+def _live_preset_items(self, context):
+    """The core's stream presets (STREAM_PRESETS, the default first), or just 'default' without the module."""
+    try:
+        names = list(native.load().STREAM_PRESETS)
+    except native.NativeModuleError:
+        names = ["default"]
+    if [i[0] for i in _LIVE_PRESETS] != names:
+        _LIVE_PRESETS[:] = [(n, n.capitalize(), "Live preset '%s' of the gesture model's stream (docs/streaming.md)" % n)
+                            for n in names]
+    return _LIVE_PRESETS
+
+
 class CoverbalSceneSettings(bpy.types.PropertyGroup):
     links: CollectionProperty(type=CoverbalStripLink)
     link_index: IntProperty(name="Active Link", options={'HIDDEN'})
@@ -93,6 +108,11 @@ class CoverbalSceneSettings(bpy.types.PropertyGroup):
     plant_legs: BoolProperty(name="Keep Feet Planted", default=retarget.RetargetOptions.plant_legs,
                              description="Leave the hips unrotated when legs hang from them, so the feet stay "
                                          "where they are; the spine carries the lean")
+    live_preset: EnumProperty(name="Latency", items=_live_preset_items,
+                              description="Live Gestures: how far the motion may lag the speech (default: 0.39 s, "
+                                          "low: 0.22 s with a few more label changes)")
+    live_record: BoolProperty(name="Record", default=False,
+                              description="Live Gestures: write what was seen as an action, as a bake would")
     fit_scene_range: BoolProperty(name="Fit Scene Range", default=True,
                                   description="Extend the scene's frame range on bake so playback covers "
                                               "the whole strip")
