@@ -14,6 +14,7 @@ child's output. COVERBAL_GUI_SHOTS=<folder> keeps the sidebars' pictures there (
 """
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -187,6 +188,22 @@ def gui_main():
         yield from wait_until(lambda: links.status(scene, scene.coverbal.links[0])[1] == "Baked from your edited track",
                               600, "Resynthesize to bake from the edited track")
 
+        # Live Gestures from the sidebar with Record on: paced by the clock (11 s of speech), the rig posed by the timer
+        # while it runs, the recording written when the strip ends.
+        forearm = obj.pose.bones["RightForeArm"]
+        scene.coverbal.live_record = True
+        with bpy.context.temp_override(window=win, area=view):
+            result = bpy.ops.coverbal.live_gestures('INVOKE_DEFAULT')
+        if result != {'RUNNING_MODAL'}:
+            raise RuntimeError("modal Live Gestures did not start: %s" % result)
+        still = tuple(forearm.rotation_quaternion)
+        yield from wait_until(lambda: tuple(forearm.rotation_quaternion) != still, 300, "the live pose to move the rig")
+        yield from wait_until(lambda: "Speaker: Speech (live)" in bpy.data.actions, 600, "the live run's recording")
+        scene.coverbal.live_record = False
+        print("live recording: %d keys on the forearm" % len(next(
+            fc for fc in compat.action_fcurves(bpy.data.actions["Speaker: Speech (live)"])
+            if fc.data_path.endswith('"RightForeArm"].rotation_quaternion')).keyframe_points), flush=True)
+
         # The artist renames the sound strip: the link's Speech field follows at once.
         compat.find_strip(scene, "Speech").name = "Interview"
         yield from wait_until(lambda: scene.coverbal.links[0].strip == "Interview", 100,
@@ -255,6 +272,11 @@ class WindowedBlender(unittest.TestCase):
         self.assertIn("drawn colour strip became a SOUND span", out)
         self.assertIn("the link shows the renamed strip", out)
         self.assertIn("Baked from your edited track", out)  # the status the review found cut
+        # Live Gestures from the sidebar, paced by the clock: the rig moved and Record kept every 30 fps frame of the
+        # 11 s strip (the scene runs at 30 fps here).
+        keys = re.search(r"live recording: (\d+) keys on the forearm", out)
+        self.assertIsNotNone(keys, out[-3000:])
+        self.assertLessEqual(abs(int(keys.group(1)) - 11.0 * 30), 10)
         # A traceback in the child (e.g. a panel's draw failing) must fail this test.
         self.assertNotIn("Traceback", out, out[-3000:])
         results = {r["name"]: r for r in json.loads(out.split(RESULT_MARK)[1].splitlines()[0])}
