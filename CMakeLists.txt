@@ -66,9 +66,10 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_library(coverbal_dep_sndfile INTERFACE)
 add_library(coverbal_dep_samplerate INTERFACE)
 add_library(coverbal_dep_lapack INTERFACE)
-# OSC output of `coverbal stream` (VMC and plain OSC, cli/stream_output.h): liblo where the build has it (Debian:
-# liblo-dev); the cross builds go without and say so.
+# OSC output and sound-device input of `coverbal stream` (cli/stream_output.h, cli/device_input.h): liblo and PortAudio
+# where the build has them (Debian: liblo-dev, portaudio19-dev); the cross builds go without and say so.
 add_library(coverbal_dep_osc INTERFACE)
+add_library(coverbal_dep_audio_device INTERFACE)
 if(COVERBAL_PLATFORM)
   # The zig cross builds (cmake/toolchains/zig.cmake, scripts/build_platforms.sh): libsndfile (its codecs inside)
   # as the shared library of PyPI's soundfile wheel, libsamplerate built static from Debian's sources
@@ -104,6 +105,13 @@ else()
     target_compile_definitions(coverbal_dep_osc INTERFACE COVERBAL_HAVE_LIBLO=1)
   else()
     message(STATUS "liblo not found: coverbal stream will have no OSC/VMC output (Debian: liblo-dev)")
+  endif()
+  pkg_check_modules(PORTAUDIO IMPORTED_TARGET portaudio-2.0)
+  if(PORTAUDIO_FOUND)
+    target_link_libraries(coverbal_dep_audio_device INTERFACE PkgConfig::PORTAUDIO)
+    target_compile_definitions(coverbal_dep_audio_device INTERFACE COVERBAL_HAVE_PORTAUDIO=1)
+  else()
+    message(STATUS "PortAudio not found: coverbal stream will have no sound-device input (Debian: portaudio19-dev)")
   endif()
 endif()
 if(COVERBAL_FFT STREQUAL "fftw" AND NOT FFTW_FOUND)

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // coverbal stream MODEL: live gestures. Speech read as it arrives (raw samples on standard input, as arecord, ffmpeg
-// or a TTS engine write them, or a sound file), poses out as soon as they are final (stream/session.h), as JSON
-// lines, VMC or plain OSC (cli/stream_output.h).
+// or a TTS engine write them, a sound device through PortAudio, or a sound file), poses out as soon as they are final
+// (stream/session.h), as JSON lines, VMC or plain OSC (cli/stream_output.h).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,11 +16,16 @@
 #ifdef _WIN32
 #include <fcntl.h>
 #include <io.h>
+#else
+#include <cerrno>
+#include <poll.h>
+#include <unistd.h>
 #endif
 
 #include "audio/decode.h"
 #include "cli/args.h"
 #include "cli/command.h"
+#include "cli/device_input.h"
 #include "cli/progress_display.h"
 #include "cli/stream_output.h"
 #include "common/error.h"
@@ -54,7 +59,40 @@ void decode_raw(const unsigned char* bytes, std::size_t values, RawFormat format
   }
 }
 
+// Up to `max` bytes of standard input, as soon as any arrive; 0 at its end (eof set) or once Ctrl-C arrived. POSIX waits
+// in poll() a tenth of a second at a time, so Ctrl-C ends the stream even when the writer sends nothing.
+std::size_t read_stdin(unsigned char* buffer, std::size_t max, bool& eof) {
+#ifdef _WIN32
+  std::cin.read(reinterpret_cast<char*>(buffer), static_cast<std::streamsize>(max));
+  const auto got = static_cast<std::size_t>(std::cin.gcount());
+  eof = !std::cin;
+  return got;
+#else
+  for (;;) {
+    if (ProgressDisplay::interrupted()) return 0;
+    pollfd p{0, POLLIN, 0};
+    const int ready = ::poll(&p, 1, 100);
+    if (ready < 0 && errno != EINTR) throw InputError("standard input", std::string("poll failed: ") + std::strerror(errno));
+    if (ready <= 0) continue;
+    const ssize_t got = ::read(0, buffer, max);
+    if (got > 0) return static_cast<std::size_t>(got);
+    if (got == 0) {
+      eof = true;
+      return 0;
+    }
+    if (errno != EINTR && errno != EAGAIN) throw InputError("standard input", std::string("read failed: ") + std::strerror(errno));
+  }
+#endif
+}
+
+int list_devices(Io& io) {
+  for (const InputDevice& d : input_devices())
+    io.out << d.name << "\t" << d.host_api << "\t" << d.max_channels << " channel(s)\t" << d.default_rate << " Hz\n";
+  return kOk;
+}
+
 int run(const Args& args, Io& io) {
+  if (args.has("list-devices")) return list_devices(io);
   if (args.positionals().size() != 1) throw UsageError("expected MODEL");
   const std::string model_path = args.positionals()[0];
   stream::SessionOptions options;
@@ -75,7 +113,8 @@ int run(const Args& args, Io& io) {
     throw UsageError(e.what());
   }
   const std::string input = args.get("input", "-");
-  const bool raw = input == "-";
+  const bool device = input == "device" || input.rfind("device:", 0) == 0;
+  const bool raw = input == "-" || device;  // both give interleaved samples at --rate
   const RawFormat format = parse_format(args.get("format", "s16le"));
   const double rate = args.get_double("rate", 16000);
   const long long channels = args.get_int("channels", 1);
@@ -83,6 +122,8 @@ int run(const Args& args, Io& io) {
   if (channels < 1 || channels > 64) throw UsageError("--channels must be in 1..64");
   const double chunk_s = args.get_double("chunk-ms", 10) / 1000;
   if (!(chunk_s > 0 && chunk_s <= 1)) throw UsageError("--chunk-ms must be in (0, 1000]");
+  const double seconds = args.get_double("seconds", 0);
+  if (!(seconds >= 0)) throw UsageError("--seconds must be >= 0");
   const double metres = args.get_double("metres-per-unit", 0.01);
   if (!(metres > 0)) throw UsageError("--metres-per-unit must be > 0");
 
@@ -92,8 +133,10 @@ int run(const Args& args, Io& io) {
   const std::string map_name = args.get("bone-map", target.kind == OutputTarget::kVmc ? "vmc" : "skeleton");
   const stream::BoneFrames bones(model, stream::bone_map(map_name, model), target.space(), metres, map_name);
   std::unique_ptr<PoseSink> sink = open_sink(target, io.out);
-  io.err << "coverbal stream: " << (raw ? "raw samples on standard input" : input) << " -> "
-         << args.get("out", "-") << ", latency " << session.latency_seconds() << " s\n";
+  std::unique_ptr<DeviceInput> mic;
+  if (device) mic = std::make_unique<DeviceInput>(input == "device" ? "" : input.substr(7), rate, static_cast<int>(channels));
+  io.err << "coverbal stream: " << (mic ? "device '" + mic->name() + "'" : raw ? "raw samples on standard input" : input)
+         << " -> " << args.get("out", "-") << "\n";
 
 #ifdef _WIN32
   if (raw) _setmode(_fileno(stdin), _O_BINARY);
@@ -126,26 +169,54 @@ int run(const Args& args, Io& io) {
     }
     out.clear();
   };
-  while (!ProgressDisplay::interrupted()) {
+  long overflows = 0, bad_pushes = 0;
+  bool latency_said = false;
+  while (!ProgressDisplay::interrupted() && !(seconds > 0 && read_s >= seconds - 1e-9)) {
     std::size_t n = 0;
-    if (raw) {
-      std::cin.read(reinterpret_cast<char*>(bytes.data() + carried), static_cast<std::streamsize>(bytes.size() - carried));
-      const std::size_t got = carried + static_cast<std::size_t>(std::cin.gcount());
+    if (mic) {
+      n = frames;
+      if (seconds > 0) n = std::min<std::size_t>(n, static_cast<std::size_t>(std::llround((seconds - read_s) * push_rate)));
+      if (n == 0) break;
+      overflows = mic->read(samples.data(), n);
+    } else if (raw) {
+      if (seconds > 0)  // never read past the requested length
+        bytes.resize(std::min(frames, static_cast<std::size_t>(std::llround((seconds - read_s) * push_rate))) *
+                     bytes_per_frame);
+      if (bytes.size() <= carried) break;
+      bool eof = false;
+      const std::size_t got = carried + read_stdin(bytes.data() + carried, bytes.size() - carried, eof);
       n = got / bytes_per_frame;
       decode_raw(bytes.data(), n * static_cast<std::size_t>(channels), format, samples.data());
       carried = got - n * bytes_per_frame;
       if (carried) std::memmove(bytes.data(), bytes.data() + n * bytes_per_frame, carried);
-      if (n == 0 && !std::cin) break;
+      if (n == 0 && (eof || ProgressDisplay::interrupted())) break;
+      if (n == 0) continue;
     } else {
-      n = file->read(samples.data(), frames);
+      n = file->read(samples.data(), seconds > 0 ? std::min<std::size_t>(frames, static_cast<std::size_t>(std::llround(
+                                                                            (seconds - read_s) * push_rate)))
+                                                 : frames);
       if (n == 0) break;
     }
     if (realtime) std::this_thread::sleep_until(start + std::chrono::duration<double>(read_s));
     read_s += static_cast<double>(n) / push_rate;
-    session.push(samples.data(), n, push_channels, push_rate, out, raw ? "standard input" : input.c_str());
+    const std::string source = mic ? "device:" + mic->name() : raw ? "standard input" : input;
+    try {
+      session.push(samples.data(), n, push_channels, push_rate, out, source.c_str());
+    } catch (const InputError& e) {
+      // A live stream goes on: the bad samples become silence of the same length, so the clock keeps time.
+      if (bad_pushes++ == 0) io.err << "coverbal stream: warning: " << e.what() << " (read as silence)\n";
+      std::fill(samples.begin(), samples.begin() + static_cast<long>(n) * push_channels, 0.0f);
+      session.push(samples.data(), n, push_channels, push_rate, out, source.c_str());
+    }
+    if (!latency_said) {  // known once the first samples set the rate (the converter's hold counts)
+      io.err << "coverbal stream: latency " << session.latency_seconds() << " s (delay the sound by it to line up)\n";
+      latency_said = true;
+    }
     emit();
   }
+  if (bad_pushes > 1) io.err << "coverbal stream: warning: " << bad_pushes << " reads held bad samples (read as silence)\n";
   if (carried) io.err << "coverbal stream: warning: the input ended inside a sample frame (" << carried << " bytes left out)\n";
+  if (overflows) io.err << "coverbal stream: warning: the device dropped input " << overflows << " time(s) (not read in time)\n";
   session.flush(out);
   emit();
   sink->finish();
@@ -165,17 +236,24 @@ std::string preset_help() {
 const CommandRegistration reg({
     "stream",
     "live gestures: speech in as it arrives, poses out (JSON lines, VMC, OSC)",
-    "MODEL [--input -|SPEECH] [--format s16le|f32le] [--rate HZ] [--channels N] [--preset P]\n"
+    "MODEL [--input -|device[:NAME]|SPEECH] [--format s16le|f32le] [--rate HZ] [--channels N] [--preset P]\n"
     "                         [--out -|FILE|vmc://HOST:PORT|osc://HOST:PORT] [--bone-map vmc|skeleton|FILE]",
     "Reads speech as it arrives and sends each pose as soon as it is final, never revised: the speech model's\n"
     "labels decided with a bounded lookahead, segments joined forward only (stream/session.h). Standard input\n"
     "takes raw little-endian samples, e.g.\n"
     "  arecord -f S16_LE -r 16000 -c 1 -t raw | coverbal stream MODEL --out vmc://127.0.0.1:39539\n"
     "  ffmpeg -i talk.mp3 -f s16le -ac 1 -ar 16000 - | coverbal stream MODEL > poses.jsonl\n"
+    "  coverbal stream MODEL --input device --rate 48000 --out vmc://127.0.0.1:39539   (a microphone)\n"
     "Ends at the end of the input, or on Ctrl-C after the poses of what was read. The latency (how far a pose\n"
-    "leaves after its time) is printed first: a TTS player delays its sound by it to line sound and motion up.",
+    "leaves after its time) is printed once the first samples arrived: a TTS player delays its sound by it to\n"
+    "line sound and motion up. A read holding bad samples (NaN, out of range) is taken as silence, with a warning.",
     {
-        {"input", 'i', true, false, "raw samples on standard input (-, the default) or a sound file", "-|SPEECH"},
+        {"input", 'i', true, false,
+         "raw samples on standard input (-, the default), a sound device (device: the default input, device:NAME one "
+         "of --list-devices; at --rate with --channels" + std::string(device_input_available() ? ")" : "; not in this build: no PortAudio)") +
+             ", or a sound file", "-|device[:NAME]|SPEECH"},
+        {"list-devices", 0, false, false, "list the sound input devices and exit", ""},
+        {"seconds", 0, true, false, "stop after this much input (default 0: at its end, or on Ctrl-C)", "S"},
         {"format", 0, true, false, "raw sample format: s16le (default) or f32le", "F"},
         {"rate", 0, true, false, "raw sample rate in Hz (default 16000; any, e.g. 48000)", "HZ"},
         {"channels", 0, true, false, "raw channels, interleaved (default 1; mixed down)", "N"},

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "cli/stream_output.h"
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <ostream>
@@ -22,15 +23,15 @@ class JsonLines final : public PoseSink {
     if (!*file_) throw InputError(path, "cannot write");
   }
   void send(const StreamFrame& f, const std::vector<stream::BonePose>& bones) override {
-    line_.clear();
-    append("{\"frame\": %ld, \"time_s\": %.6f, \"label\": %d, \"decided_s\": %.6f, \"bones\": {", f.frame, f.time_s,
-           f.label, f.decided_s);
+    line_ = "{\"frame\": " + std::to_string(f.frame) + ", \"time_s\": " + number(f.time_s, 6) + ", \"label\": " +
+            std::to_string(f.label) + ", \"decided_s\": " + number(f.decided_s, 6) + ", \"bones\": {";
     for (std::size_t b = 0; b < bones.size(); ++b) {
       const stream::BonePose& p = bones[b];
-      // Joint names are the skeleton's or a bone map's: BVH names hold no quotes or backslashes (the map's parser
-      // splits on spaces), so they are written as they are.
-      append("%s\"%s\": [%.6g, %.6g, %.6g, %.9g, %.9g, %.9g, %.9g]", b ? ", " : "", p.name->c_str(), p.position.x(),
-             p.position.y(), p.position.z(), p.rotation.x(), p.rotation.y(), p.rotation.z(), p.rotation.w());
+      line_ += (b ? ", " : "") + quoted(*p.name) + ": [";
+      const double v[7] = {p.position.x(), p.position.y(), p.position.z(), p.rotation.x(), p.rotation.y(),
+                           p.rotation.z(), p.rotation.w()};
+      for (int k = 0; k < 7; ++k) line_ += (k ? ", " : "") + number(v[k], k < 3 ? 6 : 9);
+      line_ += "]";
     }
     line_ += "}}\n";
     out_ << line_;
@@ -39,11 +40,29 @@ class JsonLines final : public PoseSink {
   }
 
  private:
-  template <typename... A>
-  void append(const char* format, A... a) {
-    char buf[512];
-    const int n = std::snprintf(buf, sizeof buf, format, a...);
-    if (n > 0) line_.append(buf, static_cast<std::size_t>(std::min<int>(n, sizeof buf - 1)));
+  // %.Ng, or null for what JSON has no number for.
+  static std::string number(double v, int digits) {
+    if (!std::isfinite(v)) return "null";
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    return buf;
+  }
+  // A JSON string: a bone map may name a bone anything.
+  static std::string quoted(const std::string& s) {
+    std::string q = "\"";
+    for (unsigned char c : s) {
+      if (c == '"' || c == '\\') {
+        q += '\\';
+        q += static_cast<char>(c);
+      } else if (c < 0x20) {
+        char buf[8];
+        std::snprintf(buf, sizeof buf, "\\u%04x", c);
+        q += buf;
+      } else {
+        q += static_cast<char>(c);
+      }
+    }
+    return q + "\"";
   }
   std::unique_ptr<std::ofstream> file_;
   std::ostream& out_;

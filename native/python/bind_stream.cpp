@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -50,6 +51,7 @@ struct PySession {
   std::shared_ptr<const model::CoverbalModel> model;  // kept alive as long as the session
   std::unique_ptr<stream::Session> session;
   stream::SessionPoses out;
+  std::mutex mutex;  // push and flush run without the GIL: one at a time
 };
 
 constexpr const char* kPosesDoc =
@@ -73,21 +75,21 @@ void bind_session(py::module_& m) {
            py::arg("seed") = 0, py::arg("decoding") = synth::decoding_name(synth::kDefaultDecoding))
       .def("push", [](PySession& s, const py::object& samples, double sample_rate) {
              const SampleArray a = sample_array(samples, "samples");
+             py::gil_scoped_release nogil;
+             std::lock_guard<std::mutex> lock(s.mutex);
              s.out.clear();
-             {
-               py::gil_scoped_release nogil;
-               s.session->push(a.data.data(), a.frames, a.channels, sample_rate, s.out, "samples");
-             }
+             s.session->push(a.data.data(), a.frames, a.channels, sample_rate, s.out, "samples");
+             py::gil_scoped_acquire gil;
              return poses_dict(s.out, s.session->dimension());
            }, py::arg("samples"), py::arg("sample_rate"),
            (std::string("Samples [n] (mono) or [n][channels] at sample_rate Hz (one rate per utterance); the poses\n"
                         "that became final. ") + kPosesDoc).c_str())
       .def("flush", [](PySession& s) {
+             py::gil_scoped_release nogil;
+             std::lock_guard<std::mutex> lock(s.mutex);
              s.out.clear();
-             {
-               py::gil_scoped_release nogil;
-               s.session->flush(s.out);
-             }
+             s.session->flush(s.out);
+             py::gil_scoped_acquire gil;
              return poses_dict(s.out, s.session->dimension());
            }, (std::string("Ends the utterance: the rest of its poses. ") + kPosesDoc).c_str())
       .def_property_readonly("latency_s", [](const PySession& s) { return s.session->latency_seconds(); },
@@ -145,7 +147,7 @@ void bind_stream(py::module_& m) {
   }, py::arg("model"), py::arg("path"), py::arg("preset") = model::stream_presets().front().name,
         py::arg("pitch_lag") = py::none(), py::arg("activity_lag") = py::none(), py::arg("gap_hold_s") = py::none(),
         py::arg("crf_lag") = py::none(), py::arg("observation_ahead") = py::none(), py::arg("progress") = py::none(),
-        "Speech file -> the labels a live stream gives it, with a preset of STREAM_PRESETS ('default': 0.39 s\n"
+        "Speech file -> the labels a live stream gives it, with a preset of STREAM_PRESETS ('default': 0.36 s\n"
         "behind the speech with the demo model, 'low': 0.19 s) and any of its settings overridden: the audio\n"
         "pushed 10 ms at a time through causal\n"
         "features (pitch_lag and activity_lag in 10 ms analysis frames, gap_hold_s of a pause held as speech),\n"

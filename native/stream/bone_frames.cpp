@@ -2,6 +2,7 @@
 #include "stream/bone_frames.h"
 
 #include <fstream>
+#include <iterator>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -13,12 +14,12 @@ namespace coverbal::stream {
 namespace {
 
 // Mixamo-style joint names (the ZEGGS skeleton's) -> Unity HumanBodyBones, the names VMC's /VMC/Ext/Bone/Pos uses.
+// The spine is mapped by order instead (kSpineJoints -> kSpineBones): Mixamo's Spine, Spine1, Spine2 and the demo
+// model's Spine, Spine2, Spine3 are both Spine, Chest, UpperChest.
+const char* const kSpineJoints[] = {"Spine", "Spine1", "Spine2", "Spine3"};
+const char* const kSpineBones[] = {"Spine", "Chest", "UpperChest"};
 const std::pair<const char*, const char*> kVmcNames[] = {
     {"Hips", "Hips"},
-    {"Spine", "Spine"},
-    {"Spine1", "Chest"},
-    {"Spine2", "Chest"},
-    {"Spine3", "UpperChest"},
     {"Neck", "Neck"},
     {"Head", "Head"},
     {"RightShoulder", "RightShoulder"},
@@ -73,8 +74,13 @@ BoneMap bone_map(const std::string& preset_or_file, const model::CoverbalModel& 
   }
   if (preset_or_file == "vmc") {
     std::set<std::string> sent;
-    for (const auto& [joint, name] : kVmcNames)
+    for (const auto& [joint, name] : kVmcNames) {
       if (joint_index(s, joint) >= 0 && sent.insert(name).second) map.bones.emplace_back(joint, name);
+      if (std::string(joint) != "Hips") continue;
+      std::size_t next = 0;  // right after the hips: the spine joints there are, in order, as far as Unity names go
+      for (const char* spine : kSpineJoints)
+        if (joint_index(s, spine) >= 0 && next < std::size(kSpineBones)) map.bones.emplace_back(spine, kSpineBones[next++]);
+    }
     if (map.bones.empty())
       throw InputError("vmc bone map", "the model's skeleton has none of the Mixamo-style joint names the preset maps: "
                                        "give a bone map file");

@@ -5,9 +5,10 @@
 // A bone map names the skeleton's joints for the receiver, one "JOINT NAME" (or "JOINT=NAME") per line, '#' starts a
 // comment; only mapped joints are sent, in the map's order. Presets (bone_map_presets()):
 //   skeleton  every joint the pose vector covers, under its own name
-//   vmc       the Mixamo-style names of the training skeleton (ZEGGS: Hips, Spine, Spine2, Spine3, RightShoulder,
-//             RightArm, ...) as Unity's humanoid bones (Hips, Spine, Chest, UpperChest, RightShoulder, RightUpperArm,
-//             RightLowerArm, RightHand, ...); joints the skeleton lacks are left out
+//   vmc       the Mixamo-style names of the training skeleton as Unity's humanoid bones: Hips, the spine joints there
+//             are (Spine, Spine1, Spine2, Spine3, in order) as Spine, Chest, UpperChest, then RightShoulder, RightArm,
+//             RightForeArm, RightHand as RightShoulder, RightUpperArm, RightLowerArm, RightHand (and Left..., Neck,
+//             Head); joints the skeleton lacks are left out
 // Two spaces:
 //   skeleton  each bone's local transform as the skeleton has it: rotation relative to its rest (all channels zero),
 //             translation its offset (the root: its position), BVH's right-handed Y-up frame. What JSON lines and

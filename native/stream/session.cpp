@@ -17,6 +17,14 @@ const model::CoverbalModel& checked(const model::CoverbalModel& model, const Ses
   options.check();
   if (!model.has_speech_model)
     throw std::invalid_argument("this model has no speech model (trained from motion only): nothing to stream");
+  // Every label the speech model can give must have motion to play, or the stream would stop at its first frame.
+  for (int k = 0; k < model.crf.num_labels(); ++k) {
+    bool found = false;
+    for (const synth::MotionSegment& seg : model.segments.segments) found = found || seg.label == k;
+    if (!found)
+      throw std::invalid_argument("this model's speech model gives label " + std::to_string(k) +
+                                  ", which no training segment has: nothing to stream for it");
+  }
   return model;
 }
 
@@ -38,6 +46,7 @@ void SessionPoses::clear() {
 Session::Session(const model::CoverbalModel& model, const SessionOptions& options)
     : model_(checked(model, options)),
       options_(options),
+      warnings_(),
       decoding_(model::usable_decoding(model, options.decoding, &warnings_)),
       forward_(std::make_unique<model::GpdmPredictor>(model.forward)),
       backward_(std::make_unique<model::GpdmPredictor>(model.backward)),
@@ -57,6 +66,11 @@ double Session::latency_seconds() const {
 }
 
 void Session::take(SessionPoses& out) {
+  // The labels are taken whatever happens: one the synthesis refuses must not stay queued for every later push.
+  struct Clear {
+    std::vector<model::StreamedLabel>& v;
+    ~Clear() { v.clear(); }
+  } clear{decided_};
   for (const model::StreamedLabel& l : decided_) {
     if (utterance_start_ + l.frame != synthesis_.frames())
       throw std::logic_error("stream: label of frame " + std::to_string(l.frame) + " out of order");
@@ -69,7 +83,6 @@ void Session::take(SessionPoses& out) {
       out.decided_s.push_back(pushed_s_);
     }
   }
-  decided_.clear();
 }
 
 void Session::push(const float* samples, std::size_t frames, int channels, double rate, SessionPoses& out,

@@ -86,8 +86,8 @@ class Session {
 
   const model::CoverbalModel& model_;
   SessionOptions options_;
+  std::vector<std::string> warnings_;  // before decoding_: its initialiser appends to it
   synth::Decoding decoding_;
-  std::vector<std::string> warnings_;
   std::unique_ptr<synth::LatentPredictor> forward_, backward_;
   std::unique_ptr<synth::PoseDecoder> decoder_;
   synth::CaptureData capture_;

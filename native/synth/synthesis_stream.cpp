@@ -69,6 +69,7 @@ SynthesisStream::SynthesisStream(const SegmentTable& table, const LatentPredicto
   for (auto& v : x_) v = Eigen::VectorXd::Zero(Q_);
   for (auto& v : y_) v = Eigen::VectorXd::Zero(D_);
   pose_ = Eigen::VectorXd::Zero(D_);
+  next_ = Eigen::VectorXd::Zero(D_);
 }
 
 void SynthesisStream::check_label(int label) const {
@@ -90,13 +91,21 @@ int SynthesisStream::choose(int label, bool first) {
   int best = -1;
   double best_cost = std::numeric_limits<double>::infinity();
   const double typical = expected_remaining(label, label == label_ ? run_elapsed_ : 0);
-  for (int c : by_label_[static_cast<std::size_t>(label)]) {
+  const std::vector<int>& candidates = by_label_[static_cast<std::size_t>(label)];
+  // A transition needs the segment to hold its two right known points past its generated frames: a shorter one
+  // could only ever be the fallback. Such segments are left out while a longer one of the label exists.
+  const int shortest = search_.start_length - 2;
+  const bool any_long = std::any_of(candidates.begin(), candidates.end(), [&](int c) {
+    return table_.segments[static_cast<std::size_t>(c)].length >= shortest;
+  });
+  for (int c : candidates) {
     const MotionSegment& seg = table_.segments[static_cast<std::size_t>(c)];
+    const bool skip = !first && any_long && seg.length < shortest;
     double cost = config_.length_weight * std::abs(std::log(static_cast<double>(seg.length) / typical));
     if (!first) cost += config_.distance_weight * (table_.latent.row(seg.start).transpose() - x_[1]).squaredNorm() / latent_scale_;
     if (std::find(recent_.begin(), recent_.end(), c) != recent_.end()) cost += config_.repeat_penalty;
-    cost += config_.variation * uniform01(rng_);
-    if (cost < best_cost) {
+    cost += config_.variation * uniform01(rng_);  // drawn for every candidate, skipped or not
+    if (!skip && cost < best_cost) {
       best_cost = cost;
       best = c;
     }
@@ -106,6 +115,7 @@ int SynthesisStream::choose(int label, bool first) {
 
 void SynthesisStream::plan_start(int segment) {
   const MotionSegment& seg = table_.segments[static_cast<std::size_t>(segment)];
+  plan_kind_ = PlanKind::kStart;
   plan_x_.topRows(seg.length) = table_.latent.middleRows(seg.start, seg.length);
   for (int k = 0; k < seg.length; ++k) plan_source_(k) = seg.start + k;
   plan_size_ = seg.length;
@@ -133,14 +143,14 @@ void SynthesisStream::plan_into(int segment) {
     plan_x_.middleRows(generated, played) = table_.latent.middleRows(seg.start + generated, played);
     for (long k = generated; k < L; ++k) plan_source_(k) = static_cast<double>(seg.start + k);
     plan_size_ = L;
-    ++counts_.transitions;
+    plan_kind_ = PlanKind::kTransition;
     finish_plan(generated, segment, false);
     return;
   }
   plan_x_.topRows(L) = roll_forward(x_[0], x_[1], L, forward_);
   plan_source_.head(L).setConstant(kGenerated);
   plan_size_ = L;
-  ++counts_.fallbacks;
+  plan_kind_ = PlanKind::kFallback;
   finish_plan(L, -1, true);
 }
 
@@ -194,19 +204,25 @@ const Eigen::VectorXd& SynthesisStream::push(int label) {
     plan_into(choose(label, false));
   }
   // Emit the plan's next frame.
-  if (!plan_started_) {
+  if (!plan_started_) {  // a plan is counted once it plays (a chain a label change replaced never did)
     plan_started_ = true;
     ++counts_.pieces;
+    if (plan_kind_ == PlanKind::kTransition) ++counts_.transitions;
+    if (plan_kind_ == PlanKind::kFallback) ++counts_.fallbacks;
     if (plan_segment_ >= 0) {
       recent_.push_back(plan_segment_);
       while (static_cast<int>(recent_.size()) > config_.repeat_window) recent_.pop_front();
     }
   }
   const Eigen::Index k = plan_pos_++;
-  x_[0] = counts_.frames == 0 ? plan_x_.row(k).transpose() : x_[1];
-  y_[0] = counts_.frames == 0 ? plan_y_.row(k).transpose() : y_[1];
+  x_[1].swap(x_[0]);  // the frame before becomes x_{t-2} (the first frame counts twice: below)
+  y_[1].swap(y_[0]);
   x_[1] = plan_x_.row(k).transpose();
   y_[1] = plan_y_.row(k).transpose();
+  if (counts_.frames == 0) {
+    x_[0] = x_[1];
+    y_[0] = y_[1];
+  }
   last_source_ = plan_source_(k);
   pose_ = y_[1];
   run_elapsed_ = label == label_ ? run_elapsed_ + 1 : 1;
@@ -214,6 +230,7 @@ const Eigen::VectorXd& SynthesisStream::push(int label) {
   ++counts_.frames;
   // The piece ran out: plan the next one of the same label now, so that the next frame is always planned.
   if (plan_pos_ == plan_size_) plan_into(choose(label_, false));
+  next_ = plan_y_.row(plan_pos_).transpose();
   return pose_;
 }
 

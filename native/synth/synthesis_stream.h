@@ -6,7 +6,9 @@
 //  1. Selection when a run starts (or the piece playing runs out while its label goes on): the offline cost with the
 //     run's remaining length, which a stream cannot know, replaced by its expectation from the training runs of that
 //     label: with e frames of the run played so far (0 at a label change), r_l(e) = the mean of (L - e) over the
-//     training segments of label l longer than e (half the longest when none is):
+//     training segments of label l longer than e (half the longest when none is). Segments too short to hold a
+//     transition's right end (shorter than transition_start_length - 2) are left out after the first frame while a
+//     longer one of the label exists: they could only ever give the fallback.
 //       cost(c) = distance_weight |X[c.start] - x_{t-1}|^2 / latent_variance + length_weight |ln(c.length / r_l(e))|
 //               + repeat_penalty [c among the last repeat_window segments played] + variation u_c
 //     (no distance term for the first frame of the stream; u_c drawn for every candidate, as offline).
@@ -73,7 +75,7 @@ class SynthesisStream {
   const Eigen::VectorXd& latent() const { return x_[1]; }
   double source() const { return last_source_; }
   // The next frame's pose [D] as planned (valid after the first push).
-  Eigen::VectorXd planned_pose() const { return plan_y_.row(plan_pos_).transpose(); }
+  const Eigen::VectorXd& planned_pose() const { return next_; }
   int dimension() const { return static_cast<int>(D_); }
   const SynthesisStreamCounts& counts() const { return counts_; }
   double transition_threshold() const { return search_.threshold; }
@@ -101,16 +103,17 @@ class SynthesisStream {
   double latent_scale_ = 1;
   std::deque<int> recent_;
 
-  // The plan: rows [plan_pos_, plan_size_) are the frames to come, in order. Capacity: the longest segment plus the
-  // longest transition.
+  // The plan: rows [plan_pos_, plan_size_) are the frames to come, in order. Capacity: the longest segment (a
+  // transition takes the place of a segment's first rows; the fallback runs as long as the segment it replaces).
   Eigen::MatrixXd plan_x_, plan_y_;
   Eigen::VectorXd plan_source_;
   Eigen::Index plan_pos_ = 0, plan_size_ = 0;
   int plan_segment_ = -1;      // the segment the plan plays (-1: fallback)
+  enum class PlanKind { kStart, kTransition, kFallback } plan_kind_ = PlanKind::kStart;
   bool plan_started_ = false;  // its first frame was emitted
   // The two frames emitted last: x_[0] = x_{t-2}, x_[1] = x_{t-1} (and their poses).
   Eigen::VectorXd x_[2], y_[2];
-  Eigen::VectorXd pose_;
+  Eigen::VectorXd pose_, next_;
   double last_source_ = 0;
   int label_ = -1;
   SynthesisStreamCounts counts_;

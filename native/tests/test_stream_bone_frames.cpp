@@ -4,6 +4,7 @@
 // the skeleton's bone points (forward kinematics, mirrored into Unity's frame); the skeleton space is the local
 // rotations; bone maps parse and refuse bad lines, joints and names.
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -53,7 +54,7 @@ TEST(StreamBoneFrames, HumanoidRotationsPointTheBonesWhereTheSkeletonsPoint) {
                                                       {"Chest", "Spine2", "Spine3"}};
   std::vector<BonePose> out;
   double largest_turn = 0;
-  for (Eigen::Index row : {0L, 50L, 400L, 1000L, m.training_poses.rows() - 1}) {
+  for (const Eigen::Index row : std::vector<Eigen::Index>{0, 50, 400, 1000, m.training_poses.rows() - 1}) {
     const Eigen::VectorXd pose = m.training_poses.row(row).transpose();
     frames.convert(pose.data(), out);
     const motion::Motion one = coverbal::model::motion_from_poses(m, pose.transpose(), m.fps);
@@ -74,6 +75,18 @@ TEST(StreamBoneFrames, HumanoidRotationsPointTheBonesWhereTheSkeletonsPoint) {
     }
   }
   EXPECT_GT(largest_turn, 0.1);  // the poses do move the bones away from the T-pose: the check can fail
+  // The conventions themselves, which the check above holds for any choice of them: the skeleton faces +Z with its
+  // right arm at -X (BVH), and a Unity humanoid facing +Z has its right arm at +X, the left at -X, the spine up.
+  const motion::WorldPose rest = motion::forward_kinematics(s, motion::decode(m.base));
+  EXPECT_LT(rest.position(0, s.find("RightArm")).x(), rest.position(0, s.find("Spine3")).x());
+  EXPECT_GT(rest.position(0, s.find("LeftArm")).x(), rest.position(0, s.find("Spine3")).x());
+  EXPECT_TRUE(mirror(BoneFrames::tpose_direction("RightUpperArm")).isApprox(Eigen::Vector3d::UnitX()));
+  EXPECT_TRUE(mirror(BoneFrames::tpose_direction("LeftUpperArm")).isApprox(-Eigen::Vector3d::UnitX()));
+  EXPECT_TRUE(mirror(BoneFrames::tpose_direction("Chest")).isApprox(Eigen::Vector3d::UnitY()));
+  // And the right arm is sent on the right: its T-pose offset from the shoulder points along Unity's +X.
+  std::size_t right = 0;
+  while (map.bones[right].second != "RightUpperArm") ++right;
+  EXPECT_GT(out[right].position.x(), 0.05);
   // The first mapped bone carries the root's position (metres), the others their T-pose offsets.
   EXPECT_NEAR(out[0].position.y(), m.base.channels(0, 1) * 0.01, 1e-9);
 }
@@ -92,6 +105,26 @@ TEST(StreamBoneFrames, SkeletonSpaceIsTheLocalRotations) {
     EXPECT_LE(out[b].rotation.angularDistance(local.rotation(0, j)), 1e-6) << m.pose_joints[b];
     EXPECT_LE((out[b].position - local.translation(0, j)).norm(), 1e-9) << m.pose_joints[b];
   }
+}
+
+TEST(StreamBoneFrames, TheVmcMapNamesTheSpineByOrder) {
+  // The demo model's Spine, Spine2, Spine3 and Mixamo's Spine, Spine1, Spine2 are both Spine, Chest, UpperChest.
+  const auto names = [](const coverbal::stream::BoneMap& map) {
+    std::vector<std::pair<std::string, std::string>> spine;
+    for (const auto& b : map.bones)
+      if (b.first.rfind("Spine", 0) == 0) spine.push_back(b);
+    return spine;
+  };
+  using Pairs = std::vector<std::pair<std::string, std::string>>;
+  EXPECT_EQ(names(coverbal::stream::bone_map("vmc", demo())),
+            (Pairs{{"Spine", "Spine"}, {"Spine2", "Chest"}, {"Spine3", "UpperChest"}}));
+  CoverbalModel mixamo = demo();
+  for (auto& j : mixamo.base.skeleton.joints) {
+    if (j.name == "Spine2") j.name = "Spine1";
+    else if (j.name == "Spine3") j.name = "Spine2";
+  }
+  EXPECT_EQ(names(coverbal::stream::bone_map("vmc", mixamo)),
+            (Pairs{{"Spine", "Spine"}, {"Spine1", "Chest"}, {"Spine2", "UpperChest"}}));
 }
 
 TEST(StreamBoneFrames, BoneMapsParseAndRefuseBadOnes) {

@@ -198,6 +198,25 @@ TEST(StreamSession, BadOptions) {
   CoverbalModel motion_only = demo();
   motion_only.has_speech_model = false;
   EXPECT_THROW(Session(motion_only, SessionOptions{}), std::invalid_argument);
+  // A label the speech model gives but no training segment has: refused at the start, not at its first frame.
+  CoverbalModel no_gesture = demo();
+  auto& segs = no_gesture.segments.segments;
+  segs.erase(std::remove_if(segs.begin(), segs.end(), [](const auto& s) { return s.label == 1; }), segs.end());
+  EXPECT_THROW(Session(no_gesture, SessionOptions{}), std::invalid_argument);
+}
+
+TEST(StreamSession, AModelWithoutTrainingPosesDecodesByTheGpMeanAndSaysSo) {
+  CoverbalModel old = demo();
+  old.training_poses.resize(0, 0);
+  Session s(old, SessionOptions{});
+  EXPECT_EQ(s.decoding(), coverbal::synth::Decoding::kGpMean);
+  ASSERT_EQ(s.warnings().size(), 1U);
+  EXPECT_NE(s.warnings()[0].find("GP mean"), std::string::npos);
+  const std::vector<float> x = jfk(demo().features.analysis_rate);
+  SessionPoses out;
+  s.push(x.data(), x.size() / 4, demo().features.analysis_rate, out);
+  s.flush(out);
+  EXPECT_GT(out.size(), 50U);
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Synthesis as a stream (synth/synthesis_stream.h): a frame's pose depends on no later label, played frames are
+// Synthesis as a stream (synth/synthesis_stream.h): tracks sharing a prefix give the same poses there, played frames are
 // the capture itself, one training row per frame inside one segment of the frame's label, every transition on the
 // emitted output equals the paper's formula on its own known points and starts at the label change, generated poses
 // are joined so that a residual the capture carries everywhere comes through exactly, the fallback is f's free run,
@@ -145,8 +145,9 @@ TEST(SynthSynthesisStream, PlayedFramesAreTheCaptureAndTransitionsFollowThePaper
   EXPECT_GT(checked, 100);
 }
 
-TEST(SynthSynthesisStream, APoseDependsOnNoLaterLabel) {
-  // Two tracks that agree up to frame t give the same poses up to t (and the stream is deterministic).
+TEST(SynthSynthesisStream, TracksThatAgreeUpToAFrameGiveTheSamePosesUpToIt) {
+  // Determinism over a shared prefix: what the stream emitted for frames 0..t depends on labels 0..t only, so a
+  // different future changes nothing sent (the stream never looks at a label before its push).
   const DampedPredictor f;
   const CurvedDecoder decoder;
   const SegmentTable table = random_table(3, 5, 8, 40, 7);

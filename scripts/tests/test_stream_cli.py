@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """`coverbal stream` end to end: raw samples piped in as arecord or ffmpeg write them, poses out as JSON lines (the
-same labels and frames as the Python StreamSession on the same samples) and as VMC over OSC/UDP, received by a real
+same frame indices, labels and decision times as the Python StreamSession on the same samples) and as VMC over OSC/UDP, received by a real
 OSC receiver (liblo's oscdump) with the bones named through the bone map; bad arguments refused by name."""
 import json
 import os
@@ -61,6 +61,15 @@ def test_json_lines_from_a_pipe_match_the_python_session(speech_s16):
     np.testing.assert_array_equal([f["label"] for f in lines], labels)
     decided = np.concatenate([p["decided_s"] for p in parts])
     np.testing.assert_allclose([f["decided_s"] for f in lines], decided, atol=1e-6)
+
+
+def test_bad_samples_are_read_as_silence_and_the_stream_goes_on(speech_s16):
+    x = np.frombuffer(speech_s16[:2 * 16000 * 2], dtype="<i2").astype("<f4") / 32768
+    x[5000] = np.nan
+    proc = stream(["--format", "f32le"], x.tobytes())
+    assert proc.returncode == 0, proc.stderr.decode()
+    assert "sample 5000 is NaN" in proc.stderr.decode() and "read as silence" in proc.stderr.decode()
+    assert abs(len(proc.stdout.decode().splitlines()) - 2 * 30) <= 3
 
 
 def test_raw_input_that_ends_inside_a_sample_frame_is_said(speech_s16):
@@ -171,3 +180,41 @@ def test_bad_arguments_are_named(speech_s16, tmp_path):
     proc = subprocess.run([coverbal(), "stream", str(tmp_path / "nomodel.cvb")], input=b"", stderr=subprocess.PIPE,
                           timeout=60)
     assert proc.returncode == 1 and "nomodel.cvb" in proc.stderr.decode()
+
+
+def test_a_sound_device_as_input(speech_s16, tmp_path):
+    """--input device:NAME through PortAudio: an ALSA capture device that plays a raw file (the `file` plugin on a
+    `null` slave, defined in a temporary HOME's .asoundrc, so the machine's own sound setup is not touched). The
+    poses equal those of the same samples piped into standard input."""
+    help_text = subprocess.run([coverbal(), "stream", "--help"], stdout=subprocess.PIPE, universal_newlines=True,
+                               timeout=60).stdout
+    if "no PortAudio" in help_text:
+        pytest.skip("this coverbal was built without PortAudio (no sound-device input)")
+    clip = speech_s16[:2 * 16000 * 4]
+    raw = tmp_path / "speech.raw"
+    raw.write_bytes(clip + bytes(2 * 16000 * 2))  # the device goes on after the file: 2 s of silence to spare
+    home = tmp_path / "home"
+    home.mkdir()
+    (home / ".asoundrc").write_text('pcm.coverbal_speech {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n'
+                                    '  infile "%s"\n  format "raw"\n}\n' % raw)
+    env = dict(os.environ, HOME=str(home))
+    listed = subprocess.run([coverbal(), "stream", repo.DEMO_MODEL, "--list-devices"], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True, timeout=120)
+    if listed.returncode != 0 or "coverbal_speech" not in listed.stdout:
+        pytest.skip("no ALSA capture device could be made here (PortAudio lists: %s; %s)"
+                    % (listed.stdout.strip() or "nothing", listed.stderr.strip().splitlines()[-1:] or ""))
+    proc = subprocess.run([coverbal(), "stream", repo.DEMO_MODEL, "--input", "device:coverbal_speech", "--rate",
+                           "16000", "--seconds", "4"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr.decode()[-2000:]
+    assert "device 'coverbal_speech'" in proc.stderr.decode()
+    piped = stream(["--seconds", "4"], clip)
+    assert piped.returncode == 0, piped.stderr.decode()
+    got = [json.loads(line) for line in proc.stdout.decode().splitlines()]
+    want = [json.loads(line) for line in piped.stdout.decode().splitlines()]
+    assert len(got) == len(want) > 100
+    assert [f["label"] for f in got] == [f["label"] for f in want]
+    assert [f["bones"] for f in got] == [f["bones"] for f in want]
+    proc = subprocess.run([coverbal(), "stream", repo.DEMO_MODEL, "--input", "device:no_such_device"], env=env,
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True, timeout=120)
+    assert proc.returncode == 1 and "no such input device" in proc.stderr and "coverbal_speech" in proc.stderr

@@ -11,7 +11,7 @@ from bpy.props import BoolProperty, IntProperty
 
 from ..core import live, models, native, pipeline, timing
 from . import bake, compat, linkbake, links
-from .jobs import refuse_while_busy
+from .jobs import refuse_while_busy, report_internal_error
 from .ops_common import USER_ERRORS, report_warnings
 from .ops_links import link_at, link_poll
 
@@ -119,12 +119,15 @@ class LiveRun:
         self.stream.stop()
         if self._handle is not None:
             self._handle.stop()
+            self._handle = None
         for name, (mode, q, e, aa) in self._saved.items():
             pb = self.obj.pose.bones.get(name)
             if pb is not None:
                 pb.rotation_quaternion, pb.rotation_euler, pb.rotation_axis_angle = q, e, aa
+        self._saved = {}
         if self._action is not None:
             compat.assign_action(self.obj, self._action, self._slot)
+            self._action = None
         if not record or not self.recorded:
             return None
         import numpy as np
@@ -176,11 +179,19 @@ class COVERBAL_OT_live_gestures(bpy.types.Operator):
         try:
             run.start()
             run.run_to_end()
-        except LIVE_ERRORS as e:
-            run.finish(record=False)
-            self.report({'ERROR'}, "Coverbal: %s" % e)
-            return {'CANCELLED'}
+        except Exception as e:  # the rig gets its action and pose back whatever went wrong
+            return self._abort(run, e)
         return self._finish(context, run)
+
+    def _abort(self, run, error):
+        try:
+            run.finish(record=False)
+        except Exception:  # already failing: the first error is the one to report
+            pass
+        if isinstance(error, LIVE_ERRORS):
+            self.report({'ERROR'}, "Coverbal: %s" % error)
+            return {'CANCELLED'}
+        return report_internal_error(self, error, "running Live Gestures")
 
     def invoke(self, context, event):
         self.record = context.scene.coverbal.live_record
@@ -205,29 +216,25 @@ class COVERBAL_OT_live_gestures(bpy.types.Operator):
             return {'PASS_THROUGH'}
         try:
             going = run.step()
-        except LIVE_ERRORS as e:
-            self.report({'ERROR'}, "Coverbal: %s" % e)
-            self._end(context, record=False)
-            return {'CANCELLED'}
+        except Exception as e:  # stop cleanly: timer, thread, sound, and the rig's action and pose given back
+            context.window_manager.event_timer_remove(self._timer)
+            self._run = None
+            return self._abort(run, e)
         for area in context.screen.areas if context.screen else ():
             if area.type == 'VIEW_3D':
                 area.tag_redraw()
         return {'RUNNING_MODAL'} if going else self._end(context)
 
-    def _end(self, context, record=None):
+    def _end(self, context):
         context.window_manager.event_timer_remove(self._timer)
         run, self._run = self._run, None
-        if record is False:
-            run.finish(record=False)
-            return {'CANCELLED'}
         return self._finish(context, run)
 
     def _finish(self, context, run):
         try:
             action = run.finish(record=self.record)
-        except LIVE_ERRORS as e:
-            self.report({'ERROR'}, "Coverbal: %s" % e)
-            return {'CANCELLED'}
+        except Exception as e:
+            return self._abort(run, e)
         report_warnings(self, run.warnings)
         if action is not None:
             self.report({'INFO'}, "Coverbal: recorded %d live frames onto %s as action '%s'"
