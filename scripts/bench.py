@@ -17,7 +17,10 @@ so only same-run ratios are comparable between runs):
    Blender's own BVH importer would be the natural baseline but fails in Debian's Blender 3.4 with Python 3.11
    (io_anim_bvh opens the file with mode 'rU').
 
-Usage: python3 scripts/bench.py [--model out/eval/model_001_Neutral_0.cvb] [--skip train,gp,blender]
+5. live output pacing: `coverbal stream --realtime` on jfk.flac, the intervals between its 30 fps poses as a reader
+   receives them, idle and under 2x load (twice as many busy processes as CPUs).
+
+Usage: python3 scripts/bench.py [--model out/eval/model_001_Neutral_0.cvb] [--skip train,gp,blender,pacing]
 Module: as scripts/repo.py finds it (--build DIR, COVERBAL_MODULE_DIR, or build/native of this checkout); bench
 binary: <module dir>/bench/. Outputs go to out/bench/ (temporary excerpts of the shared data are deleted
 afterwards; ZEGGS is CC BY-NC-ND).
@@ -235,6 +238,42 @@ def bench_blender(cb, model, wav, out_dir, seconds, build):
     return {"raw_keys_s": t_raw, "bake_s": t_bake}
 
 
+def _arrivals(cmd):
+    """Arrival times (s, monotonic) of each line a command writes to stdout, read as it comes."""
+    times = []
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    for _ in proc.stdout:
+        times.append(time.monotonic())
+    err = proc.stderr.read().decode()
+    if proc.wait() != 0:
+        raise RuntimeError("%s failed: %s" % (" ".join(cmd), err[-1000:]))
+    return np.asarray(times)
+
+
+def bench_pacing(module_dir, model_path, speech):
+    """`coverbal stream --realtime` (paced output, JSON lines) on a speech file: the intervals between poses as a
+    reader receives them, idle and with twice as many busy processes as CPUs (2x load)."""
+    exe = os.path.join(module_dir, "coverbal")
+    print("\n== 5. live output pacing (coverbal stream --realtime, %s, 30 fps: 33.3 ms apart)" % os.path.basename(speech))
+    cmd = [exe, "stream", model_path, "--input", speech, "--realtime"]
+    out = {}
+    for name, busy in (("idle", 0), ("2x load", 2 * (os.cpu_count() or 1))):
+        spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(busy)]
+        try:
+            t = _arrivals(cmd)
+        finally:
+            for p in spinners:
+                p.kill()
+                p.wait()
+        d = np.diff(t) * 1000
+        dev = np.abs(d - 1000 / 30)
+        out[name] = {"frames": len(t), "interval_ms_mean": float(d.mean()), "interval_ms_std": float(d.std()),
+                     "deviation_ms_p99": float(np.percentile(dev, 99)), "deviation_ms_max": float(dev.max())}
+        print("%-10s %d poses: interval %.2f ms mean, %.2f ms std; |interval - 33.3 ms| p99 %.2f ms, max %.2f ms"
+              % (name, len(t), d.mean(), d.std(), np.percentile(dev, 99), dev.max()))
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", default=repo.shared_data("zeggs"))
@@ -247,7 +286,7 @@ def main():
     ap.add_argument("--iterations", type=int, default=40)
     ap.add_argument("--gp-max-n", type=int, default=2000)
     ap.add_argument("--bake-seconds", type=float, default=60.0)
-    ap.add_argument("--skip", default="", help="comma list of: generate, train, gp, blender")
+    ap.add_argument("--skip", default="", help="comma list of: generate, train, gp, blender, pacing")
     args = ap.parse_args()
     skip = set(filter(None, args.skip.split(",")))
     bvh = os.path.join(args.data, "001_Neutral_0.bvh")
@@ -279,6 +318,8 @@ def main():
         results["gp"] = bench_gp(module_dir, args.gp_max_n)
     if "blender" not in skip:
         results["blender"] = bench_blender(cb, model, wav_test, args.out, args.bake_seconds, args.build)
+    if "pacing" not in skip:
+        results["pacing"] = bench_pacing(module_dir, repo.DEMO_MODEL, os.path.join(repo.ASSETS, "speech", "jfk.flac"))
     print("\nload average at end: %.2f %.2f %.2f" % os.getloadavg())
     with open(os.path.join(args.out, "bench.json"), "w") as f:
         json.dump(results, f, indent=1)

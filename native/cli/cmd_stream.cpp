@@ -133,6 +133,13 @@ int run(const Args& args, Io& io) {
   const std::string map_name = args.get("bone-map", target.kind == OutputTarget::kVmc ? "vmc" : "skeleton");
   const stream::BoneFrames bones(model, stream::bone_map(map_name, model), target.space(), metres, map_name);
   std::unique_ptr<PoseSink> sink = open_sink(target, io.out);
+  const bool realtime = args.has("realtime");
+  PacedSink* paced = nullptr;  // frames sent at their times (owned by sink)
+  if (args.has("pace") || realtime || device) {
+    auto wrapper = std::make_unique<PacedSink>(std::move(sink));
+    paced = wrapper.get();
+    sink = std::move(wrapper);
+  }
   std::unique_ptr<DeviceInput> mic;
   if (device) mic = std::make_unique<DeviceInput>(input == "device" ? "" : input.substr(7), rate, static_cast<int>(channels));
   io.err << "coverbal stream: " << (mic ? "device '" + mic->name() + "'" : raw ? "raw samples on standard input" : input)
@@ -156,8 +163,7 @@ int run(const Args& args, Io& io) {
   std::vector<float> samples(frames * static_cast<std::size_t>(push_channels));
   std::vector<stream::BonePose> pose_bones;
   stream::SessionPoses out;
-  const bool realtime = args.has("realtime");
-  const auto start = std::chrono::steady_clock::now();
+  auto start = std::chrono::steady_clock::now();
   double read_s = 0;
   std::size_t carried = 0;  // bytes of an incomplete sample frame kept for the next read
   auto emit = [&] {
@@ -197,6 +203,7 @@ int run(const Args& args, Io& io) {
                                                  : frames);
       if (n == 0) break;
     }
+    if (read_s == 0) start = std::chrono::steady_clock::now();  // the clock starts with the first samples
     if (realtime) std::this_thread::sleep_until(start + std::chrono::duration<double>(read_s));
     read_s += static_cast<double>(n) / push_rate;
     const std::string source = mic ? "device:" + mic->name() : raw ? "standard input" : input;
@@ -211,15 +218,18 @@ int run(const Args& args, Io& io) {
     if (!latency_said) {  // known once the first samples set the rate (the converter's hold counts)
       io.err << "coverbal stream: latency " << session.latency_seconds() << " s (delay the sound by it to line up)\n";
       latency_said = true;
+      if (paced) paced->start(start, session.latency_seconds());
     }
     emit();
   }
   if (bad_pushes > 1) io.err << "coverbal stream: warning: " << bad_pushes << " reads held bad samples (read as silence)\n";
   if (carried) io.err << "coverbal stream: warning: the input ended inside a sample frame (" << carried << " bytes left out)\n";
   if (overflows) io.err << "coverbal stream: warning: the device dropped input " << overflows << " time(s) (not read in time)\n";
+  if (paced && !latency_said) paced->start(start, session.latency_seconds());  // no input at all
   session.flush(out);
   emit();
   sink->finish();
+  if (paced) io.err << "coverbal stream: frames paced, the latest " << paced->latest_s() * 1000 << " ms after its time\n";
   const auto& c = session.counts();
   io.err << "coverbal stream: " << read_s << " s of speech, " << c.frames << " model frames, " << c.transitions
          << " transitions, " << c.fallbacks << " fallbacks\n";
@@ -269,7 +279,9 @@ const CommandRegistration reg({
          "the default otherwise) or a file of 'JOINT NAME' lines", "MAP"},
         {"metres-per-unit", 0, true, false, "skeleton units to metres for positions (default 0.01: centimetres)", "S"},
         {"realtime", 0, false, false, "read a sound file at the pace it would be spoken (standard input is read as "
-                                      "it comes)", ""},
+                                      "it comes); implies --pace", ""},
+        {"pace", 0, false, false, "send each pose at its time plus the latency after the first sample arrived: a "
+                                  "steady frame rate instead of the bursts poses are decided in (on for devices)", ""},
     },
     run,
 });

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "cli/stream_output.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -117,6 +118,76 @@ class OscSink final : public PoseSink {
 #endif
 
 }  // namespace
+
+PacedSink::PacedSink(std::unique_ptr<PoseSink> inner) : inner_(std::move(inner)) {}
+
+PacedSink::~PacedSink() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    finishing_ = true;
+    queue_.clear();  // destroyed without finish(): an error is on its way, nothing more is sent
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void PacedSink::start(std::chrono::steady_clock::time_point clock_start, double delay_s) {
+  start_ = clock_start;
+  delay_s_ = delay_s;
+  started_ = true;
+  thread_ = std::thread([this] { run(); });
+}
+
+void PacedSink::send(const StreamFrame& frame, const std::vector<stream::BonePose>& bones) {
+  if (!started_) throw std::logic_error("PacedSink: send before start");
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (error_) std::rethrow_exception(error_);
+  queue_.push_back({frame, bones});
+  wake_.notify_all();
+}
+
+void PacedSink::run() {
+  for (;;) {
+    Item item;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [&] { return finishing_ || !queue_.empty(); });
+      if (queue_.empty()) return;
+      item = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    const auto due = start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                  std::chrono::duration<double>(item.frame.time_s + delay_s_));
+    std::this_thread::sleep_until(due);  // (yielding the last 1.5 ms instead doubled the jitter under load)
+    const double late = std::chrono::duration<double>(std::chrono::steady_clock::now() - due).count();
+    try {
+      inner_->send(item.frame, item.bones);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      error_ = std::current_exception();
+      queue_.clear();
+      return;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    latest_s_ = std::max(latest_s_, late);
+  }
+}
+
+void PacedSink::finish() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    finishing_ = true;
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  if (error_) std::rethrow_exception(error_);
+  inner_->finish();
+}
+
+double PacedSink::latest_s() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return latest_s_;
+}
 
 bool osc_available() {
 #ifdef COVERBAL_HAVE_LIBLO

@@ -11,8 +11,14 @@
 // the two OSC forms saying so.
 #pragma once
 
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <exception>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "stream/bone_frames.h"
@@ -38,6 +44,39 @@ struct OutputTarget {
   std::string path = "-";   // JSON lines: "-" is standard output
   std::string host, port;   // OSC
   stream::BoneSpace space() const { return kind == kVmc ? stream::BoneSpace::kHumanoid : stream::BoneSpace::kSkeleton; }
+};
+
+// Sends each frame at its own time plus a delay after the clock's start (the wall-clock time the first sample
+// arrived): a steady frame rate for receivers that draw what they get, where the stream releases frames in bursts (two
+// 30 fps frames per 15 fps model frame, decided together). With the session's latency as the delay every frame is
+// decided before it is due; one that is not goes at once. A worker thread does the sending.
+class PacedSink final : public PoseSink {
+ public:
+  explicit PacedSink(std::unique_ptr<PoseSink> inner);
+  ~PacedSink() override;
+  // Before the first send.
+  void start(std::chrono::steady_clock::time_point clock_start, double delay_s);
+  void send(const StreamFrame& frame, const std::vector<stream::BonePose>& bones) override;
+  // Sends the rest at their times, then finishes the inner sink; rethrows what a send threw.
+  void finish() override;
+  double latest_s() const;  // the most a frame went out after its due time
+
+ private:
+  struct Item {
+    StreamFrame frame;
+    std::vector<stream::BonePose> bones;
+  };
+  void run();
+  std::unique_ptr<PoseSink> inner_;
+  std::chrono::steady_clock::time_point start_;
+  double delay_s_ = 0;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<Item> queue_;
+  bool finishing_ = false, started_ = false;
+  double latest_s_ = 0;
+  std::exception_ptr error_;
+  std::thread thread_;
 };
 
 // "-", a file, vmc://HOST:PORT or osc://HOST:PORT; std::invalid_argument for a URL without host or port.
