@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <iostream>
 #include <ostream>
 #include <thread>
@@ -85,6 +86,20 @@ std::size_t read_stdin(unsigned char* buffer, std::size_t max, bool& eof) {
 #endif
 }
 
+// Floats (full scale 1) -> 16-bit little-endian, clipped, flushed: what `aplay -f S16_LE` plays.
+void write_s16(std::ostream& out, const float* x, std::size_t n, const std::string& path) {
+  std::vector<unsigned char> bytes(2 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const long v = std::clamp(std::lround(static_cast<double>(x[i]) * 32768.0), -32768L, 32767L);  // s16 in, same out
+    const auto u = static_cast<uint16_t>(static_cast<int16_t>(v));
+    bytes[2 * i] = static_cast<unsigned char>(u & 0xff);
+    bytes[2 * i + 1] = static_cast<unsigned char>(u >> 8);
+  }
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.flush();
+  if (!out) throw InputError(path == "-" ? "standard output" : path, "writing the delayed sound failed");
+}
+
 int list_devices(Io& io) {
   for (const InputDevice& d : input_devices())
     io.out << d.name << "\t" << d.host_api << "\t" << d.max_channels << " channel(s)\t" << d.default_rate << " Hz\n";
@@ -132,6 +147,20 @@ int run(const Args& args, Io& io) {
   for (const std::string& w : session.warnings()) io.err << "coverbal stream: warning: " << w << "\n";
   const std::string map_name = args.get("bone-map", target.kind == OutputTarget::kVmc ? "vmc" : "skeleton");
   const stream::BoneFrames bones(model, stream::bone_map(map_name, model), target.space(), metres, map_name);
+  const std::string audio_path = args.get("audio-out");
+  if (!audio_path.empty() && audio_path == "-" && target.kind == OutputTarget::kJsonLines && target.path == "-")
+    throw UsageError("--audio-out - and JSON lines on standard output would mix: send one of them elsewhere");
+  std::unique_ptr<std::ofstream> audio_file;
+  std::ostream* audio_out = nullptr;
+  if (!audio_path.empty()) {
+    if (audio_path == "-") {
+      audio_out = &io.out;
+    } else {
+      audio_file = std::make_unique<std::ofstream>(audio_path, std::ios::binary);
+      if (!*audio_file) throw InputError(audio_path, "cannot write");
+      audio_out = audio_file.get();
+    }
+  }
   std::unique_ptr<PoseSink> sink = open_sink(target, io.out);
   const bool realtime = args.has("realtime");
   PacedSink* paced = nullptr;  // frames sent at their times (owned by sink)
@@ -219,7 +248,13 @@ int run(const Args& args, Io& io) {
       io.err << "coverbal stream: latency " << session.latency_seconds() << " s (delay the sound by it to line up)\n";
       latency_said = true;
       if (paced) paced->start(start, session.latency_seconds());
+      if (audio_out) {  // the sound delayed by the latency: that much silence first
+        const auto silence = static_cast<std::size_t>(std::llround(session.latency_seconds() * push_rate));
+        write_s16(*audio_out, std::vector<float>(silence * static_cast<std::size_t>(push_channels), 0.0f).data(),
+                  silence * static_cast<std::size_t>(push_channels), audio_path);
+      }
     }
+    if (audio_out) write_s16(*audio_out, samples.data(), n * static_cast<std::size_t>(push_channels), audio_path);
     emit();
   }
   if (bad_pushes > 1) io.err << "coverbal stream: warning: " << bad_pushes << " reads held bad samples (read as silence)\n";
@@ -254,6 +289,7 @@ const CommandRegistration reg({
     "  arecord -f S16_LE -r 16000 -c 1 -t raw | coverbal stream MODEL --out vmc://127.0.0.1:39539\n"
     "  ffmpeg -i talk.mp3 -f s16le -ac 1 -ar 16000 - | coverbal stream MODEL > poses.jsonl\n"
     "  coverbal stream MODEL --input device --rate 48000 --out vmc://127.0.0.1:39539   (a microphone)\n"
+    "  tts ... | coverbal stream MODEL --out vmc://HOST:39539 --audio-out - | aplay -f S16_LE -r 16000   (TTS in sync)\n"
     "Ends at the end of the input, or on Ctrl-C after the poses of what was read. The latency (how far a pose\n"
     "leaves after its time) is printed once the first samples arrived: a TTS player delays its sound by it to\n"
     "line sound and motion up. A read holding bad samples (NaN, out of range) is taken as silence, with a warning.",
@@ -278,6 +314,9 @@ const CommandRegistration reg({
          "joint names sent: vmc (Unity humanoid names, the default for vmc://), skeleton (the training skeleton's, "
          "the default otherwise) or a file of 'JOINT NAME' lines", "MAP"},
         {"metres-per-unit", 0, true, false, "skeleton units to metres for positions (default 0.01: centimetres)", "S"},
+        {"audio-out", 0, true, false, "also write the input, delayed by the latency, as raw s16le at its rate and "
+                                      "channels (a file, a FIFO, or - when the poses go elsewhere): played as it "
+                                      "comes (e.g. | aplay -f S16_LE -r RATE), sound and motion line up", "PATH|-"},
         {"realtime", 0, false, false, "read a sound file at the pace it would be spoken (standard input is read as "
                                       "it comes); implies --pace", ""},
         {"pace", 0, false, false, "send each pose at its time plus the latency after the first sample arrived: a "

@@ -5,6 +5,7 @@ OSC receiver (liblo's oscdump) with the bones named through the bone map; bad ar
 import json
 import os
 import queue
+import re
 import shutil
 import socket
 import subprocess
@@ -70,6 +71,23 @@ def test_bad_samples_are_read_as_silence_and_the_stream_goes_on(speech_s16):
     assert proc.returncode == 0, proc.stderr.decode()
     assert "sample 5000 is NaN" in proc.stderr.decode() and "read as silence" in proc.stderr.decode()
     assert abs(len(proc.stdout.decode().splitlines()) - 2 * 30) <= 3
+
+
+def test_audio_out_is_the_input_delayed_by_the_latency(speech_s16, tmp_path):
+    """--audio-out: what a TTS player plays so that sound and motion line up: the latency's worth of silence, then the
+    samples exactly as they came in."""
+    clip = speech_s16[:2 * 16000 * 2]
+    out = tmp_path / "delayed.raw"
+    proc = stream(["--audio-out", str(out)], clip)
+    assert proc.returncode == 0, proc.stderr.decode()
+    latency = float(re.search(r"latency ([0-9.]+) s", proc.stderr.decode()).group(1))
+    got = np.frombuffer(out.read_bytes(), dtype="<i2")
+    silence = int(round(latency * 16000))
+    assert abs(silence - 0.391 * 16000) <= 2
+    np.testing.assert_array_equal(got[:silence], 0)
+    np.testing.assert_array_equal(got[silence:], np.frombuffer(clip, dtype="<i2"))
+    proc = stream(["--audio-out", "-"], clip)  # would mix with the JSON lines
+    assert proc.returncode == 2 and "would mix" in proc.stderr.decode()
 
 
 def test_raw_input_that_ends_inside_a_sample_frame_is_said(speech_s16):
