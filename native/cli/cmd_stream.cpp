@@ -30,6 +30,7 @@
 #include "cli/progress_display.h"
 #include "cli/stream_output.h"
 #include "common/error.h"
+#include "crf/model.h"
 #include "model/coverbal_model.h"
 #include "model/stream_labels.h"
 #include "stream/bone_frames.h"
@@ -113,6 +114,12 @@ int run(const Args& args, Io& io) {
   stream::SessionOptions options;
   try {
     options.labels = model::stream_preset(args.get("preset", model::stream_presets().front().name));
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  options.labels.gesture_amount = args.get_double("gesture-amount", 0);
+  try {
+    crf::check_gesture_amount(options.labels.gesture_amount);
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
@@ -306,6 +313,8 @@ const CommandRegistration reg({
         {"chunk-ms", 0, true, false, "how much input is read per push, ms (default 10)", "MS"},
         {"preset", 0, true, false, preset_help(), "P"},
         {"fps", 0, true, false, "output frame rate (default 30)", "FPS"},
+        {"gesture-amount", 0, true, false, "more (up to 1) or fewer (down to -1) gesture frames than the speech model's "
+                                           "own decision (0), as a running bias over the speech so far", "X"},
         {"seed", 0, true, false, "variation seed (default 0)", "N"},
         {"out", 'o', true, false,
          "- (JSON lines on standard output, the default), a JSON lines file, vmc://HOST:PORT (VMC receivers listen on "

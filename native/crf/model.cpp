@@ -63,33 +63,35 @@ Prediction CrfModel::predict(const Eigen::Ref<const Eigen::MatrixXd>& features, 
   return predict(features, 0.0, workspace);
 }
 
+double gesture_bias_for(const Eigen::Ref<const FrameMatrix>& unary, double gesture_amount, const ChainWeights& chain,
+                        ChainInference& inference) {
+  check_gesture_amount(gesture_amount);
+  const int K = static_cast<int>(unary.cols());
+  if (gesture_amount == 0 || K < 2 || unary.rows() == 0) return 0;
+  if (gesture_amount >= kGestureAmountMax) return kGestureAmountMaxBias;
+  if (gesture_amount <= kGestureAmountMin) return -kGestureAmountMaxBias;
+  const Eigen::RowVectorXd g = gesture_levels(K);
+  const FrameMatrix base = unary;
+  FrameMatrix shifted(unary.rows(), K), marginals(unary.rows(), K);
+  const double e0 = expected_level(base, g, 0, chain, inference, shifted, marginals);
+  const double target = gesture_amount > 0 ? e0 + gesture_amount * (1 - e0) : e0 * (1 + gesture_amount);
+  double lo = -kGestureAmountMaxBias, hi = kGestureAmountMaxBias;
+  if (gesture_amount > 0) lo = 0; else hi = 0;
+  for (int i = 0; i < kGestureAmountBisections; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (expected_level(base, g, mid, chain, inference, shifted, marginals) < target ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 Prediction CrfModel::predict(const Eigen::Ref<const Eigen::MatrixXd>& features, double gesture_amount,
                              ChainInference* workspace) const {
   check_gesture_amount(gesture_amount);
   ChainInference local;
   ChainInference& inference = workspace ? *workspace : local;
   FrameMatrix unary = unary_scores(features);
-  double b = 0;
-  if (gesture_amount != 0 && num_labels() > 1) {
-    const Eigen::RowVectorXd g = gesture_levels(num_labels());
-    FrameMatrix shifted(unary.rows(), unary.cols()), marginals(unary.rows(), unary.cols());
-    const double e0 = expected_level(unary, g, 0, chain, inference, shifted, marginals);
-    const double target = gesture_amount > 0 ? e0 + gesture_amount * (1 - e0) : e0 * (1 + gesture_amount);
-    double lo = -kGestureAmountMaxBias, hi = kGestureAmountMaxBias;
-    if (gesture_amount >= kGestureAmountMax) {
-      lo = hi;
-    } else if (gesture_amount <= kGestureAmountMin) {
-      hi = lo;
-    } else {
-      if (gesture_amount > 0) lo = 0; else hi = 0;
-      for (int i = 0; i < kGestureAmountBisections; ++i) {
-        const double mid = 0.5 * (lo + hi);
-        (expected_level(unary, g, mid, chain, inference, shifted, marginals) < target ? lo : hi) = mid;
-      }
-    }
-    b = 0.5 * (lo + hi);
-    unary.rowwise() += b * g;
-  }
+  const double b = num_labels() > 1 ? gesture_bias_for(unary, gesture_amount, chain, inference) : 0.0;
+  if (b != 0) unary.rowwise() += b * gesture_levels(num_labels());
   Prediction p;
   const double best = inference.viterbi(unary, chain, p.labels);
   p.log_partition = inference.forward_backward(unary, chain);

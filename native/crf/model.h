@@ -38,6 +38,11 @@ inline constexpr int kGestureAmountBisections = 40;    // bracket / 2^40: far be
 void check_gesture_amount(double amount);
 // [K] g_k above (zeros for K = 1).
 Eigen::RowVectorXd gesture_levels(int num_labels);
+// The bias b of a Gesture Amount for these unary scores [T][K] (the bisection above; 0 for amount 0, K < 2 or T = 0;
+// +-kGestureAmountMaxBias at the ends). Offline it runs on a recording's frames; a stream runs it on the frames so
+// far (model/stream_labels.h).
+double gesture_bias_for(const Eigen::Ref<const FrameMatrix>& unary, double gesture_amount, const ChainWeights& chain,
+                        ChainInference& inference);
 
 struct Prediction {
   std::vector<int> labels;     // [T] Viterbi path (most likely label sequence)

@@ -26,6 +26,10 @@ const CoverbalModel& checked(const CoverbalModel& model, const StreamLabelOption
     throw std::invalid_argument("stream labels: observation_ahead must be >= 0 frames, or -1 for the whole window");
   if (!(options.input_window_s > 0)) throw std::invalid_argument("stream labels: the input window must be > 0 s");
   if (!std::isfinite(options.gesture_bias)) throw std::invalid_argument("stream labels: the gesture bias is not finite");
+  crf::check_gesture_amount(options.gesture_amount);
+  if (options.gesture_amount != 0 && options.gesture_bias != 0)
+    throw std::invalid_argument("stream labels: a gesture amount and a fixed gesture bias cannot both be given");
+  if (!(options.gesture_window_s > 0)) throw std::invalid_argument("stream labels: the gesture window must be > 0 s");
   return model;
 }
 
@@ -64,6 +68,13 @@ LabelStream::LabelStream(const CoverbalModel& model, const StreamLabelOptions& o
   if (options.gesture_bias != 0 && K > 1) {
     const Eigen::RowVectorXd g = crf::gesture_levels(K);
     for (int k = 0; k < K; ++k) bias_[static_cast<std::size_t>(k)] = options.gesture_bias * g(k);
+    bias_now_ = options.gesture_bias;
+  }
+  if (options.gesture_amount != 0 && K > 1) {
+    amount_rows_ = std::max(1L, std::lround(options.gesture_window_s * model.fps));
+    amount_every_ = std::max(1L, std::lround(model.fps));
+    amount_ring_.resize(amount_rows_, K);
+    amount_window_.resize(amount_rows_, K);
   }
   window_.assign(static_cast<std::size_t>(obs.window_size()), nullptr);
   if (obs.input_dimension() != inputs_.columns())
@@ -77,9 +88,24 @@ void LabelStream::score(long t, long newest, int64_t samples, std::vector<Stream
   for (std::size_t i = 0; i < window_.size(); ++i)
     window_[i] = base_row(std::clamp(first + static_cast<long>(i), 0L, newest));
   obs.unary_window(window_.data(), model_.crf.state_weights, unary_.data());
+  if (amount_rows_ > 0) {  // the frame joins the speech so far; every second of frames the bias is solved again
+    for (std::size_t k = 0; k < unary_.size(); ++k)
+      amount_ring_(amount_seen_ % amount_rows_, static_cast<Eigen::Index>(k)) = unary_[k];
+    if (amount_seen_++ % amount_every_ == 0) update_amount_bias();
+  }
   for (std::size_t k = 0; k < unary_.size(); ++k) unary_[k] += bias_[k];
   int label = 0;
   if (decoder_.push(unary_.data(), &label)) out.push_back({decided_++, label, samples});
+}
+
+void LabelStream::update_amount_bias() {
+  const long n = std::min(amount_seen_, amount_rows_);
+  for (long i = 0; i < n; ++i)  // oldest first
+    amount_window_.row(i) = amount_ring_.row((amount_seen_ - n + i) % amount_rows_);
+  bias_now_ = crf::gesture_bias_for(amount_window_.topRows(n), options_.gesture_amount, model_.crf.chain,
+                                    amount_inference_);
+  const Eigen::RowVectorXd g = crf::gesture_levels(model_.crf.num_labels());
+  for (std::size_t k = 0; k < bias_.size(); ++k) bias_[k] = bias_now_ * g(static_cast<Eigen::Index>(k));
 }
 
 void LabelStream::take_rows(bool ending, int64_t samples, std::vector<StreamedLabel>& out) {

@@ -47,6 +47,11 @@ struct StreamLabelOptions {
   int crf_lag = 2;                      // motion frames the decoder waits before a label is final
   int observation_ahead = 0;            // rows of the observation window waited for; -1: all it reaches ahead
   double gesture_bias = 0;              // nats per frame on the gesture labels (crf::CrfModel::predict_fixed_lag)
+  // Gesture Amount as a running bias (crf/model.h): the bias that moves the expected gesture share of the speech so
+  // far (the last gesture_window_s of it) by the amount, solved again every second of frames and applied to the
+  // frames after (the first frame's from itself). 0: none. Not with a gesture_bias.
+  double gesture_amount = 0;
+  double gesture_window_s = 60;
 };
 
 // Named settings, each with the latency it gives the demo model (15 fps, observation window 2 frames ahead) and
@@ -85,6 +90,8 @@ class LabelStream {
   double latency_seconds() const { return latency_s_; }
   // Appends each feature row the labels come from to *rows (nullptr: none kept).
   void keep_rows(std::vector<audio::FeatureRow>* rows) { keep_ = rows; }
+  // The bias on the gesture labels now (the running Gesture Amount's, or the fixed gesture_bias).
+  double gesture_bias() const { return bias_now_; }
 
  private:
   void take_rows(bool ending, int64_t samples, std::vector<StreamedLabel>& out);
@@ -101,6 +108,12 @@ class LabelStream {
   long ring_ = 1;  // base rows held
   long B_ = 0;
   std::vector<double> base_, raw_, previous_raw_, unary_, bias_;
+  // Running Gesture Amount: the unary scores of the last amount_rows_ frames (a ring) and the bias they gave.
+  crf::FrameMatrix amount_ring_, amount_window_;
+  long amount_rows_ = 0, amount_seen_ = 0, amount_every_ = 1;
+  double bias_now_ = 0;
+  crf::ChainInference amount_inference_;
+  void update_amount_bias();
   std::vector<const double*> window_;
   std::vector<audio::FeatureRow> rows_;
   std::vector<audio::FeatureRow>* keep_ = nullptr;

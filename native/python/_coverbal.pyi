@@ -1421,10 +1421,11 @@ class Model:
 class StreamSession:
     """
     Live gestures (stream/session.h): speech samples pushed as they are spoken, poses out at fps as
-    soon as they are final (never revised). preset: one of STREAM_PRESETS; seed and decoding as
-    generate's (beat timing is not streamed). The motion runs on across flush().
+    soon as they are final (never revised). preset: one of STREAM_PRESETS; seed, decoding and
+    gesture_amount as generate's (the amount as a running bias over the speech so far; beat
+    timing is not streamed). The motion runs on across flush().
     """
-    def __init__(self, model: Model, preset: str = 'default', fps: float = 30.0, seed: int = 0, decoding: str = 'capture') -> None:
+    def __init__(self, model: Model, preset: str = 'default', fps: float = 30.0, seed: int = 0, decoding: str = 'capture', gesture_amount: float = 0.0) -> None:
         ...
     def flush(self) -> dict:
         """
@@ -1641,7 +1642,7 @@ def speech_labels(model: Model, path: str, lag: int | None = None, progress: typ
     """
 def stream_speech_labels(model: Model, path: str, preset: str = 'default', pitch_lag: int | None = None, activity_lag: int | None = None, gap_hold_s: float | None = None, crf_lag: int | None = None, observation_ahead: int | None = None, progress: typing.Any = None) -> dict:
     """
-    Speech file -> the labels a live stream gives it, with a preset of STREAM_PRESETS ('default': 0.39 s
+    Speech file -> the labels a live stream gives it, with a preset of STREAM_PRESETS ('default': 0.36 s
     behind the speech with the demo model, 'low': 0.19 s) and any of its settings overridden: the audio
     pushed 10 ms at a time through causal
     features (pitch_lag and activity_lag in 10 ms analysis frames, gap_hold_s of a pause held as speech),

@@ -36,9 +36,10 @@ py::dict poses_dict(const stream::SessionPoses& p, long dimension) {
 }
 
 stream::SessionOptions session_options(const std::string& preset, double fps, std::uint64_t seed,
-                                       const std::string& decoding) {
+                                       const std::string& decoding, double gesture_amount) {
   stream::SessionOptions o;
   o.labels = model::stream_preset(preset);
+  o.labels.gesture_amount = gesture_amount;
   o.fps = fps;
   o.synthesis.seed = seed;
   o.decoding = synth::parse_decoding(decoding);
@@ -62,17 +63,20 @@ constexpr const char* kPosesDoc =
 void bind_session(py::module_& m) {
   py::class_<PySession>(m, "StreamSession",
                         "Live gestures (stream/session.h): speech samples pushed as they are spoken, poses out at fps as\n"
-                        "soon as they are final (never revised). preset: one of STREAM_PRESETS; seed and decoding as\n"
-                        "generate's (beat timing is not streamed). The motion runs on across flush().")
+                        "soon as they are final (never revised). preset: one of STREAM_PRESETS; seed, decoding and\n"
+                        "gesture_amount as generate's (the amount as a running bias over the speech so far; beat\n"
+                        "timing is not streamed). The motion runs on across flush().")
       .def(py::init([](std::shared_ptr<model::CoverbalModel> mo, const std::string& preset, double fps,
-                       std::uint64_t seed, const std::string& decoding) {
+                       std::uint64_t seed, const std::string& decoding, double gesture_amount) {
              auto s = std::make_unique<PySession>();
-             s->session = std::make_unique<stream::Session>(*mo, session_options(preset, fps, seed, decoding));
+             s->session = std::make_unique<stream::Session>(*mo, session_options(preset, fps, seed, decoding,
+                                                                                 gesture_amount));
              s->model = std::move(mo);
              return s;
            }),
            py::arg("model"), py::arg("preset") = model::stream_presets().front().name, py::arg("fps") = 30.0,
-           py::arg("seed") = 0, py::arg("decoding") = synth::decoding_name(synth::kDefaultDecoding))
+           py::arg("seed") = 0, py::arg("decoding") = synth::decoding_name(synth::kDefaultDecoding),
+           py::arg("gesture_amount") = 0.0)
       .def("push", [](PySession& s, const py::object& samples, double sample_rate) {
              const SampleArray a = sample_array(samples, "samples");
              py::gil_scoped_release nogil;

@@ -7,6 +7,7 @@
 //   - every label is decided exactly when its latency says: no later than latency_seconds() after its frame's
 //     time, and no more than one 10 ms analysis step earlier (the latency is neither broken nor overstated);
 //   - a second utterance, bad options.
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -66,7 +67,23 @@ std::vector<int> on_arrays(const CoverbalModel& m, const std::vector<coverbal::a
   const Eigen::Index T = x.rows();
   coverbal::crf::FrameMatrix unary(T, m.crf.num_labels());
   for (Eigen::Index t = 0; t < T; ++t) obs.unary_at(base, m.crf.state_weights, t, std::min<Eigen::Index>(T - 1, t + wait), unary.row(t).data());
-  return m.crf.decode_fixed_lag(unary, o.crf_lag, o.gesture_bias);
+  if (o.gesture_amount == 0) return m.crf.decode_fixed_lag(unary, o.crf_lag, o.gesture_bias);
+  // The running Gesture Amount by brute force: every second of frames (and at the first) the bias of the frames so
+  // far (the window's worth), applied from that frame on.
+  const Eigen::Index window = std::lround(o.gesture_window_s * m.fps), every = std::lround(m.fps);
+  const Eigen::RowVectorXd g = coverbal::crf::gesture_levels(m.crf.num_labels());
+  coverbal::crf::FrameMatrix shifted = unary;
+  coverbal::crf::ChainInference inference;
+  double b = 0;
+  for (Eigen::Index t = 0; t < T; ++t) {
+    if (t % every == 0) {
+      const Eigen::Index first = std::max<Eigen::Index>(0, t - window + 1);
+      b = coverbal::crf::gesture_bias_for(unary.middleRows(first, t - first + 1), o.gesture_amount, m.crf.chain,
+                                          inference);
+    }
+    shifted.row(t) += b * g;
+  }
+  return m.crf.decode_fixed_lag(shifted, o.crf_lag, 0);
 }
 
 std::vector<int> labels_of(const std::vector<StreamedLabel>& s) {
@@ -102,6 +119,38 @@ TEST(ModelStreamLabels, TheStreamsLabelsAreTheArraysForAnyPushSize) {
   }
   // The bias moves labels towards gesture: the comparison can see a difference.
   EXPECT_NE(labels_of(run(x, biased, 160)), labels_of(run(x, StreamLabelOptions{}, 160)));
+}
+
+TEST(ModelStreamLabels, AGestureAmountIsARunningBiasOverTheSpeechSoFar) {
+  const double rate = demo().features.analysis_rate;
+  const std::vector<float> x = jfk(rate);
+  auto share = [](const std::vector<int>& l) {
+    return static_cast<double>(std::count_if(l.begin(), l.end(), [](int v) { return v > 0; })) / static_cast<double>(l.size());
+  };
+  std::vector<double> shares;
+  for (double amount : {-0.6, 0.0, 0.6}) {
+    StreamLabelOptions o;
+    o.gesture_amount = amount;
+    o.gesture_window_s = 4;  // shorter than jfk.flac's 11 s: the window slides
+    std::vector<coverbal::audio::FeatureRow> rows;
+    const std::vector<int> reference = labels_of(run(x, o, 160, &rows));
+    EXPECT_EQ(reference, on_arrays(demo(), rows, o)) << amount;  // the brute-force schedule above
+    for (size_t chunk : {size_t{1}, size_t{4096}}) EXPECT_EQ(labels_of(run(x, o, chunk)), reference) << chunk;
+    shares.push_back(share(reference));
+  }
+  // Amount 0 is the model's own decision; the amount moves the share the way it says (0.024 / 0.733 / 1.000 when
+  // measured on jfk.flac; offline generate with the same amounts: 0.0 / 0.733 / 1.0).
+  EXPECT_EQ(shares[1], share(labels_of(run(x, StreamLabelOptions{}, 160))));
+  EXPECT_LT(shares[0], shares[1] - 0.05);
+  EXPECT_GT(shares[2], shares[1] + 0.05);
+  std::printf("gesture share at amounts -0.6 / 0 / 0.6: %.3f / %.3f / %.3f\n", shares[0], shares[1], shares[2]);
+  StreamLabelOptions both;
+  both.gesture_amount = 0.5;
+  both.gesture_bias = 1;
+  EXPECT_THROW(LabelStream(demo(), both), std::invalid_argument);
+  StreamLabelOptions out_of_range;
+  out_of_range.gesture_amount = 2;
+  EXPECT_THROW(LabelStream(demo(), out_of_range), std::invalid_argument);
 }
 
 TEST(ModelStreamLabels, EachLabelIsDecidedWhenItsLatencySays) {

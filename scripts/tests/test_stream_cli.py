@@ -190,6 +190,7 @@ def test_bad_arguments_are_named(speech_s16, tmp_path):
                              (["--format", "s24"], 2, "--format must be s16le or f32le"),
                              (["--preset", "fast"], 2, "unknown stream preset 'fast'"),
                              (["--rate", "0"], 2, "--rate must be > 0"),
+                             (["--gesture-amount", "3"], 2, "gesture amount must be a number from -1 to 1"),
                              (["--bone-map", str(tmp_path / "none.txt")], 1, "none.txt"),
                              (["--input", str(tmp_path / "missing.wav")], 1, "missing.wav")]:
         proc = stream(args, speech_s16[:3200])

@@ -51,7 +51,8 @@ class LiveRun:
         self.poser = live.LivePoser(model, bake.target_skeleton(self.obj), bake.ensure_bone_map(self.obj),
                                     linkbake.scene_retarget_options(scene))
         self.stream = live.LiveStream(model, request.samples, request.sample_rate, preset=scene.coverbal.live_preset,
-                                      fps=self.fps, seed=int(link.seed), pace=pace)
+                                      fps=self.fps, seed=int(link.seed), gesture_amount=float(link.gesture_amount),
+                                      pace=pace)
         self.recorded = []
         self.applied = 0
         self.warnings = []

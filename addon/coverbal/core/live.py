@@ -24,10 +24,11 @@ class LiveError(RuntimeError):
 
 
 class LiveStream:
-    def __init__(self, model, samples, sample_rate, preset="default", fps=30.0, seed=0, pace=True,
+    def __init__(self, model, samples, sample_rate, preset="default", fps=30.0, seed=0, gesture_amount=0.0, pace=True,
                  clock=time.monotonic):
         cb = native.load()
-        self._session = cb.StreamSession(model, preset=preset, fps=float(fps), seed=int(seed))
+        self._session = cb.StreamSession(model, preset=preset, fps=float(fps), seed=int(seed),
+                                         gesture_amount=float(gesture_amount))
         self._samples = np.ascontiguousarray(samples, dtype=np.float32)
         self._rate = float(sample_rate)
         self._pace = pace

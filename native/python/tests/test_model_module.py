@@ -281,6 +281,10 @@ def test_stream_session_speech_in_poses_out(model):
         np.testing.assert_array_equal(r["poses"], got["poses"], err_msg=str(c))
     motion = _coverbal.motion_from_poses(model, got["poses"], 30.0)
     assert motion.frames == n
+    more = stream_all(_coverbal.StreamSession(model, gesture_amount=0.6), audio, 44100, 441)
+    assert np.mean(more["labels"] > 0) > np.mean(got["labels"] > 0) + 0.05  # a running bias: 1.0 vs 0.73 measured
+    with pytest.raises(ValueError, match="gesture amount"):
+        _coverbal.StreamSession(model, gesture_amount=1.5)
     low = _coverbal.StreamSession(model, preset="low", fps=24.0, seed=3)
     assert low.latency_s <= 0.25 + 0.5 / model.fps and low.fps == 24.0
     with pytest.raises(ValueError, match="unknown stream preset 'fast'"):
