@@ -9,7 +9,8 @@
 #   5. the Windows x64 and macOS arm64 builds (scripts/build_platforms.sh, zig; macOS x64 is left out for time): the
 #      Windows unit tests and coverbal.exe under Wine, every binary's imports, the modules' load under Wine, the
 #      extension zips (scripts/tests/test_platforms.py; COVERBAL_SKIP_PLATFORMS=1 skips them),
-#   6. the libFuzzer targets (bvh, audio, model, labels), ${COVERBAL_FUZZ_SECONDS:-20} s each (scripts/fuzz.sh).
+#   6. the libFuzzer targets (bvh, audio, model, labels), ${COVERBAL_FUZZ_SECONDS:-15} s each (scripts/fuzz.sh; 15 s
+#      since the live stream's tests joined, to keep the command within 45 min).
 # Usage: scripts/test.sh            (CI and newcomers)
 #        COVERBAL_SKIP_ASAN=1 COVERBAL_FUZZ_SECONDS=0 scripts/test.sh    (faster local loop: no ASan, no fuzzing)
 # SPDX-License-Identifier: GPL-3.0-or-later
@@ -72,7 +73,7 @@ platform_tests() {
 if [[ "${COVERBAL_SKIP_PLATFORMS:-0}" != 1 ]]; then
   stage "Windows x64 and macOS arm64 builds (Windows tests under Wine, imports, zips)" platform_tests
 fi
-fuzz_seconds="${COVERBAL_FUZZ_SECONDS:-20}"
+fuzz_seconds="${COVERBAL_FUZZ_SECONDS:-15}"
 if ((fuzz_seconds > 0)); then
   stage "Fuzzers (${fuzz_seconds} s each)" "$root/scripts/fuzz.sh" "$fuzz_seconds"
 fi
