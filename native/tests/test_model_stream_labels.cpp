@@ -19,25 +19,17 @@
 #include "model/coverbal_model.h"
 #include "model/crf_input_stream.h"
 #include "model/stream_labels.h"
+#include "demo_data.h"
 #include "test_support.h"
 
 using coverbal::model::CoverbalModel;
+using coverbal::testing::demo;
+using coverbal::testing::jfk;
 using coverbal::model::LabelStream;
 using coverbal::model::StreamedLabel;
 using coverbal::model::StreamLabelOptions;
 
 namespace {
-
-const CoverbalModel& demo() {
-  static const CoverbalModel model =
-      CoverbalModel::load(coverbal::testing::source_dir() + "/addon/coverbal/models/demo.cvb");
-  return model;
-}
-
-std::vector<float> jfk(double rate) {
-  auto source = coverbal::audio::open_file_source(coverbal::testing::source_dir() + "/assets/speech/jfk.flac", rate);
-  return coverbal::audio::read_all(*source);
-}
 
 std::vector<StreamedLabel> run(const std::vector<float>& x, const StreamLabelOptions& o, size_t chunk,
                                std::vector<coverbal::audio::FeatureRow>* rows = nullptr) {

@@ -15,21 +15,18 @@
 #include "motion/kinematics.h"
 #include "motion/pose_vector.h"
 #include "stream/bone_frames.h"
+#include "demo_data.h"
 #include "test_support.h"
 
 using coverbal::model::CoverbalModel;
+using coverbal::testing::demo;
+using coverbal::testing::jfk;
 using coverbal::stream::BoneFrames;
 using coverbal::stream::BonePose;
 using coverbal::stream::BoneSpace;
 namespace motion = coverbal::motion;
 
 namespace {
-
-const CoverbalModel& demo() {
-  static const CoverbalModel model =
-      CoverbalModel::load(coverbal::testing::source_dir() + "/addon/coverbal/models/demo.cvb");
-  return model;
-}
 
 Eigen::Vector3d mirror(const Eigen::Vector3d& v) { return {-v.x(), v.y(), v.z()}; }
 

@@ -26,25 +26,17 @@
 #include "synth/spline_stream.h"
 #include "synth/synthesis_stream.h"
 #include "portable_random.h"
+#include "demo_data.h"
 #include "test_support.h"
 
 using coverbal::model::CoverbalModel;
+using coverbal::testing::demo;
+using coverbal::testing::jfk;
 using coverbal::stream::Session;
 using coverbal::stream::SessionOptions;
 using coverbal::stream::SessionPoses;
 
 namespace {
-
-const CoverbalModel& demo() {
-  static const CoverbalModel model =
-      CoverbalModel::load(coverbal::testing::source_dir() + "/addon/coverbal/models/demo.cvb");
-  return model;
-}
-
-std::vector<float> jfk(double rate) {
-  auto source = coverbal::audio::open_file_source(coverbal::testing::source_dir() + "/assets/speech/jfk.flac", rate);
-  return coverbal::audio::read_all(*source);
-}
 
 SessionPoses run(const std::vector<float>& x, double rate, std::size_t chunk, const SessionOptions& o = {}) {
   Session s(demo(), o);
