@@ -56,6 +56,9 @@ configure_file(cli/embedded_plots.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli
 add_library(coverbal_cli OBJECT ${cli_srcs})
 target_include_directories(coverbal_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(coverbal_cli PUBLIC coverbal_core coverbal_dep_osc coverbal_dep_audio_device)
+if(WIN32)
+  target_link_libraries(coverbal_cli PUBLIC winmm)  # timeBeginPeriod: paced output (cli/thread_priority.h)
+endif()
 # A build for this machine knows its own source tree (coverbal bake finds the add-on's driver there) and the Python
 # that draws --plot: COVERBAL_PLOT_PYTHON if given, else the first of the distribution's python3 and python3 on
 # PATH that has numpy and matplotlib (PATH's python3 may be a venv or pyenv without them). A build for another

@@ -17,8 +17,10 @@ so only same-run ratios are comparable between runs):
    Blender's own BVH importer would be the natural baseline but fails in Debian's Blender 3.4 with Python 3.11
    (io_anim_bvh opens the file with mode 'rU').
 
-5. live output pacing: `coverbal stream --realtime` on jfk.flac, the intervals between its 30 fps poses as a reader
-   receives them, idle and under 2x load (twice as many busy processes as CPUs).
+5. live output pacing: `coverbal stream --realtime` on jfk.flac, idle and under 2x load (twice as many busy processes
+   as CPUs): how late its 30 fps poses were sent and how far their intervals were off (the sender's own figures, at
+   the priority it was granted; run as root, also as an ordinary user, without real-time scheduling), and the
+   intervals as a reader at normal priority receives them.
 
 Usage: python3 scripts/bench.py [--model out/eval/model_001_Neutral_0.cvb] [--skip train,gp,blender,pacing]
 Module: as scripts/repo.py finds it (--build DIR, COVERBAL_MODULE_DIR, or build/native of this checkout); bench
@@ -28,6 +30,7 @@ afterwards; ZEGGS is CC BY-NC-ND).
 import argparse
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -239,7 +242,7 @@ def bench_blender(cb, model, wav, out_dir, seconds, build):
 
 
 def _arrivals(cmd):
-    """Arrival times (s, monotonic) of each line a command writes to stdout, read as it comes."""
+    """Arrival times (s, monotonic) of each line a command writes to stdout, read as it comes, and its stderr."""
     times = []
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     for _ in proc.stdout:
@@ -247,30 +250,53 @@ def _arrivals(cmd):
     err = proc.stderr.read().decode()
     if proc.wait() != 0:
         raise RuntimeError("%s failed: %s" % (" ".join(cmd), err[-1000:]))
-    return np.asarray(times)
+    return np.asarray(times), err
+
+
+PACED_LINE = re.compile(r"frames paced \((?P<priority>.*)\): sent late by (?P<p50>[\d.]+) ms median, "
+                        r"(?P<p99>[\d.]+) ms p99, (?P<max>[\d.]+) ms at most; interval off by (?P<ip99>[\d.]+) ms p99, "
+                        r"(?P<imax>[\d.]+) ms at most")
 
 
 def bench_pacing(module_dir, model_path, speech):
-    """`coverbal stream --realtime` (paced output, JSON lines) on a speech file: the intervals between poses as a
-    reader receives them, idle and with twice as many busy processes as CPUs (2x load)."""
+    """`coverbal stream --realtime` (paced output, JSON lines) on a speech file, idle and with twice as many busy
+    processes as CPUs (2x load): the intervals between poses as the sender sent them (its own figures, on stderr)
+    and as a reader at normal priority receives them (the reader's own waking up included)."""
     exe = os.path.join(module_dir, "coverbal")
     print("\n== 5. live output pacing (coverbal stream --realtime, %s, 30 fps: 33.3 ms apart)" % os.path.basename(speech))
     cmd = [exe, "stream", model_path, "--input", speech, "--realtime"]
+    busy_count = 2 * (os.cpu_count() or 1)
+    cases = [("idle", 0, []), ("2x load", busy_count, [])]
+    # Run as root (real-time scheduling granted), the same again as an ordinary user, who has no right to it unless
+    # given one (setpriv: user nobody; the build and the model must be readable to it).
+    if os.geteuid() == 0 and shutil.which("setpriv"):
+        as_user = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"]
+        cases += [("idle, user", 0, as_user), ("2x load, user", busy_count, as_user)]
     out = {}
-    for name, busy in (("idle", 0), ("2x load", 2 * (os.cpu_count() or 1))):
+    for name, busy, prefix in cases:
         spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(busy)]
         try:
-            t = _arrivals(cmd)
+            t, err = _arrivals(prefix + cmd)
         finally:
             for p in spinners:
                 p.kill()
                 p.wait()
         d = np.diff(t) * 1000
         dev = np.abs(d - 1000 / 30)
-        out[name] = {"frames": len(t), "interval_ms_mean": float(d.mean()), "interval_ms_std": float(d.std()),
-                     "deviation_ms_p99": float(np.percentile(dev, 99)), "deviation_ms_max": float(dev.max())}
-        print("%-10s %d poses: interval %.2f ms mean, %.2f ms std; |interval - 33.3 ms| p99 %.2f ms, max %.2f ms"
-              % (name, len(t), d.mean(), d.std(), np.percentile(dev, 99), dev.max()))
+        sent = PACED_LINE.search(err)
+        if sent is None:
+            raise RuntimeError("coverbal stream did not report its pacing:\n" + err[-1000:])
+        out[name] = {"frames": len(t), "priority": sent["priority"],
+                     "sent_late_ms_p50": float(sent["p50"]), "sent_late_ms_p99": float(sent["p99"]),
+                     "sent_late_ms_max": float(sent["max"]), "sent_interval_dev_ms_p99": float(sent["ip99"]),
+                     "sent_interval_dev_ms_max": float(sent["imax"]),
+                     "received_interval_ms_std": float(d.std()), "received_deviation_ms_p99": float(np.percentile(dev, 99)),
+                     "received_deviation_ms_max": float(dev.max())}
+        print("%-14s %d poses, sender at %s" % (name, len(t), sent["priority"]))
+        print("%-14s   sent:     late by %s ms median, %s ms p99, %s ms max; |interval - due| p99 %s ms, max %s ms"
+              % ("", sent["p50"], sent["p99"], sent["max"], sent["ip99"], sent["imax"]))
+        print("%-14s   received: interval %.2f ms std; |interval - 33.3 ms| p99 %.2f ms, max %.2f ms"
+              % ("", d.std(), np.percentile(dev, 99), dev.max()))
     return out
 
 

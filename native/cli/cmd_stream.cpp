@@ -271,7 +271,16 @@ int run(const Args& args, Io& io) {
   session.flush(out);
   emit();
   sink->finish();
-  if (paced) io.err << "coverbal stream: frames paced, the latest " << paced->latest_s() * 1000 << " ms after its time\n";
+  if (paced) {
+    const PacingStats p = paced->stats();
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "coverbal stream: %ld frames paced (%s): sent late by %.2f ms median, %.2f ms p99, %.2f ms at most; "
+                  "interval off by %.2f ms p99, %.2f ms at most\n",
+                  p.frames, p.priority.c_str(), p.late_p50_s * 1e3, p.late_p99_s * 1e3, p.late_max_s * 1e3,
+                  p.interval_p99_s * 1e3, p.interval_max_s * 1e3);
+    io.err << line;
+  }
   const auto& c = session.counts();
   io.err << "coverbal stream: " << read_s << " s of speech, " << c.frames << " model frames, " << c.transitions
          << " transitions, " << c.fallbacks << " fallbacks\n";

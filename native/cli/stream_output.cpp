@@ -8,6 +8,7 @@
 #include <ostream>
 #include <stdexcept>
 
+#include "cli/thread_priority.h"
 #include "common/error.h"
 
 #ifdef COVERBAL_HAVE_LIBLO
@@ -119,7 +120,8 @@ class OscSink final : public PoseSink {
 
 }  // namespace
 
-PacedSink::PacedSink(std::unique_ptr<PoseSink> inner) : inner_(std::move(inner)) {}
+PacedSink::PacedSink(std::unique_ptr<PoseSink> inner)
+    : inner_(std::move(inner)), late_hist_(kPacingBins, 0), interval_hist_(kPacingBins, 0) {}
 
 PacedSink::~PacedSink() {
   {
@@ -147,6 +149,11 @@ void PacedSink::send(const StreamFrame& frame, const std::vector<stream::BonePos
 }
 
 void PacedSink::run() {
+  const ThreadPriority priority;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    priority_ = priority.description();
+  }
   for (;;) {
     Item item;
     {
@@ -168,8 +175,19 @@ void PacedSink::run() {
       queue_.clear();
       return;
     }
+    const auto bin = [](double seconds) {
+      return static_cast<std::size_t>(std::clamp(seconds / kPacingBin, 0.0, static_cast<double>(kPacingBins - 1)));
+    };
     std::lock_guard<std::mutex> lock(mutex_);
-    latest_s_ = std::max(latest_s_, late);
+    ++late_hist_[bin(late)];
+    late_max_ = std::max(late_max_, late);
+    if (sent_ > 0) {
+      const double deviation = std::abs(late - previous_late_);
+      ++interval_hist_[bin(deviation)];
+      interval_max_ = std::max(interval_max_, deviation);
+    }
+    previous_late_ = late;
+    ++sent_;
   }
 }
 
@@ -184,9 +202,30 @@ void PacedSink::finish() {
   inner_->finish();
 }
 
-double PacedSink::latest_s() const {
+PacingStats PacedSink::stats() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return latest_s_;
+  // The upper edge of the bin holding the q-quantile (a bound, to kPacingBin).
+  const auto quantile = [](const std::vector<long>& hist, double q) {
+    long total = 0;
+    for (long c : hist) total += c;
+    if (total == 0) return 0.0;
+    const auto rank = static_cast<long>(std::ceil(q * static_cast<double>(total)));
+    long seen = 0;
+    for (std::size_t k = 0; k < hist.size(); ++k) {
+      seen += hist[k];
+      if (seen >= rank) return static_cast<double>(k + 1) * kPacingBin;
+    }
+    return static_cast<double>(hist.size()) * kPacingBin;
+  };
+  PacingStats s;
+  s.frames = sent_;
+  s.late_p50_s = std::min(quantile(late_hist_, 0.5), late_max_);
+  s.late_p99_s = std::min(quantile(late_hist_, 0.99), late_max_);
+  s.late_max_s = late_max_;
+  s.interval_p99_s = std::min(quantile(interval_hist_, 0.99), interval_max_);
+  s.interval_max_s = interval_max_;
+  s.priority = priority_;
+  return s;
 }
 
 bool osc_available() {

@@ -49,7 +49,19 @@ struct OutputTarget {
 // Sends each frame at its own time plus a delay after the clock's start (the wall-clock time the first sample
 // arrived): a steady frame rate for receivers that draw what they get, where the stream releases frames in bursts (two
 // 30 fps frames per 15 fps model frame, decided together). With the session's latency as the delay every frame is
-// decided before it is due; one that is not goes at once. A worker thread does the sending.
+// decided before it is due; one that is not goes at once. A worker thread does the sending, at raised priority
+// (cli/thread_priority.h).
+//
+// How late each frame went out (sent - due, measured before the send) is kept in a histogram of kPacingBin bins, so
+// that the figures cost no allocation however long the stream runs: the interval between two sends deviates from
+// theirs due by the difference of their lateness.
+struct PacingStats {
+  long frames = 0;
+  double late_p50_s = 0, late_p99_s = 0, late_max_s = 0;       // sent - due
+  double interval_p99_s = 0, interval_max_s = 0;               // |interval - due interval|, consecutive frames
+  std::string priority;                                        // what the sending thread was granted
+};
+
 class PacedSink final : public PoseSink {
  public:
   explicit PacedSink(std::unique_ptr<PoseSink> inner);
@@ -59,7 +71,7 @@ class PacedSink final : public PoseSink {
   void send(const StreamFrame& frame, const std::vector<stream::BonePose>& bones) override;
   // Sends the rest at their times, then finishes the inner sink; rethrows what a send threw.
   void finish() override;
-  double latest_s() const;  // the most a frame went out after its due time
+  PacingStats stats() const;
 
  private:
   struct Item {
@@ -74,7 +86,13 @@ class PacedSink final : public PoseSink {
   std::condition_variable wake_;
   std::deque<Item> queue_;
   bool finishing_ = false, started_ = false;
-  double latest_s_ = 0;
+  // Lateness and interval deviation histograms: bin k holds [k, k + 1) x kPacingBin s, the last everything above.
+  static constexpr double kPacingBin = 25e-6;
+  static constexpr int kPacingBins = 4000;  // 0-100 ms
+  std::vector<long> late_hist_, interval_hist_;
+  long sent_ = 0;
+  double late_max_ = 0, interval_max_ = 0, previous_late_ = 0;
+  std::string priority_;
   std::exception_ptr error_;
   std::thread thread_;
 };

@@ -1,0 +1,66 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "cli/thread_priority.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+
+#ifdef _WIN32
+#include <windows.h>
+#include <timeapi.h>
+#else
+#include <pthread.h>
+#include <sched.h>
+#include <sys/resource.h>
+#include <unistd.h>
+#ifdef __linux__
+#include <sys/syscall.h>
+#endif
+#endif
+
+namespace coverbal::cli {
+
+#ifdef _WIN32
+
+ThreadPriority::ThreadPriority() {
+  timer_period_ = timeBeginPeriod(1) == TIMERR_NOERROR;
+  realtime_ = SetThreadPriority(GetCurrentThread(), THREAD_PRIORITY_TIME_CRITICAL) != 0;
+  description_ = std::string(realtime_ ? "time-critical priority" : "normal priority (SetThreadPriority failed)") +
+                 (timer_period_ ? ", 1 ms timer" : ", default timer (timeBeginPeriod failed)");
+}
+
+ThreadPriority::~ThreadPriority() {
+  if (timer_period_) timeEndPeriod(1);
+}
+
+#else
+
+constexpr int kNiceFloor = 10;  // never asks for a nice value below -10 (where the desktop's own threads sit)
+
+ThreadPriority::ThreadPriority() {
+  sched_param param{};
+  param.sched_priority = kRealtimePriority;
+  const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+  if (rc == 0) {
+    realtime_ = true;
+    description_ = "real-time priority (SCHED_FIFO " + std::to_string(kRealtimePriority) + ")";
+    return;
+  }
+  description_ = std::string("normal priority (no real-time scheduling: ") + std::strerror(rc) + ")";
+#ifdef __linux__
+  // Linux keeps a nice value per thread: the best RLIMIT_NICE allows (20 - rlim_cur), if better than 0.
+  rlimit limit{};
+  if (getrlimit(RLIMIT_NICE, &limit) == 0 && (limit.rlim_cur == RLIM_INFINITY || limit.rlim_cur > 20)) {
+    const int best = limit.rlim_cur == RLIM_INFINITY ? -20 : 20 - static_cast<int>(std::min<rlim_t>(limit.rlim_cur, 40));
+    const int nice = std::max(best, -kNiceFloor);
+    const auto tid = static_cast<id_t>(syscall(SYS_gettid));
+    if (setpriority(PRIO_PROCESS, tid, nice) == 0) description_ += ", nice " + std::to_string(nice);
+  }
+#endif
+}
+
+ThreadPriority::~ThreadPriority() = default;
+
+#endif
+
+}  // namespace coverbal::cli

@@ -1,0 +1,35 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// A thread that must wake on time (the paced output of `coverbal stream`: one pose every 33.3 ms) asks the system to
+// run it ahead of ordinary work, as audio programs do, and to wake it to the millisecond.
+//
+//  - Linux and macOS: SCHED_FIFO at a low real-time priority (kRealtimePriority, below what JACK and PipeWire give
+//    their audio threads). That needs the right to it: root, CAP_SYS_NICE, or an RLIMIT_RTPRIO at least as high
+//    (Debian: the `audio` group's line in /etc/security/limits.d/audio.conf, or `ulimit -r`). Without it, Linux tries
+//    the highest nice value RLIMIT_NICE allows, else the thread keeps its priority.
+//  - Windows: THREAD_PRIORITY_TIME_CRITICAL, and the system timer at 1 ms (timeBeginPeriod) for as long as the
+//    ThreadPriority lives: without it a sleep wakes up to 15.6 ms late.
+// What was granted is said in words (for the log); nothing here throws.
+#pragma once
+
+#include <string>
+
+namespace coverbal::cli {
+
+constexpr int kRealtimePriority = 10;  // SCHED_FIFO priority (1-99 on Linux)
+
+class ThreadPriority {
+ public:
+  ThreadPriority();  // raises the calling thread's priority
+  ~ThreadPriority();
+  ThreadPriority(const ThreadPriority&) = delete;
+  ThreadPriority& operator=(const ThreadPriority&) = delete;
+  bool realtime() const { return realtime_; }
+  const std::string& description() const { return description_; }
+
+ private:
+  bool realtime_ = false;
+  bool timer_period_ = false;
+  std::string description_;
+};
+
+}  // namespace coverbal::cli
