@@ -8,7 +8,8 @@ speech, against the offline labels (whole-recording features and Viterbi path):
    window's context frames (docs/crf.md) that any decoder waits for.
 2. streaming_chain.md: the whole chain streamed (coverbal.stream_speech_labels, native/model/stream_labels.h):
    causal features (pitch lag, activity lag, pause hold; running levels and calibration), causal CRF inputs
-   (running medians) and the fixed-lag decoder, for each setting of CHAIN, with its algorithmic latency.
+   (running medians) and the fixed-lag decoder with its switch penalty, for each setting of CHAIN, with its algorithmic
+   latency.
 3. streaming_motion.md: the live session (coverbal.StreamSession, native/stream/session.h), speech pushed 10 ms
    at a time, poses at 30 fps, against generate() on the same file: the smoothness measures of scripts/evaluate.py
    (jerk, acceleration, wrist speed, 4-15 Hz wrist power over the wrists and elbows, eval/metrics.py, glitch-free
@@ -17,9 +18,9 @@ speech, against the offline labels (whole-recording features and Viterbi path):
    latency the poses left with (the most a pose left after its time), for each preset.
 
 For each speech file (the ZEGGS takes with audio and jfk.flac): agreement with the offline labels (share of
-frames), the gesture share of both, and the number of label runs of both. Nothing is tuned on these figures;
-the pause hold of the features was chosen on the ZEGGS training takes' speech-activity agreement
-(docs/features.md "Streaming").
+frames), the gesture share of both, and the number of label runs of both. The pause hold of the features was chosen
+on the ZEGGS training takes' speech-activity agreement (docs/features.md "Streaming"), the default preset's switch
+penalty on the same takes' label runs (docs/streaming.md); jfk.flac is the speech nothing was chosen on.
 
 Usage: python3 scripts/evaluate_streaming.py [--out out/streaming] [--lags 0,1,2,4,8,16] [--chain all|none]
                                             [--motion all|none]
@@ -38,10 +39,11 @@ from eval.metrics import smoothness  # noqa: E402
 
 
 # (pitch lag, activity lag: 10 ms analysis frames; pause hold: s; CRF lag, observation rows waited for (-1: the
-# window's whole reach): motion frames) of the chain measured.
-CHAIN = [(2, 5, 0.3, 1, 0), (2, 5, 0.3, 1, 1), (2, 5, 0.3, 1, -1), (5, 12, 0.3, 2, 0), (5, 15, 0.3, 2, 0),
-         (5, 15, 0.3, 2, -1),
-         (5, 25, 0.3, 2, -1), (5, 40, 0.3, 4, -1)]
+# window's whole reach): motion frames; switch penalty: nats per change of label in the decoder) of the chain
+# measured. The "low" preset is the first row, "default" the fifth.
+CHAIN = [(2, 5, 0.3, 1, 0, 0.0), (2, 5, 0.3, 1, 0, 1.0), (2, 5, 0.3, 1, 1, 0.0), (2, 5, 0.3, 1, -1, 0.0),
+         (5, 12, 0.3, 2, 0, 1.0), (5, 12, 0.3, 2, 0, 0.0), (5, 15, 0.3, 2, 0, 1.0), (5, 15, 0.3, 2, -1, 1.0),
+         (5, 25, 0.3, 2, -1, 1.0), (5, 40, 0.3, 4, -1, 1.0)]
 
 
 # The columns both tables end with: (heading, format, key or keys of a row).
@@ -180,12 +182,14 @@ def main(argv=None):
                              latency_s=lag / model.fps, agreement=float(np.mean(stream == offline)),
                              share_offline=float(np.mean(offline > 0)), share_stream=float(np.mean(stream > 0)),
                              runs_offline=runs(offline), runs_stream=runs(stream)))
-        for pitch_lag, activity_lag, hold, crf_lag, ahead in (CHAIN if args.chain == "all" else []):
+        for pitch_lag, activity_lag, hold, crf_lag, ahead, penalty in (CHAIN if args.chain == "all" else []):
             got = cb.stream_speech_labels(model, path, pitch_lag=pitch_lag, activity_lag=activity_lag,
-                                          gap_hold_s=hold, crf_lag=crf_lag, observation_ahead=ahead)
+                                          gap_hold_s=hold, crf_lag=crf_lag, observation_ahead=ahead,
+                                          switch_penalty=penalty)
             stream = np.asarray(got["labels"])
             chain.append(dict(speech=os.path.basename(path), frames=len(offline), pitch_lag=pitch_lag,
                               activity_lag=activity_lag, gap_hold_s=hold, crf_lag=crf_lag, observation_ahead=ahead,
+                              switch_penalty=penalty,
                               latency_s=got["latency_s"], agreement=float(np.mean(stream == offline)),
                               share_offline=float(np.mean(offline > 0)), share_stream=float(np.mean(stream > 0)),
                               runs_offline=runs(offline), runs_stream=runs(stream),
@@ -200,7 +204,7 @@ def main(argv=None):
         write_table(args.out, "streaming_chain", chain, [
             ("speech", "%s", "speech"), ("pitch / activity lag (10 ms)", "%d / %d", ("pitch_lag", "activity_lag")),
             ("pause hold (s)", "%.2f", "gap_hold_s"), ("CRF lag (frames)", "%d", "crf_lag"),
-            ("observation rows waited for", "%s", "observation_shown"),
+            ("observation rows waited for", "%s", "observation_shown"), ("switch penalty", "%.1f", "switch_penalty"),
             ("latency (s)", "%.3f", "latency_s")] + COMMON_COLUMNS)
     if motion:
         write_table(args.out, "streaming_motion", motion, [

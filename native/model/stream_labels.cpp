@@ -26,6 +26,8 @@ const CoverbalModel& checked(const CoverbalModel& model, const StreamLabelOption
     throw std::invalid_argument("stream labels: observation_ahead must be >= 0 frames, or -1 for the whole window");
   if (!(options.input_window_s > 0)) throw std::invalid_argument("stream labels: the input window must be > 0 s");
   if (!std::isfinite(options.gesture_bias)) throw std::invalid_argument("stream labels: the gesture bias is not finite");
+  if (!(options.switch_penalty >= 0) || !std::isfinite(options.switch_penalty))
+    throw std::invalid_argument("stream labels: the switch penalty must be finite and >= 0");
   crf::check_gesture_amount(options.gesture_amount);
   if (options.gesture_amount != 0 && options.gesture_bias != 0)
     throw std::invalid_argument("stream labels: a gesture amount and a fixed gesture bias cannot both be given");
@@ -40,6 +42,15 @@ long observation_wait(const CoverbalModel& model, const StreamLabelOptions& opti
   return options.observation_ahead < 0 ? reach : std::min<long>(reach, options.observation_ahead);
 }
 
+// The chain the stream decodes with: the model's, less switch_penalty on every change of label.
+crf::ChainWeights stream_chain(const crf::ChainWeights& chain, double switch_penalty) {
+  crf::ChainWeights c = chain;
+  for (Eigen::Index i = 0; i < c.transition.rows(); ++i)
+    for (Eigen::Index j = 0; j < c.transition.cols(); ++j)
+      if (i != j) c.transition(i, j) -= switch_penalty;
+  return c;
+}
+
 double latency_of(const CoverbalModel& model, const StreamLabelOptions& options, const audio::FeatureStream& stream) {
   return 0.5 / model.fps + stream.lookahead_seconds() +
          static_cast<double>(observation_wait(model, options) + options.crf_lag) / model.fps;
@@ -52,7 +63,7 @@ LabelStream::LabelStream(const CoverbalModel& model, const StreamLabelOptions& o
       options_(options),
       features_(stream_feature_config(model), options.features),
       inputs_(model.crf_input, static_cast<std::size_t>(std::max(1.0, std::round(options.input_window_s * model.fps)))),
-      decoder_(model.crf.chain, options.crf_lag) {
+      decoder_(stream_chain(model.crf.chain, options.switch_penalty), options.crf_lag) {
   latency_s_ = latency_of(model, options, features_);
   wait_ = observation_wait(model, options);
   const auto& obs = model.crf.observations;
@@ -148,6 +159,7 @@ const std::vector<StreamPreset>& stream_presets() {
     low.features.pitch_lag = 2;
     low.features.activity_lag = 5;
     low.crf_lag = 1;
+    low.switch_penalty = 0;
     low.observation_ahead = 0;
     return std::vector<StreamPreset>{
         {"default", "a live character: labels 0.36 s behind the speech, poses at 30 fps 0.39 s (demo model)", StreamLabelOptions{}},

@@ -47,6 +47,12 @@ struct StreamLabelOptions {
   int crf_lag = 2;                      // motion frames the decoder waits before a label is final
   int observation_ahead = 0;            // rows of the observation window waited for; -1: all it reaches ahead
   double gesture_bias = 0;              // nats per frame on the gesture labels (crf::CrfModel::predict_fixed_lag)
+  // Nats taken from every change of label in the fixed-lag decoder (the model's transition weights between two
+  // different labels, less this). The causal features move more from frame to frame than the whole recording's, and
+  // without the frames after a change to outweigh them the decoder follows them into label runs offline Viterbi does
+  // not have (25 runs where offline has 19 on ZEGGS take 001, at 0). Chosen on the training takes' label runs
+  // (docs/streaming.md); 0: the model's own chain.
+  double switch_penalty = 1.0;
   // Gesture Amount as a running bias (crf/model.h): the bias that moves the expected gesture share of the speech so
   // far (the last gesture_window_s of it) by the amount, solved again every second of frames and applied to the
   // frames after (the first frame's from itself). 0: none. Not with a gesture_bias.
@@ -56,11 +62,11 @@ struct StreamLabelOptions {
 
 // Named settings, each with the latency it gives the demo model (15 fps, observation window 2 frames ahead) and
 // what it was measured to cost (docs/features.md "Streaming"; scripts/evaluate_streaming.py):
-//   default  pitch lag 50 ms, activity lag 120 ms, CRF lag 2 frames, no observation rows waited for: 0.358 s, and
-//            0.391 s for poses at 30 fps (the 400 ms budget of a live character); labels agree with offline on
-//            0.974 / 0.981 of the ZEGGS takes' frames, 0.891 of jfk.flac's
-//   low      pitch lag 20 ms, activity lag 50 ms, CRF lag 1 frame, none waited for: 0.191 s, 0.225 s for poses at
-//            30 fps (250 ms budget); 0.969 / 0.973, 0.885
+//   default  pitch lag 50 ms, activity lag 120 ms, CRF lag 2 frames, no observation rows waited for, switch penalty
+//            1: 0.358 s, and 0.391 s for poses at 30 fps (the 400 ms budget of a live character); labels agree with
+//            offline on 0.975 / 0.979 of the ZEGGS takes' frames, 0.933 of jfk.flac's
+//   low      pitch lag 20 ms, activity lag 50 ms, CRF lag 1 frame, none waited for, no switch penalty (1 lowers
+//            the agreement there): 0.191 s, 0.225 s for poses at 30 fps (250 ms budget); 0.969 / 0.973, 0.885
 struct StreamPreset {
   const char* name;
   const char* description;

@@ -1640,14 +1640,15 @@ def speech_labels(model: Model, path: str, lag: int | None = None, progress: typ
     or with lag, the labels a stream decodes, each final lag frames after it (crf/fixed_lag.h; the features
     are still computed from the whole file).
     """
-def stream_speech_labels(model: Model, path: str, preset: str = 'default', pitch_lag: int | None = None, activity_lag: int | None = None, gap_hold_s: float | None = None, crf_lag: int | None = None, observation_ahead: int | None = None, progress: typing.Any = None) -> dict:
+def stream_speech_labels(model: Model, path: str, preset: str = 'default', pitch_lag: int | None = None, activity_lag: int | None = None, gap_hold_s: float | None = None, crf_lag: int | None = None, observation_ahead: int | None = None, switch_penalty: float | None = None, progress: typing.Any = None) -> dict:
     """
     Speech file -> the labels a live stream gives it, with a preset of STREAM_PRESETS ('default': 0.36 s
     behind the speech with the demo model, 'low': 0.19 s) and any of its settings overridden: the audio
     pushed 10 ms at a time through causal
     features (pitch_lag and activity_lag in 10 ms analysis frames, gap_hold_s of a pause held as speech),
     causal CRF inputs and the CRF decoded with a fixed lag (crf_lag frames at the model's rate), each frame
-    scored once observation_ahead rows past it arrived (-1: all its observation window reaches). Returns
+    scored once observation_ahead rows past it arrived (-1: all its observation window reaches), switch_penalty
+    nats taken from every change of label in the decoder. Returns
     {'labels': [T], 'speaking': [T] (0/1), 'latency_s': from a sample to the label that depends on it,
     'decided_at': [T] samples at the model's analysis rate (model.features.analysis_rate) that had arrived
     when each label was decided}.

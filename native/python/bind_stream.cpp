@@ -126,13 +126,15 @@ void bind_stream(py::module_& m) {
   m.def("stream_speech_labels", [](const model::CoverbalModel& mo, const std::string& path, const std::string& preset,
                                    const std::optional<long>& pitch_lag, const std::optional<long>& activity_lag,
                                    const std::optional<double>& gap_hold_s, const std::optional<int>& crf_lag,
-                                   const std::optional<int>& observation_ahead, const py::object& progress) {
+                                   const std::optional<int>& observation_ahead,
+                                   const std::optional<double>& switch_penalty, const py::object& progress) {
     model::StreamLabelOptions o = model::stream_preset(preset);
     if (pitch_lag) o.features.pitch_lag = *pitch_lag;
     if (activity_lag) o.features.activity_lag = *activity_lag;
     if (gap_hold_s) o.features.gap_hold_s = *gap_hold_s;
     if (crf_lag) o.crf_lag = *crf_lag;
     if (observation_ahead) o.observation_ahead = *observation_ahead;
+    if (switch_penalty) o.switch_penalty = *switch_penalty;
     const Progress p = make_progress(progress);
     model::StreamLabels s;
     {
@@ -150,13 +152,15 @@ void bind_stream(py::module_& m) {
     return d;
   }, py::arg("model"), py::arg("path"), py::arg("preset") = model::stream_presets().front().name,
         py::arg("pitch_lag") = py::none(), py::arg("activity_lag") = py::none(), py::arg("gap_hold_s") = py::none(),
-        py::arg("crf_lag") = py::none(), py::arg("observation_ahead") = py::none(), py::arg("progress") = py::none(),
+        py::arg("crf_lag") = py::none(), py::arg("observation_ahead") = py::none(),
+        py::arg("switch_penalty") = py::none(), py::arg("progress") = py::none(),
         "Speech file -> the labels a live stream gives it, with a preset of STREAM_PRESETS ('default': 0.36 s\n"
         "behind the speech with the demo model, 'low': 0.19 s) and any of its settings overridden: the audio\n"
         "pushed 10 ms at a time through causal\n"
         "features (pitch_lag and activity_lag in 10 ms analysis frames, gap_hold_s of a pause held as speech),\n"
         "causal CRF inputs and the CRF decoded with a fixed lag (crf_lag frames at the model's rate), each frame\n"
-        "scored once observation_ahead rows past it arrived (-1: all its observation window reaches). Returns\n"
+        "scored once observation_ahead rows past it arrived (-1: all its observation window reaches), switch_penalty\n"
+        "nats taken from every change of label in the decoder. Returns\n"
         "{'labels': [T], 'speaking': [T] (0/1), 'latency_s': from a sample to the label that depends on it,\n"
         "'decided_at': [T] samples at the model's analysis rate (model.features.analysis_rate) that had arrived\n"
         "when each label was decided}.");

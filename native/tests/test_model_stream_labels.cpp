@@ -16,6 +16,8 @@
 
 #include "audio/decode.h"
 #include "audio/feature_stream.h"
+#include "crf/fixed_lag.h"
+#include "crf/model.h"
 #include "model/coverbal_model.h"
 #include "model/crf_input_stream.h"
 #include "model/stream_labels.h"
@@ -41,6 +43,22 @@ std::vector<StreamedLabel> run(const std::vector<float>& x, const StreamLabelOpt
   return out;
 }
 
+// The fixed-lag decoder on whole arrays with the stream's chain: the model's, less o.switch_penalty on every
+// change of label.
+std::vector<int> decode(const coverbal::crf::FrameMatrix& unary, const coverbal::crf::ChainWeights& chain,
+                        const StreamLabelOptions& o) {
+  coverbal::crf::ChainWeights sticky = chain;
+  for (Eigen::Index i = 0; i < sticky.transition.rows(); ++i)
+    for (Eigen::Index j = 0; j < sticky.transition.cols(); ++j) sticky.transition(i, j) -= i == j ? 0 : o.switch_penalty;
+  coverbal::crf::FixedLagViterbi decoder(sticky, o.crf_lag);
+  std::vector<int> labels;
+  int label = 0;
+  for (Eigen::Index t = 0; t < unary.rows(); ++t)
+    if (decoder.push(unary.row(t).data(), &label)) labels.push_back(label);
+  decoder.finish(labels);
+  return labels;
+}
+
 // The same steps on whole arrays: the rows' CRF inputs, their expansion, each frame's unary scores from the rows
 // up to `wait` past it, then the fixed-lag decoder.
 std::vector<int> on_arrays(const CoverbalModel& m, const std::vector<coverbal::audio::FeatureRow>& rows,
@@ -59,7 +77,11 @@ std::vector<int> on_arrays(const CoverbalModel& m, const std::vector<coverbal::a
   const Eigen::Index T = x.rows();
   coverbal::crf::FrameMatrix unary(T, m.crf.num_labels());
   for (Eigen::Index t = 0; t < T; ++t) obs.unary_at(base, m.crf.state_weights, t, std::min<Eigen::Index>(T - 1, t + wait), unary.row(t).data());
-  if (o.gesture_amount == 0) return m.crf.decode_fixed_lag(unary, o.crf_lag, o.gesture_bias);
+  if (o.gesture_amount == 0) {
+    coverbal::crf::FrameMatrix biased = unary;
+    if (o.gesture_bias != 0) biased.rowwise() += o.gesture_bias * coverbal::crf::gesture_levels(m.crf.num_labels());
+    return decode(biased, m.crf.chain, o);
+  }
   // The running Gesture Amount by brute force: every second of frames (and at the first) the bias of the frames so
   // far (the window's worth), applied from that frame on.
   const Eigen::Index window = std::lround(o.gesture_window_s * m.fps), every = std::lround(m.fps);
@@ -75,7 +97,7 @@ std::vector<int> on_arrays(const CoverbalModel& m, const std::vector<coverbal::a
     }
     shifted.row(t) += b * g;
   }
-  return m.crf.decode_fixed_lag(shifted, o.crf_lag, 0);
+  return decode(shifted, m.crf.chain, o);
 }
 
 std::vector<int> labels_of(const std::vector<StreamedLabel>& s) {
@@ -192,6 +214,25 @@ TEST(ModelStreamLabels, ObservationWindowsBehindOrAheadOfTheFrame) {
   }
 }
 
+TEST(ModelStreamLabels, TheSwitchPenaltyKeepsTheDecoderFromExtraRuns) {
+  // On jfk.flac the default preset's penalty takes out a label run the fixed-lag decoder gives without it (offline
+  // Viterbi has 6 runs; the stream 9 without the penalty, 8 with it), at the same latency.
+  const std::vector<float> x = jfk(demo().features.analysis_rate);
+  auto runs = [](const std::vector<int>& l) {
+    int n = l.empty() ? 0 : 1;
+    for (size_t i = 1; i < l.size(); ++i) n += l[i] != l[i - 1];
+    return n;
+  };
+  StreamLabelOptions plain = coverbal::model::stream_preset("default");
+  ASSERT_GT(plain.switch_penalty, 0);
+  const std::vector<int> sticky = labels_of(run(x, plain, 160));
+  const double latency = coverbal::model::stream_label_latency(demo(), plain);
+  plain.switch_penalty = 0;
+  const std::vector<int> free = labels_of(run(x, plain, 160));
+  EXPECT_LT(runs(sticky), runs(free));
+  EXPECT_EQ(coverbal::model::stream_label_latency(demo(), plain), latency);
+}
+
 TEST(ModelStreamLabels, ThePresetsKeepTheirLatencyBudgets) {
   // The budgets for a live character: 400 ms by default, 250 ms at the lowest.
   ASSERT_EQ(std::string(coverbal::model::stream_presets().front().name), "default");
@@ -231,6 +272,9 @@ TEST(ModelStreamLabels, ASecondUtteranceAndBadOptions) {
   EXPECT_THROW(LabelStream(demo(), bad), std::invalid_argument);
   bad = StreamLabelOptions{};
   bad.gesture_bias = std::nan("");
+  EXPECT_THROW(LabelStream(demo(), bad), std::invalid_argument);
+  bad = StreamLabelOptions{};
+  bad.switch_penalty = -0.5;
   EXPECT_THROW(LabelStream(demo(), bad), std::invalid_argument);
   CoverbalModel motion_only = demo();
   motion_only.has_speech_model = false;

@@ -29,7 +29,8 @@ def test_runs_counts_label_runs():
 def test_the_streamed_chain_table(tmp_path, monkeypatch):
     clip = os.path.join(repo.ASSETS, "speech", "jfk.flac")
     monkeypatch.setattr(evaluate_streaming, "speech_files", lambda: [clip])
-    monkeypatch.setattr(evaluate_streaming, "CHAIN", [(5, 0, 0.0, 0, -1), (5, 15, 0.3, 2, -1), (5, 15, 0.3, 2, 0)])
+    monkeypatch.setattr(evaluate_streaming, "CHAIN", [(5, 0, 0.0, 0, -1, 0.0), (5, 15, 0.3, 2, -1, 0.0),
+                                                         (5, 15, 0.3, 2, 0, 0.0)])
     assert evaluate_streaming.main(["--out", str(tmp_path), "--lags", "2"]) == 0
     chain = json.load(open(tmp_path / "streaming_chain.json"))
     assert [(r["pitch_lag"], r["activity_lag"], r["crf_lag"]) for r in chain] == [(5, 0, 0), (5, 15, 2), (5, 15, 2)]

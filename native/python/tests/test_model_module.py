@@ -222,14 +222,20 @@ def test_stream_speech_labels_the_whole_chain_causal(model, tmp_path):
     decided = np.asarray(got["decided_at"]) / model.features.analysis_rate
     assert np.all(np.diff(decided) >= 0) and np.all(decided <= np.arange(len(offline)) / model.fps + got["latency_s"] + 0.0101)  # 10 ms pushes
     agreement = float(np.mean(np.asarray(got["labels"]) == offline))
-    assert 0.85 < agreement < 1.0, agreement  # 0.891 on jfk.flac when measured (scripts/evaluate_streaming.py)
+    assert 0.85 < agreement < 1.0, agreement  # 0.933 on jfk.flac when measured (scripts/evaluate_streaming.py)
+    # The default preset's switch penalty: without it, more label runs (9 against offline's 6; 8 with it).
+    free = np.asarray(_coverbal.stream_speech_labels(model, CLIP, switch_penalty=0.0)["labels"])
+    runs = lambda labels: 1 + int(np.sum(labels[1:] != labels[:-1]))  # noqa: E731
+    assert runs(np.asarray(got["labels"])) < runs(free)
+    with pytest.raises(ValueError, match="switch penalty must be finite and >= 0"):
+        _coverbal.stream_speech_labels(model, CLIP, switch_penalty=-1.0)
     longer = _coverbal.stream_speech_labels(model, CLIP, activity_lag=25, crf_lag=4)
     assert abs(longer["latency_s"] - got["latency_s"] - (0.13 + 2 / model.fps)) < 1e-9  # default: 12 frames, 2
     # Waiting for the observation window's two rows ahead (the default waits for none): 2 frames later, closer to
     # offline on this clip.
-    later = _coverbal.stream_speech_labels(model, CLIP, observation_ahead=-1)
+    later = _coverbal.stream_speech_labels(model, CLIP, observation_ahead=-1, switch_penalty=0.0)
     assert abs(later["latency_s"] - got["latency_s"] - 2 / model.fps) < 1e-9
-    assert agreement < float(np.mean(np.asarray(later["labels"]) == offline)) < 1.0  # 0.915 when measured
+    assert np.mean(free == offline) < float(np.mean(np.asarray(later["labels"]) == offline)) < 1.0  # 0.891, 0.915
     with pytest.raises(ValueError, match="observation_ahead must be >= 0"):
         _coverbal.stream_speech_labels(model, CLIP, observation_ahead=-2)
     with pytest.raises(_coverbal.InputError, match="missing.wav"):
