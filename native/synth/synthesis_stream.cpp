@@ -9,6 +9,7 @@
 #include <string>
 
 #include "common/error.h"
+#include "synth/resample.h"
 
 namespace coverbal::synth {
 namespace {
@@ -62,10 +63,13 @@ SynthesisStream::SynthesisStream(const SegmentTable& table, const LatentPredicto
   search_.max_length = config.transition_max_length;
   search_.length_step = config.transition_length_step;
   search_.threshold = synth::transition_threshold(table, config);
-  // A plan holds one segment's frames (a transition takes the place of its first rows; the fallback runs as long).
-  plan_x_.resize(longest, Q_);
-  plan_y_.resize(longest, D_);
-  plan_source_.resize(longest);
+  // A plan holds one piece's frames: a segment stretched by at most 1 / (1 - max_time_warp) (a transition takes the
+  // place of its first rows; the fallback runs as long).
+  max_stretch_ = 1.0 / (1.0 - config.max_time_warp);
+  const auto capacity = static_cast<Eigen::Index>(std::ceil(longest * max_stretch_)) + 1;
+  plan_x_.resize(capacity, Q_);
+  plan_y_.resize(capacity, D_);
+  plan_source_.resize(capacity);
   for (auto& v : x_) v = Eigen::VectorXd::Zero(Q_);
   for (auto& v : y_) v = Eigen::VectorXd::Zero(D_);
   pose_ = Eigen::VectorXd::Zero(D_);
@@ -91,6 +95,7 @@ int SynthesisStream::choose(int label, bool first) {
   int best = -1;
   double best_cost = std::numeric_limits<double>::infinity();
   const double typical = expected_remaining(label, label == label_ ? run_elapsed_ : 0);
+  typical_ = typical;
   const std::vector<int>& candidates = by_label_[static_cast<std::size_t>(label)];
   // A transition needs the segment to hold its two right known points past its generated frames: a shorter one
   // could only ever be the fallback. Such segments are left out while a longer one of the label exists.
@@ -113,25 +118,47 @@ int SynthesisStream::choose(int label, bool first) {
   return best;
 }
 
+long SynthesisStream::piece_length(const MotionSegment& seg) const {
+  if (typical_ <= seg.length) return seg.length;
+  // At most max_stretch_ times slower: (length - 1) / (seg.length - 1) rows' worth of frames per row.
+  const auto longest = static_cast<long>(std::floor(1 + (seg.length - 1) * max_stretch_ + 1e-9));
+  return std::max<long>(seg.length, std::min(static_cast<long>(std::lround(typical_)), longest));
+}
+
+void SynthesisStream::stretch_piece(const MotionSegment& seg, long length) {
+  piece_source_.resize(length);
+  if (length == seg.length) {
+    piece_x_ = table_.latent.middleRows(seg.start, seg.length);
+    for (long k = 0; k < length; ++k) piece_source_(k) = static_cast<double>(seg.start + k);
+    return;
+  }
+  piece_x_ = time_warp_clip(table_.latent.middleRows(seg.start, seg.length), length);
+  const double scale = static_cast<double>(seg.length - 1) / static_cast<double>(length - 1);
+  for (long k = 0; k < length; ++k) piece_source_(k) = static_cast<double>(seg.start) + static_cast<double>(k) * scale;
+  piece_source_(length - 1) = static_cast<double>(seg.start + seg.length - 1);
+}
+
 void SynthesisStream::plan_start(int segment) {
   const MotionSegment& seg = table_.segments[static_cast<std::size_t>(segment)];
   plan_kind_ = PlanKind::kStart;
-  plan_x_.topRows(seg.length) = table_.latent.middleRows(seg.start, seg.length);
-  for (int k = 0; k < seg.length; ++k) plan_source_(k) = seg.start + k;
-  plan_size_ = seg.length;
+  stretch_piece(seg, piece_length(seg));
+  plan_size_ = piece_x_.rows();
+  plan_x_.topRows(plan_size_) = piece_x_;
+  plan_source_.head(plan_size_) = piece_source_;
   finish_plan(0, segment, false);
 }
 
 void SynthesisStream::plan_into(int segment) {
   const MotionSegment& seg = table_.segments[static_cast<std::size_t>(segment)];
-  const int L = seg.length;
+  stretch_piece(seg, piece_length(seg));
+  const long L = piece_x_.rows();
   auto ends_for_length = [&](int m) -> std::optional<TransitionEnds> {
-    if (m - 2 > L) return std::nullopt;  // both right known points inside the segment
+    if (m - 2 > L) return std::nullopt;  // both right known points inside the piece
     TransitionEnds e;
     e.first = x_[0];
     e.second = x_[1];
-    e.second_last = table_.latent.row(seg.start + m - 4).transpose();
-    e.last = table_.latent.row(seg.start + m - 3).transpose();
+    e.second_last = piece_x_.row(m - 4).transpose();
+    e.last = piece_x_.row(m - 3).transpose();
     return e;
   };
   const TransitionSearchResult found = search_transition(ends_for_length, forward_, backward_, search_);
@@ -140,8 +167,8 @@ void SynthesisStream::plan_into(int segment) {
     plan_x_.topRows(generated) = found.path.path.middleRows(2, generated);
     plan_source_.head(generated).setConstant(kGenerated);
     const long played = L - generated;
-    plan_x_.middleRows(generated, played) = table_.latent.middleRows(seg.start + generated, played);
-    for (long k = generated; k < L; ++k) plan_source_(k) = static_cast<double>(seg.start + k);
+    plan_x_.middleRows(generated, played) = piece_x_.middleRows(generated, played);
+    plan_source_.segment(generated, played) = piece_source_.segment(generated, played);
     plan_size_ = L;
     plan_kind_ = PlanKind::kTransition;
     finish_plan(generated, segment, false);
@@ -170,8 +197,16 @@ void SynthesisStream::finish_plan(long generated, int segment, bool dropped) {
     return;
   }
   const Eigen::MatrixXd& Y = *capture_->poses;
-  for (Eigen::Index k = generated; k < plan_size_; ++k)
-    plan_y_.row(k) = Y.row(static_cast<Eigen::Index>(plan_source_(k)));
+  for (Eigen::Index k = generated; k < plan_size_; ++k) {
+    const double src = plan_source_(k);
+    const auto row = static_cast<Eigen::Index>(std::floor(src));
+    if (src == static_cast<double>(row)) {
+      plan_y_.row(k) = Y.row(row);  // a captured frame as it is
+    } else {  // a stretched piece: the Catmull-Rom of its segment's captured poses (as offline's time warp)
+      const MotionSegment& seg = table_.segments[static_cast<std::size_t>(segment)];
+      plan_y_.row(k) = catmull_rom_at(Y.middleRows(seg.start, seg.length), src - seg.start).transpose();
+    }
+  }
   if (generated == 0) return;
   // Window: the two emitted frames, the generated rows, and the two captured rows after them (when there are).
   const Eigen::Index right = dropped ? 0 : 2, W = 2 + generated + right;

@@ -12,13 +12,18 @@
 //       cost(c) = distance_weight |X[c.start] - x_{t-1}|^2 / latent_variance + length_weight |ln(c.length / r_l(e))|
 //               + repeat_penalty [c among the last repeat_window segments played] + variation u_c
 //     (no distance term for the first frame of the stream; u_c drawn for every candidate, as offline).
-//  2. Playing. A piece plays its segment at its captured speed, one training row per frame, until the label changes
-//     (cut) or the segment ends (chain the next segment of the same label). Nothing is time-warped: a stream cannot
-//     know how long a run will last.
+//  2. Playing. A piece plays its segment until the label changes (cut) or the piece ends (chain the next segment of
+//     the same label). A stream cannot know how long a run will last, so nothing is squeezed to fit it; a segment
+//     shorter than the run's expected remaining length r_l(e) is stretched towards it, as offline stretches a segment
+//     into a run it nearly fills: length = min(round(r_l(e)), 1 + (S - 1) / (1 - max_time_warp)), the rows at
+//     k (S - 1) / (length - 1) (time_warp_clip: the latent rows' Catmull-Rom; the captured poses' for `capture`).
+//     So a piece never plays faster than captured, nor slower than 1 - max_time_warp of it, and fewer pieces chain
+//     inside long runs (on ZEGGS take 001 the stream's jerk went from 1.47 to 1.23 x offline's, its wrist speed from
+//     1.35 to 1.24 x). max_time_warp 0: captured speed throughout.
 //  3. Transition into the new piece, forward only: the known points are the last two frames already emitted,
 //     x_{b-2} and x_{b-1} (a stream's first frame counts twice), and the new segment's rows s + M - 4, s + M - 3
 //     (the piece keeps its timing: row s + k would play at frame b + k); the M - 4 generated frames
-//     (synth/transition.h) take the place of its first M - 4 rows. So no emitted frame is ever rewritten and
+//     (synth/transition.h) take the place of the piece's first M - 4 rows. So no emitted frame is ever rewritten and
 //     a label change moves the pose at its own frame: the stream adds no latency to the labels'. Lengths are
 //     searched as offline (M <= segment length + 2 so that both right known points lie in the segment).
 //  4. Fallback (sec. 3.3.1): no accepted length drops the piece; f runs alone from x_{b-2}, x_{b-1} over the frames
@@ -63,7 +68,7 @@ class SynthesisStream {
  public:
   // The table, predictors, decoder and capture must outlive the stream. capture: the training poses to play
   // (`capture` decoding), or nullptr for `gp-mean`. config as synthesize()'s, but beat timing is not streamed
-  // (std::invalid_argument) and the length-fit settings (max_time_warp, min_chain_frames) do not apply.
+  // (std::invalid_argument), max_time_warp bounds the stretch (item 2) and min_chain_frames does not apply.
   SynthesisStream(const SegmentTable& table, const LatentPredictor& forward, const LatentPredictor& backward,
                   const PoseDecoder& decoder, const CaptureData* capture, const SynthesisConfig& config = {});
 
@@ -83,6 +88,8 @@ class SynthesisStream {
  private:
   int choose(int label, bool first);
   double expected_remaining(int label, long elapsed) const;
+  long piece_length(const MotionSegment& seg) const;      // frames to play the segment in (stretched or not)
+  void stretch_piece(const MotionSegment& seg, long length);  // piece_x_, piece_source_
   void plan_start(int segment);
   void plan_into(int segment);  // transition from the emitted frames, or the fallback
   void finish_plan(long generated, int segment, bool dropped);
@@ -101,6 +108,10 @@ class SynthesisStream {
   std::vector<std::vector<int>> run_lengths_;  // per label: its training segments' lengths, sorted
   long run_elapsed_ = 0;                        // frames of the current label run emitted
   double latent_scale_ = 1;
+  double typical_ = 1;       // the expected remaining run length of the last choice (frames)
+  double max_stretch_ = 1;   // 1 / (1 - max_time_warp)
+  Eigen::MatrixXd piece_x_;  // the chosen segment's latent rows, stretched to the piece's length
+  Eigen::VectorXd piece_source_;
   std::deque<int> recent_;
 
   // The plan: rows [plan_pos_, plan_size_) are the frames to come, in order. Capacity: the longest segment (a

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Synthesis as a stream (synth/synthesis_stream.h): tracks sharing a prefix give the same poses there, played frames are
-// the capture itself, one training row per frame inside one segment of the frame's label, every transition on the
+// the capture itself, one training row per frame inside one segment of the frame's label (or a constant slower step
+// where a piece is stretched), every transition on the
 // emitted output equals the paper's formula on its own known points and starts at the label change, generated poses
 // are joined so that a residual the capture carries everywhere comes through exactly, the fallback is f's free run,
 // and seeds, decodings and bad input behave.
@@ -13,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "common/error.h"
+#include "synth/resample.h"
 #include "synth/synthesis_stream.h"
 #include "synth/transition.h"
 #include "synthetic_tables.h"
@@ -82,6 +84,7 @@ TEST(SynthSynthesisStream, PlayedFramesAreTheCaptureAndTransitionsFollowThePaper
     const std::vector<int> labels = random_labels(500, classes, 1 + trial % 40, rng);
     SynthesisConfig config;
     config.seed = static_cast<std::uint64_t>(trial);
+    config.max_time_warp = 0;  // pieces at captured speed (stretched pieces: PiecesStretchTowardsTheExpectedRun)
     SynthesisStream s(table, f, f, decoder, &capture, config);
     const Streamed r = run(s, labels);
     const std::string context = "trial " + std::to_string(trial);
@@ -180,12 +183,61 @@ TEST(SynthSynthesisStream, GeneratedPosesCarryTheCapturesResidualThrough) {
   const CaptureData capture{&Y, &lengths};
   std::mt19937_64 rng(5);
   const std::vector<int> labels = random_labels(600, 2, 35, rng);
-  SynthesisStream s(table, f, f, decoder, &capture);
+  SynthesisConfig unstretched;  // a stretched piece's poses are the capture's spline, not the decoder's of its spline
+  unstretched.max_time_warp = 0;
+  SynthesisStream s(table, f, f, decoder, &capture, unstretched);
   const Streamed r = run(s, labels);
   Eigen::MatrixXd expected = decoder.decode(r.latent);
   expected.rowwise() += offset;
   EXPECT_LE((r.poses - expected).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_GT(r.counts.transitions, 5);
+}
+
+TEST(SynthSynthesisStream, PiecesStretchTowardsTheExpectedRun) {
+  // Segments shorter than the run a label is expected to go on for play slower, by at most 1 / (1 - max_time_warp),
+  // never faster than captured: inside a piece the training row advances by one constant step in [1 - w, 1] per frame,
+  // and a frame between two rows is the Catmull-Rom of its segment's captured poses (a row's own frame, the capture).
+  const DampedPredictor f;
+  const CurvedDecoder decoder;
+  const SegmentTable table = random_table(2, 6, 6, 30, 17);  // short segments, long runs: pieces must stretch
+  const Eigen::MatrixXd Y = capture_of(table, Eigen::RowVectorXd::Zero(4));
+  const std::vector<int> lengths{static_cast<int>(table.latent.rows())};
+  const CaptureData capture{&Y, &lengths};
+  std::mt19937_64 rng(21);
+  const std::vector<int> labels = random_labels(800, 2, 80, rng);
+  SynthesisConfig config;
+  SynthesisStream s(table, f, f, decoder, &capture, config);
+  const Streamed r = run(s, labels);
+  const double w = config.max_time_warp;
+  long stretched = 0, whole = 0;
+  for (Eigen::Index t = 1; t < r.source.size(); ++t) {
+    if (!std::isfinite(r.source(t))) continue;
+    const int seg = segment_of_row(table, static_cast<int>(std::floor(r.source(t))));
+    const MotionSegment& m = table.segments[static_cast<std::size_t>(seg)];
+    const double u = r.source(t) - m.start;
+    const Eigen::RowVectorXd expected = catmull_rom_at(Y.middleRows(m.start, m.length), u).transpose();
+    ASSERT_LE((r.poses.row(t) - expected).cwiseAbs().maxCoeff(), 1e-12) << "frame " << t;
+    if (u == std::floor(u)) {
+      EXPECT_TRUE(r.poses.row(t) == Y.row(static_cast<Eigen::Index>(r.source(t)))) << "frame " << t;
+    }
+    if (std::isfinite(r.source(t - 1)) && labels[static_cast<std::size_t>(t)] == labels[static_cast<std::size_t>(t - 1)] &&
+        segment_of_row(table, static_cast<int>(std::floor(r.source(t - 1)))) == seg && r.source(t) > r.source(t - 1)) {
+      const double step = r.source(t) - r.source(t - 1);
+      EXPECT_LE(step, 1 + 1e-12) << "frame " << t;
+      EXPECT_GE(step, 1 - w - 1e-12) << "frame " << t;
+      (step < 1 - 1e-9 ? stretched : whole) += 1;
+    }
+  }
+  EXPECT_GT(stretched, 50);
+  // max_time_warp 0: every piece at captured speed.
+  SynthesisConfig still = config;
+  still.max_time_warp = 0;
+  SynthesisStream plain(table, f, f, decoder, &capture, still);
+  const Streamed p = run(plain, labels);
+  for (Eigen::Index t = 0; t < p.source.size(); ++t)
+    if (std::isfinite(p.source(t))) {
+      ASSERT_EQ(p.source(t), std::floor(p.source(t))) << "frame " << t;
+    }
 }
 
 TEST(SynthSynthesisStream, TheNextPlannedPoseIsTheNextPoseUnlessTheLabelChanges) {
