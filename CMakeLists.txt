@@ -38,8 +38,10 @@ if(COVERBAL_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "COVERBAL_BUILD_FUZZERS needs clang (CC=clang CXX=clang++)")
   endif()
-  # Every library carries coverage instrumentation so libFuzzer sees inside the parsers.
-  target_compile_options(coverbal_options INTERFACE -fsanitize=fuzzer-no-link)
+  # Every library carries coverage instrumentation so libFuzzer sees inside the parsers; code no fuzzer runs (the
+  # unit tests: target property COVERBAL_NO_FUZZ_COVERAGE) compiles without it, a fifth faster.
+  target_compile_options(coverbal_options INTERFACE
+    $<$<NOT:$<BOOL:$<TARGET_PROPERTY:COVERBAL_NO_FUZZ_COVERAGE>>>:-fsanitize=fuzzer-no-link>)
 endif()
 if(COVERBAL_SANITIZE)
   target_compile_options(coverbal_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer

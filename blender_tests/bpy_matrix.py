@@ -7,13 +7,15 @@ pin). Each venv is BUILD/bpy/<version> (kept between runs), made from a Python o
 this machine (the distribution's /usr/bin/pythonX.Y, PATH, pyenv), with the wheels cached in BUILD/bpy/wheels.
 With --prune (the test command) each release's venv and wheel are deleted once its tests ran (but the venv of
 the extension builder, EXTENSION_BUILDER_SERIES), and pip keeps no cache of its own: about 2.5 GB of disk at most
-instead of 7 GB for the five releases.
+instead of 7 GB for the five releases when one release was made at a time; the next release's venv is now made while
+the tests of one run, so two of them (and the kept one) can be on disk at once.
 A release whose Python this machine lacks is reported as skipped, naming the fix. The tests run through
 blender_tests/run.py --bpy VENV (bpy_blender.py plays Blender's command line).
 
 usage: bpy_matrix.py [--build BUILD] [--only 4.5,5.3] [--prune] [--setup-only] [--list] [-- run.py args and FILES]
 """
 import argparse
+import concurrent.futures
 import glob
 import os
 import re
@@ -127,39 +129,56 @@ def main(argv):
     results = []
     builder = extension_builder()
     keep = builder[2] if builder else None  # the extension builder's venv stays for the zips of the platform tests
-    for blender, python, bpy, note in rows:
+
+    # The next release's venv is made (its wheel downloaded and installed) while the tests of this one run: the
+    # download waits on the network and the tests on Blender, so the two overlap (at most two venvs on disk).
+    def prepare(row):
+        logs = []
         try:
-            py = ensure_venv(build, bpy, python, cache=not args.prune)
+            return ensure_venv(build, row[2], row[1], log=logs.append, cache=not args.prune), logs
         except LookupError as e:
-            print("SKIP bpy %s: %s" % (bpy, e), flush=True)
-            results.append((bpy, "skipped"))
-            continue
-        if args.setup_only:
-            results.append((bpy, "ready"))
-            continue
-        print("=== bpy %s (Blender %s, Python %s)" % (bpy, blender, python), flush=True)
-        start = time.time()
-        proc = subprocess.Popen([sys.executable, os.path.join(HERE, "run.py"), "--bpy",
-                                 os.path.dirname(os.path.dirname(py))] + rest,
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace")
-        ran = skipped = 0
-        for line in proc.stdout:  # echoed; the per-file summaries counted (run.py: "ok   FILE (...) Ran N tests")
-            sys.stdout.write(line)
-            m = re.match(r"^ok   \S+ \(.*?\) Ran (\d+) tests?", line.rstrip())
-            if m:
-                ran += int(m.group(1))
-                n = re.search(r"OK \(.*?skipped=(\d+)", line)  # run.py then appends the reasons
-                skipped += int(n.group(1)) if n else 0
-        sys.stdout.flush()
-        rc = proc.wait()
-        if args.prune and bpy != keep:
-            prune(build, bpy)
-        results.append((bpy, "%s in %.0f s (%d tests in passing files, %d of them skipped)"
-                        % ("passed" if rc == 0 else "FAILED", time.time() - start, ran, skipped)))
+            return e, logs
+
+    with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool:
+        pending = pool.submit(prepare, rows[0]) if rows else None
+        for k, (blender, python, bpy, note) in enumerate(rows):
+            made, logs = pending.result()
+            pending = pool.submit(prepare, rows[k + 1]) if k + 1 < len(rows) else None
+            for line in logs:
+                print(line, flush=True)
+            if isinstance(made, LookupError):
+                print("SKIP bpy %s: %s" % (bpy, made), flush=True)
+                results.append((bpy, "skipped"))
+            elif args.setup_only:
+                results.append((bpy, "ready"))
+            else:
+                results.append((bpy, run_release(args, build, keep, rest, blender, python, bpy, made)))
     for bpy, result in results:
         print("bpy %-8s %s" % (bpy, result))
     return 1 if any(r.startswith("FAILED") for _, r in results) else 0
 
+
+def run_release(args, build, keep, rest, blender, python, bpy, py):
+    """Runs the tests of one release on its venv's python `py`; returns the result line."""
+    print("=== bpy %s (Blender %s, Python %s)" % (bpy, blender, python), flush=True)
+    start = time.time()
+    proc = subprocess.Popen([sys.executable, os.path.join(HERE, "run.py"), "--bpy",
+                             os.path.dirname(os.path.dirname(py))] + rest,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace")
+    ran = skipped = 0
+    for line in proc.stdout:  # echoed; the per-file summaries counted (run.py: "ok   FILE (...) Ran N tests")
+        sys.stdout.write(line)
+        m = re.match(r"^ok   \S+ \(.*?\) Ran (\d+) tests?", line.rstrip())
+        if m:
+            ran += int(m.group(1))
+            n = re.search(r"OK \(.*?skipped=(\d+)", line)  # run.py then appends the reasons
+            skipped += int(n.group(1)) if n else 0
+    sys.stdout.flush()
+    rc = proc.wait()
+    if args.prune and bpy != keep:
+        prune(build, bpy)
+    return "%s in %.0f s (%d tests in passing files, %d of them skipped)" % (
+        "passed" if rc == 0 else "FAILED", time.time() - start, ran, skipped)
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv))

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Runs every blender_tests/test_*.py in its own `blender --background --factory-startup` process.
+"""Runs every blender_tests/test_*.py in its own `blender --background --factory-startup` process, two files at a
+time (--jobs).
 
 A file fails if Blender exits non-zero (--python-exit-code 1 turns an uncaught exception into exit 1; the
 tests themselves exit 1 when a unittest fails) or if "Traceback" appears anywhere in its output (errors
@@ -20,9 +21,10 @@ Blender's command line, so every file (and every Blender a test starts) runs the
 
 Environment: COVERBAL_MODULE_DIR (the folder holding _coverbal*.so), COVERBAL_SHARED_DATA (../shared/data),
 BLENDER (the blender executable, default `blender`; --blender overrides it).
-Usage: run.py [--blender PATH | --bpy VENV] [--no-decoys] [--keep-temp] [FILE...]
+Usage: run.py [--blender PATH | --bpy VENV] [--jobs N] [--no-decoys] [--keep-temp] [FILE...]
 """
 import argparse
+import concurrent.futures
 import glob
 import os
 import re
@@ -100,6 +102,8 @@ def main(argv):
     parser.add_argument("--bpy", metavar="VENV", help="run on the bpy module installed in this venv")
     parser.add_argument("--no-decoys", action="store_true", help="do not plant the decoy user installation")
     parser.add_argument("--keep-temp", action="store_true", help="keep the temporary folders (printed)")
+    parser.add_argument("--jobs", type=int, default=int(os.environ.get("COVERBAL_BLENDER_JOBS", min(2, os.cpu_count() or 1))),
+                        help="files run at a time (default: COVERBAL_BLENDER_JOBS, else 2 or the CPU count if fewer)")
     parser.add_argument("files", nargs="*")
     args = parser.parse_args(argv[1:])
     blender = shutil.which(args.blender) or args.blender
@@ -123,41 +127,51 @@ def main(argv):
         for var in [v for v in base if v.startswith(("BLENDER_USER_", "XDG_"))]:
             del base[var]
 
+    def run_file(n, path):
+        name = os.path.basename(path)
+        env = support.hermetic_env(os.path.join(temp, "run%02d_%s" % (n, os.path.splitext(name)[0])), base)
+        env["TMPDIR"] = os.path.join(env[support.HERMETIC_ROOT_VAR], "tmp")
+        os.makedirs(env["TMPDIR"])
+        cmd = [blender, "--background", "--factory-startup", "--python-exit-code", "1", "--python",
+               os.path.abspath(path)]
+        start = time.time()
+        proc = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                              errors="replace")
+        return proc, time.time() - start
+
     passed, failed = 0, []
+    jobs = max(1, min(args.jobs, len(files)))
     try:
-        for n, path in enumerate(files):
-            name = os.path.basename(path)
-            env = support.hermetic_env(os.path.join(temp, "run%02d_%s" % (n, os.path.splitext(name)[0])), base)
-            env["TMPDIR"] = os.path.join(env[support.HERMETIC_ROOT_VAR], "tmp")
-            os.makedirs(env["TMPDIR"])
-            cmd = [blender, "--background", "--factory-startup", "--python-exit-code", "1", "--python",
-                   os.path.abspath(path)]
-            start = time.time()
-            proc = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                  errors="replace")
-            seconds = time.time() - start
-            out = proc.stdout
-            problems = []
-            if proc.returncode != 0:
-                problems.append(f"exit code {proc.returncode}")
-            if "Traceback" in out:
-                problems.append("a Python traceback in Blender's output")
-            if home is not None:
-                hits = decoys.markers(home)
-                if hits:
-                    problems.append("the machine user's decoy Coverbal was used: %s" % hits)
-                    decoys.clear_markers(home)
-            if problems:
-                failed.append(name)
-                print(f"FAIL {name} ({seconds:.1f} s): {', '.join(problems)}\n{out}")
-            else:
-                passed += 1
-                summary = [line for line in out.splitlines() if line.startswith(("Ran ", "OK", "SKIP", "skipped"))]
-                # unittest's verbose lines "test (module.Class) ... skipped 'why'": the reasons, so that a log says
-                # why a test did not run on that machine.
-                summary += ["skipped %s: %s" % (line.split(" ", 1)[0], line.split(" ... skipped ", 1)[1])
-                            for line in out.splitlines() if " ... skipped " in line]
-                print(f"ok   {name} ({seconds:.1f} s) {' | '.join(summary)}")
+        # Files run `jobs` at a time, each in its own folders (the tests wait for states, never for time, so they
+        # hold beside each other); their reports print as they finish.
+        with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
+            running = {pool.submit(run_file, n, path): path for n, path in enumerate(files)}
+            for future in concurrent.futures.as_completed(running):
+                name = os.path.basename(running[future])
+                proc, seconds = future.result()
+                out = proc.stdout
+                problems = []
+                if proc.returncode != 0:
+                    problems.append(f"exit code {proc.returncode}")
+                if "Traceback" in out:
+                    problems.append("a Python traceback in Blender's output")
+                if home is not None:
+                    hits = decoys.markers(home)
+                    if hits:
+                        beside = " (or a file that ran beside it)" if jobs > 1 else ""
+                        problems.append("the machine user's decoy Coverbal was used%s: %s" % (beside, hits))
+                        decoys.clear_markers(home)
+                if problems:
+                    failed.append(name)
+                    print(f"FAIL {name} ({seconds:.1f} s): {', '.join(problems)}\n{out}", flush=True)
+                else:
+                    passed += 1
+                    summary = [line for line in out.splitlines() if line.startswith(("Ran ", "OK", "SKIP", "skipped"))]
+                    # unittest's verbose lines "test (module.Class) ... skipped 'why'": the reasons, so that a log
+                    # says why a test did not run on that machine.
+                    summary += ["skipped %s: %s" % (line.split(" ", 1)[0], line.split(" ... skipped ", 1)[1])
+                                for line in out.splitlines() if " ... skipped " in line]
+                    print(f"ok   {name} ({seconds:.1f} s) {' | '.join(summary)}", flush=True)
         if home is not None:
             changed = decoys.changes(before, decoys.snapshot(roots))
             if changed:

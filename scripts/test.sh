@@ -6,8 +6,8 @@
 #   3. Python tests of the _coverbal module and of scripts/ (pytest, in build/venv-tools: scripts/tools_venv.sh),
 #   4. Blender tests, each file in its own `blender --background` (fails on any Python traceback), then the same
 #      files on PyPI's bpy 4.2, 4.5, 5.0, 5.2 and 5.3 (blender_tests/bpy_matrix.py; COVERBAL_SKIP_BPY=1 skips them),
-#   5. the Windows x64 and macOS arm64 builds (scripts/build_platforms.sh, zig; macOS x64 is left out for time): the
-#      Windows unit tests and coverbal.exe under Wine, every binary's imports, the modules' load under Wine, the
+#   5. the Windows x64 and macOS arm64 builds (scripts/build_platforms.sh, zig; macOS x64 is left out for time; built
+#      in the background while stages 3 and 4 run, log in build/platforms.log): the Windows unit tests and coverbal.exe under Wine, every binary's imports, the modules' load under Wine, the
 #      extension zips (scripts/tests/test_platforms.py; COVERBAL_SKIP_PLATFORMS=1 skips them),
 #   6. the libFuzzer targets (bvh, audio, model, labels), ${COVERBAL_FUZZ_SECONDS:-15} s each (scripts/fuzz.sh; 15 s
 #      since the live stream's tests joined, to keep the command within 45 min).
@@ -41,6 +41,27 @@ if [[ "${COVERBAL_SKIP_ASAN:-0}" != 1 ]]; then
 fi
 stage "C++ unit tests (Release)" ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
 
+# The Windows and macOS builds (stage 5) start now, in the background at a lower priority: the Python and Blender
+# stages keep about one core busy, the builds take the other (a fresh clone's command took 49 min with the stages one
+# after another). Their output goes to build/platforms.log; stage 5 waits for them, then tests what they built.
+platform_builds_pid=""
+if [[ "${COVERBAL_SKIP_PLATFORMS:-0}" != 1 ]]; then
+  platform_builds() {
+    local start=$SECONDS
+    # The unit tests run for Windows only (under Wine; nothing here runs macOS code), so macOS builds without them;
+    # macOS x64 is left out for time (arm64's code for another processor; scripts/build_platforms.sh builds all three).
+    nice -n 10 "$root/scripts/build_platforms.sh" --build-dir "$root/build" windows-x64 || return 1
+    nice -n 10 "$root/scripts/build_platforms.sh" --build-dir "$root/build" --no-tests macos-arm64 || return 1
+    echo "platform builds: $((SECONDS - start)) s"
+  }
+  platform_builds > "$root/build/platforms.log" 2>&1 &
+  platform_builds_pid=$!
+  # Stopped with the command (Ctrl-C or a kill): a background job of a script ignores SIGINT, so its tree is ended here.
+  kill_tree() { local child; for child in $(pgrep -P "$1"); do kill_tree "$child"; done; kill "$1" 2>/dev/null; }
+  trap 'kill_tree "$platform_builds_pid"' EXIT
+  trap 'exit 130' INT TERM
+fi
+
 module_dir="$root/build/native"
 export COVERBAL_MODULE_DIR="$module_dir"
 export COVERBAL_SHARED_DATA="${COVERBAL_SHARED_DATA:-$(cd "$root/.." && pwd)/shared/data}"
@@ -54,7 +75,8 @@ stage "Python tests (module, stub, scripts)" py_tests
 stage "Blender tests" /usr/bin/python3 "$root/blender_tests/run.py"
 # The same Blender tests on PyPI's bpy for each release of native/python/blender_pythons.txt (4.2, 4.5, 5.0, 5.2, 5.3):
 # venvs in build/bpy/<version>, each deleted with its wheel once its tests ran but the extension builder's, which the
-# platform stage's zips use (--prune: about 2.5 GB of disk at most; bpy_matrix.py without it keeps them all).
+# platform stage's zips use (--prune: at most two releases besides that one on disk, the next one made while the tests of
+# one run; bpy_matrix.py without it keeps them all). Each release runs its files two at a time (blender_tests/run.py).
 if [[ "${COVERBAL_SKIP_BPY:-0}" != 1 ]]; then
   stage "Blender tests on PyPI bpy (4.2, 4.5, 5.0, 5.2, 5.3)" /usr/bin/python3 "$root/blender_tests/bpy_matrix.py" \
     --build "$root/build" --prune
@@ -63,10 +85,12 @@ fi
 platform_tests() {
   local python
   python="$("$root/scripts/tools_venv.sh" "$root/build")" || return 1
-  # The unit tests run for Windows only (under Wine; nothing here runs macOS code), so macOS builds without them;
-  # macOS x64 is left out for time (arm64's code for another processor; scripts/build_platforms.sh builds all three).
-  "$root/scripts/build_platforms.sh" --build-dir "$root/build" windows-x64 >/dev/null || return 1
-  "$root/scripts/build_platforms.sh" --build-dir "$root/build" --no-tests macos-arm64 >/dev/null || return 1
+  if ! wait "$platform_builds_pid"; then
+    echo "the Windows or macOS build failed (build/platforms.log):"
+    tail -40 "$root/build/platforms.log"
+    return 1
+  fi
+  grep -E "^(build_platforms: .* built in|platform builds:)" "$root/build/platforms.log"
   COVERBAL_TEST_PLATFORMS="windows-x64 macos-arm64" COVERBAL_PLATFORMS_BUILD="$root/build" PYTHONPATH="$module_dir:$root/addon${PYTHONPATH:+:$PYTHONPATH}" \
     "$python" -m pytest -q -p no:cacheprovider -rs "$root/scripts/tests/test_platforms.py"
 }

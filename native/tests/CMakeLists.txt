@@ -21,6 +21,7 @@ foreach(src ${test_srcs})
   target_link_libraries(${name} PRIVATE coverbal_${concern} GTest::gtest GTest::gtest_main)
   # The same test data on every compiler: no fused multiply-adds (native/tests/portable_random.h).
   target_compile_options(${name} PRIVATE -ffp-contract=off)
+  set_target_properties(${name} PROPERTIES COVERBAL_NO_FUZZ_COVERAGE ON)
   target_compile_definitions(${name} PRIVATE COVERBAL_SHARED_DATA_DIR="${shared_data}"
                              COVERBAL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                              COVERBAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COVERBAL_EXPECTED_FFT="${COVERBAL_FFT}")
