@@ -3,13 +3,15 @@
 
   blender --background --factory-startup --python-exit-code 1 --python scripts/render_preview.py -- \
       --speech CLIP --rig CHARACTER.fbx --out-dir DIR [--model MODEL | --bvh MOTION.bvh] [--seconds S] [--fps 24]
-      [--still-frame N]
+      [--still-frame N] [--beside REAL.bvh]
 
 Writes DIR/preview.mp4 (H.264 + AAC, the speech muxed in), DIR/preview.png (a still) and DIR/preview.blend
 (the baked scene, to open in Blender). Uses the add-on's own operators (link strip, Bake Gestures), so it
 exercises exactly what an artist's button press does. With --bvh the motion of that file (e.g. what
 `coverbal generate` wrote for the clip) is baked with Bake BVH Motion instead of generating it, so the
-retarget can be looked at without the model (the speech is still the soundtrack).
+retarget can be looked at without the model (the speech is still the soundtrack). With --beside a second copy of the
+character stands to the right, baked with that BVH by Bake BVH Motion: the real take of the same speech beside the
+generated motion, each under a caption (scripts/demo.sh does this for a ZEGGS take where ../shared/data has one).
 """
 import argparse
 import math
@@ -40,12 +42,56 @@ def parse_args():
     ap.add_argument("--fps", type=int, default=24)
     ap.add_argument("--resolution", type=int, nargs=2, default=(640, 480))
     ap.add_argument("--still-frame", type=int, default=0, help="frame of the still (0 = the most raised wrist)")
+    ap.add_argument("--beside", default="", help="a BVH of the real take of the speech, baked on a second character")
     return ap.parse_args(argv)
 
 
 def look_at(obj, target):
     direction = target - obj.location
     obj.rotation_euler = direction.to_track_quat('-Z', 'Y').to_euler()
+
+
+def caption(scene, text, location, size):
+    curve = bpy.data.curves.new("Caption " + text, 'FONT')
+    curve.body, curve.size, curve.align_x = text, size, 'CENTER'
+    obj = bpy.data.objects.new("Caption " + text, curve)
+    obj.location = location
+    obj.rotation_euler = (math.pi / 2, 0, 0)  # upright, facing the camera (-Y)
+    scene.collection.objects.link(obj)
+    return obj
+
+
+def beside_real_take(args, scene, rig, meshes, lo, hi, height):
+    """A second copy of the character to the right of the first, baked with the real take (Bake BVH Motion), and a
+    caption over each; returns the point the camera looks at (between the two)."""
+    from mathutils import Vector
+    before = set(scene.objects)
+    bpy.ops.import_scene.fbx(filepath=os.path.abspath(args.rig))
+    scene.render.fps, scene.render.fps_base = args.fps, 1.0
+    added = [o for o in scene.objects if o not in before]
+    real = next(o for o in added if o.type == 'ARMATURE')
+    width = hi.x - lo.x
+    shift = Vector((max(1.0 * height, 1.4 * width), 0.0, 0.0))
+    for obj in added:
+        if obj.parent is None:
+            obj.location += shift
+    for obj in list(scene.objects):
+        obj.select_set(False)
+    bpy.context.view_layer.objects.active = real
+    real.select_set(True)
+    start = time.time()
+    result = bpy.ops.coverbal.bake_bvh(filepath=os.path.abspath(args.beside), frame_start=1)
+    if result != {'FINISHED'}:
+        raise SystemExit("render_preview: baking the real take failed: %s" % result)
+    print("render_preview: baked the real take %s beside it in %.2f s" % (os.path.basename(args.beside),
+                                                                          time.time() - start))
+    bpy.context.view_layer.objects.active = rig
+    top = hi.z + 0.06 * height
+    size = 0.07 * height
+    centre = (lo + hi) / 2
+    caption(scene, "Coverbal", Vector((centre.x, centre.y, top)), size)
+    caption(scene, "real take", Vector((centre.x + shift.x, centre.y, top)), size)
+    return Vector((centre.x + shift.x / 2, centre.y, lo.z + 0.62 * height))
 
 
 def main():
@@ -88,14 +134,21 @@ def main():
     hi = Vector([max(c[i] for c in corners) for i in range(3)])
     centre, height = (lo + hi) / 2, hi.z - lo.z
     upper = Vector((centre.x, centre.y, lo.z + 0.68 * height))  # gestures happen in the upper body
+    if args.beside:
+        upper = beside_real_take(args, scene, rig, meshes, lo, hi, height)
     cam_data = bpy.data.cameras.new("Preview")
     cam_data.lens = 50
     cam = bpy.data.objects.new("Preview", cam_data)
     scene.collection.objects.link(cam)
     # The character faces -Y in Blender after the FBX import: look from the front, a little from the side. A
-    # medium shot (thighs up at 50 mm, 4:3) keeps the hands large enough to read the gestures.
+    # medium shot (thighs up at 50 mm, 4:3) keeps the hands large enough to read the gestures; two characters side by
+    # side are seen from the front, from further away.
     distance = 1.5 * height
-    cam.location = upper + Vector((0.35 * distance, -distance, 0.05 * height))
+    if args.beside:
+        distance = 3.0 * height  # 50 mm sees 0.72 x the distance across: both characters and their captions
+        cam.location = upper + Vector((0.0, -distance, 0.02 * height))
+    else:
+        cam.location = upper + Vector((0.35 * distance, -distance, 0.05 * height))
     look_at(cam, upper)
     scene.camera = cam
 

@@ -55,3 +55,37 @@ def test_the_demo_preview_has_the_speech_and_shows_the_character(tmp_path):
     r, g, b = (sum(raw[i::3]) / (96 * 72) for i in range(3))
     assert abs(g - r) < 25 and abs(g - b) < 25 and 40 < g < 200, "frame colour %.0f %.0f %.0f" % (r, g, b)
     assert len(set(raw)) > 20, "a flat frame: no character"
+
+
+def test_the_real_take_stands_beside_the_generated_motion(tmp_path):
+    """--beside: a second character baked with a BVH of the training skeleton (here what `coverbal generate` wrote
+    for the clip with another seed, standing in for a real take) stands to the right, both in the picture."""
+    ffmpeg = shutil.which("ffmpeg")
+    if not ffmpeg:
+        pytest.skip("no ffmpeg (Debian package ffmpeg)")
+    try:
+        blender = fs.blender()
+    except fs.Unavailable as e:
+        pytest.skip(str(e))
+    take = tmp_path / "take.bvh"
+    subprocess.run([os.path.join(repo.module_dir(), "coverbal"), "generate", repo.DEMO_MODEL, fs.SPEECH, "-o",
+                    str(take), "--fps", "30", "--seed", "7"], check=True, stdout=subprocess.DEVNULL, timeout=300)
+    out = tmp_path / "beside"
+    width, height = 128, 64
+    proc = subprocess.run([blender, "--background", "--factory-startup", "--python-exit-code", "1", "--python",
+                           SCRIPT, "--", "--speech", fs.SPEECH, "--rig", RIG, "--out-dir", str(out), "--seconds",
+                           "1", "--resolution", str(width), str(height), "--beside", str(take)],
+                          env=fs.hermetic_env(str(tmp_path / "env")), stdout=subprocess.PIPE,
+                          stderr=subprocess.STDOUT, universal_newlines=True, errors="replace", timeout=900)
+    assert proc.returncode == 0 and "Traceback" not in proc.stdout, proc.stdout[-4000:]
+    assert "baked the real take take.bvh beside it" in proc.stdout, proc.stdout[-2000:]
+    raw = subprocess.run([ffmpeg, "-nostdin", "-v", "error", "-i", str(out / "preview.mp4"), "-frames:v", "1", "-f",
+                          "rawvideo", "-pix_fmt", "gray", "-"], stdout=subprocess.PIPE, check=True, timeout=300).stdout
+    assert len(raw) == width * height, len(raw)
+    rows = [raw[y * width:(y + 1) * width] for y in range(height)]
+    left = bytes(b for row in rows for b in row[:width // 2])
+    right = bytes(b for row in rows for b in row[width // 2:])
+    world = max(set(raw), key=raw.count)  # the background's grey, the most common value
+    for name, half in (("left (generated)", left), ("right (real take)", right)):
+        other = sum(abs(b - world) > 12 for b in half) / len(half)
+        assert other > 0.05, "the %s half is the background alone (%.3f of its pixels differ)" % (name, other)
