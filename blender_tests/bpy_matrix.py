@@ -136,7 +136,7 @@ def main(argv):
         logs = []
         try:
             return ensure_venv(build, row[2], row[1], log=logs.append, cache=not args.prune), logs
-        except LookupError as e:
+        except (LookupError, subprocess.CalledProcessError, OSError) as e:
             return e, logs
 
     with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool:
@@ -149,6 +149,9 @@ def main(argv):
             if isinstance(made, LookupError):
                 print("SKIP bpy %s: %s" % (bpy, made), flush=True)
                 results.append((bpy, "skipped"))
+            elif isinstance(made, Exception):  # the venv or its wheel could not be made
+                print("FAIL bpy %s: making its venv failed: %s" % (bpy, made), flush=True)
+                results.append((bpy, "FAILED: no venv (%s)" % made))
             elif args.setup_only:
                 results.append((bpy, "ready"))
             else:

@@ -20,14 +20,14 @@ ADDON_INIT = '''\
 # add-ons instead of its own temporary user folders.
 bl_info = {{"name": "Coverbal (decoy)", "version": (0, 0, 1), "blender": (3, 0, 0), "category": "Animation"}}
 with open({marker!r}, "a") as _fh:
-    _fh.write("imported " + __file__ + "\\n")
+    _fh.write("imported " + __file__ + " in " + __import__("os").environ.get("COVERBAL_HERMETIC_ROOT", "?") + "\\n")
 raise ImportError("decoy %s imported: the test Blender is not hermetic" % __file__)
 '''
 
 STARTUP = '''\
 # Decoy planted by blender_tests/decoys.py: run means a test Blender ran the machine user's startup scripts.
 with open({marker!r}, "a") as _fh:
-    _fh.write("ran " + __file__ + "\\n")
+    _fh.write("ran " + __file__ + " in " + __import__("os").environ.get("COVERBAL_HERMETIC_ROOT", "?") + "\\n")
 
 
 def register():

@@ -96,6 +96,15 @@ def bpy_wrapper(venv, folder):
     return path
 
 
+def marker_lines(home):
+    return [line for lines in decoys.markers(home).values() for line in lines]
+
+
+def within(path, folder):
+    """path is folder or below it (a test's inner Blenders get hermetic folders below the file's own)."""
+    return path == folder or path.startswith(folder.rstrip(os.sep) + os.sep)
+
+
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--blender", default=os.environ.get("BLENDER", "blender"))
@@ -137,7 +146,7 @@ def main(argv):
         start = time.time()
         proc = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                               errors="replace")
-        return proc, time.time() - start
+        return proc, time.time() - start, env[support.HERMETIC_ROOT_VAR]
 
     passed, failed = 0, []
     jobs = max(1, min(args.jobs, len(files)))
@@ -148,19 +157,17 @@ def main(argv):
             running = {pool.submit(run_file, n, path): path for n, path in enumerate(files)}
             for future in concurrent.futures.as_completed(running):
                 name = os.path.basename(running[future])
-                proc, seconds = future.result()
+                proc, seconds, run_root = future.result()
                 out = proc.stdout
                 problems = []
                 if proc.returncode != 0:
                     problems.append(f"exit code {proc.returncode}")
                 if "Traceback" in out:
                     problems.append("a Python traceback in Blender's output")
-                if home is not None:
-                    hits = decoys.markers(home)
+                if home is not None:  # each decoy's line names the run folder of the Blender that used it
+                    hits = [line for line in marker_lines(home) if within(line.rsplit(" in ", 1)[-1], run_root)]
                     if hits:
-                        beside = " (or a file that ran beside it)" if jobs > 1 else ""
-                        problems.append("the machine user's decoy Coverbal was used%s: %s" % (beside, hits))
-                        decoys.clear_markers(home)
+                        problems.append("the machine user's decoy Coverbal was used: %s" % hits)
                 if problems:
                     failed.append(name)
                     print(f"FAIL {name} ({seconds:.1f} s): {', '.join(problems)}\n{out}", flush=True)
@@ -173,6 +180,11 @@ def main(argv):
                                 for line in out.splitlines() if " ... skipped " in line]
                     print(f"ok   {name} ({seconds:.1f} s) {' | '.join(summary)}", flush=True)
         if home is not None:
+            # A decoy line of no run of ours (a Blender that lost its run folder's variable) fails the run as a whole.
+            stray = [line for line in marker_lines(home) if not within(line.rsplit(" in ", 1)[-1], temp)]
+            if stray:
+                failed.append("decoys")
+                print("FAIL the machine user's decoy Coverbal was used outside the test runs: %s" % stray)
             changed = decoys.changes(before, decoys.snapshot(roots))
             if changed:
                 failed.append("decoys")

@@ -277,6 +277,11 @@ def bench_pacing(module_dir, model_path, speech):
         spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(busy)]
         try:
             t, err = _arrivals(prefix + cmd)
+        except RuntimeError as e:
+            if not prefix:
+                raise
+            print("%-14s skipped: as user nobody: %s" % (name, str(e)[-300:]))  # e.g. a build it cannot read
+            continue
         finally:
             for p in spinners:
                 p.kill()

@@ -61,7 +61,7 @@ def caption(scene, text, location, size):
     return obj
 
 
-def beside_real_take(args, scene, rig, meshes, lo, hi, height):
+def beside_real_take(args, scene, rig, lo, hi, height):
     """A second copy of the character to the right of the first, baked with the real take (Bake BVH Motion), and a
     caption over each; returns the point the camera looks at (between the two)."""
     from mathutils import Vector
@@ -80,7 +80,8 @@ def beside_real_take(args, scene, rig, meshes, lo, hi, height):
     bpy.context.view_layer.objects.active = real
     real.select_set(True)
     start = time.time()
-    result = bpy.ops.coverbal.bake_bvh(filepath=os.path.abspath(args.beside), frame_start=1)
+    result = bpy.ops.coverbal.bake_bvh(filepath=os.path.abspath(args.beside), frame_start=1,
+                                       max_seconds=args.seconds)  # what is rendered (0: all of it)
     if result != {'FINISHED'}:
         raise SystemExit("render_preview: baking the real take failed: %s" % result)
     print("render_preview: baked the real take %s beside it in %.2f s" % (os.path.basename(args.beside),
@@ -135,7 +136,7 @@ def main():
     centre, height = (lo + hi) / 2, hi.z - lo.z
     upper = Vector((centre.x, centre.y, lo.z + 0.68 * height))  # gestures happen in the upper body
     if args.beside:
-        upper = beside_real_take(args, scene, rig, meshes, lo, hi, height)
+        upper = beside_real_take(args, scene, rig, lo, hi, height)
     cam_data = bpy.data.cameras.new("Preview")
     cam_data.lens = 50
     cam = bpy.data.objects.new("Preview", cam_data)

@@ -41,9 +41,10 @@ if [[ "${COVERBAL_SKIP_ASAN:-0}" != 1 ]]; then
 fi
 stage "C++ unit tests (Release)" ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
 
-# The Windows and macOS builds (stage 5) start now, in the background at a lower priority: the Python and Blender
-# stages keep about one core busy, the builds take the other (a fresh clone's command took 49 min with the stages one
-# after another). Their output goes to build/platforms.log; stage 5 waits for them, then tests what they built.
+# The Windows and macOS builds (stage 5) start now, in the background at a lower priority (nice 10): the Python and
+# Blender stages keep about one core busy and the builds use what is left (a fresh clone's command took 49 min with
+# the stages one after another). Their output goes to build/platforms.log; stage 5 waits for them, then tests what
+# they built.
 platform_builds_pid=""
 if [[ "${COVERBAL_SKIP_PLATFORMS:-0}" != 1 ]]; then
   platform_builds() {
@@ -54,12 +55,20 @@ if [[ "${COVERBAL_SKIP_PLATFORMS:-0}" != 1 ]]; then
     nice -n 10 "$root/scripts/build_platforms.sh" --build-dir "$root/build" --no-tests macos-arm64 || return 1
     echo "platform builds: $((SECONDS - start)) s"
   }
+  # In a process group of its own (job control on for the start), so that stopping the command (Ctrl-C, a kill, or
+  # a stage failing before the builds are waited for) ends every process of the builds: a background job of a script
+  # ignores SIGINT.
+  set -m
   platform_builds > "$root/build/platforms.log" 2>&1 &
   platform_builds_pid=$!
-  # Stopped with the command (Ctrl-C or a kill): a background job of a script ignores SIGINT, so its tree is ended here.
-  kill_tree() { local child; for child in $(pgrep -P "$1"); do kill_tree "$child"; done; kill "$1" 2>/dev/null; }
-  trap 'kill_tree "$platform_builds_pid"' EXIT
-  trap 'exit 130' INT TERM
+  set +m
+  stop_platform_builds() {
+    [[ -n "$platform_builds_pid" ]] && kill -TERM -- "-$platform_builds_pid" 2>/dev/null
+    platform_builds_pid=""
+  }
+  trap stop_platform_builds EXIT
+  trap 'exit 130' INT
+  trap 'exit 143' TERM
 fi
 
 module_dir="$root/build/native"
@@ -83,14 +92,17 @@ if [[ "${COVERBAL_SKIP_BPY:-0}" != 1 ]]; then
 fi
 # Windows and macOS, cross-built here (toolchain, dependencies and builds cached in build/platforms/).
 platform_tests() {
-  local python
-  python="$("$root/scripts/tools_venv.sh" "$root/build")" || return 1
-  if ! wait "$platform_builds_pid"; then
+  local python built=0
+  wait "$platform_builds_pid" && built=1
+  platform_builds_pid=""  # waited for: nothing left to stop
+  trap - EXIT
+  if ((!built)); then
     echo "the Windows or macOS build failed (build/platforms.log):"
     tail -40 "$root/build/platforms.log"
     return 1
   fi
   grep -E "^(build_platforms: .* built in|platform builds:)" "$root/build/platforms.log"
+  python="$("$root/scripts/tools_venv.sh" "$root/build")" || return 1
   COVERBAL_TEST_PLATFORMS="windows-x64 macos-arm64" COVERBAL_PLATFORMS_BUILD="$root/build" PYTHONPATH="$module_dir:$root/addon${PYTHONPATH:+:$PYTHONPATH}" \
     "$python" -m pytest -q -p no:cacheprovider -rs "$root/scripts/tests/test_platforms.py"
 }

@@ -38,11 +38,13 @@ class DeviceInput {
   const std::string& name() const { return name_; }
 
  private:
-  void* stream_ = nullptr;  // PaStream
   std::string name_;
+#ifdef COVERBAL_HAVE_PORTAUDIO  // (a build without PortAudio refuses devices in the constructor)
+  void* stream_ = nullptr;  // PaStream
   int channels_ = 1;
   long overflows_ = 0;
   std::vector<short> buffer_;
+#endif
 };
 
 }  // namespace coverbal::cli

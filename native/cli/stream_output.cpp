@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <ostream>
 #include <stdexcept>
 
@@ -204,18 +205,19 @@ void PacedSink::finish() {
 
 PacingStats PacedSink::stats() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  // The upper edge of the bin holding the q-quantile (a bound, to kPacingBin).
+  // The upper edge of the bin holding the q-quantile (a bound, to kPacingBin); in the last bin, which holds
+  // everything beyond, infinity (the caller's min with the maximum then gives the maximum).
   const auto quantile = [](const std::vector<long>& hist, double q) {
     long total = 0;
     for (long c : hist) total += c;
     if (total == 0) return 0.0;
     const auto rank = static_cast<long>(std::ceil(q * static_cast<double>(total)));
     long seen = 0;
-    for (std::size_t k = 0; k < hist.size(); ++k) {
+    for (std::size_t k = 0; k + 1 < hist.size(); ++k) {
       seen += hist[k];
       if (seen >= rank) return static_cast<double>(k + 1) * kPacingBin;
     }
-    return static_cast<double>(hist.size()) * kPacingBin;
+    return std::numeric_limits<double>::infinity();
   };
   PacingStats s;
   s.frames = sent_;

@@ -10,6 +10,9 @@
 #include <timeapi.h>
 #else
 #include <pthread.h>
+#ifdef __APPLE__
+#include <pthread/qos.h>
+#endif
 #include <sched.h>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -33,17 +36,32 @@ ThreadPriority::~ThreadPriority() {
   if (timer_period_) timeEndPeriod(1);
 }
 
+#elif defined(__APPLE__)
+
+// Darwin's SCHED_FIFO priorities are Mach base priorities, where ordinary threads sit at 31: SCHED_FIFO 10 would run
+// the thread below them. The quality-of-service class for work the user is waiting on is what macOS schedules first
+// (and time-critical timers coalesce least); any user may ask for it.
+ThreadPriority::ThreadPriority() {
+  const int rc = pthread_set_qos_class_self_np(QOS_CLASS_USER_INTERACTIVE, 0);
+  realtime_ = rc == 0;
+  description_ = realtime_ ? "user-interactive quality of service"
+                           : std::string("normal priority (no user-interactive QoS: ") + std::strerror(rc) + ")";
+}
+
+ThreadPriority::~ThreadPriority() = default;
+
 #else
 
 constexpr int kNiceFloor = 10;  // never asks for a nice value below -10 (where the desktop's own threads sit)
 
 ThreadPriority::ThreadPriority() {
   sched_param param{};
-  param.sched_priority = kRealtimePriority;
+  param.sched_priority = std::clamp(kRealtimePriority, sched_get_priority_min(SCHED_FIFO),
+                                    sched_get_priority_max(SCHED_FIFO));
   const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
   if (rc == 0) {
     realtime_ = true;
-    description_ = "real-time priority (SCHED_FIFO " + std::to_string(kRealtimePriority) + ")";
+    description_ = "real-time priority (SCHED_FIFO " + std::to_string(param.sched_priority) + ")";
     return;
   }
   description_ = std::string("normal priority (no real-time scheduling: ") + std::strerror(rc) + ")";

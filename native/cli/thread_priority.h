@@ -2,10 +2,12 @@
 // A thread that must wake on time (the paced output of `coverbal stream`: one pose every 33.3 ms) asks the system to
 // run it ahead of ordinary work, as audio programs do, and to wake it to the millisecond.
 //
-//  - Linux and macOS: SCHED_FIFO at a low real-time priority (kRealtimePriority, below what JACK and PipeWire give
-//    their audio threads). That needs the right to it: root, CAP_SYS_NICE, or an RLIMIT_RTPRIO at least as high
-//    (Debian: the `audio` group's line in /etc/security/limits.d/audio.conf, or `ulimit -r`). Without it, Linux tries
-//    the highest nice value RLIMIT_NICE allows, else the thread keeps its priority.
+//  - Linux: SCHED_FIFO at a low real-time priority (kRealtimePriority, below what JACK and PipeWire give their audio
+//    threads). That needs the right to it: root, CAP_SYS_NICE, or an RLIMIT_RTPRIO at least as high (Debian: the
+//    `audio` group's line in /etc/security/limits.d/audio.conf, or `ulimit -r`). Without it, the highest nice value
+//    RLIMIT_NICE allows (not below -10), else the thread keeps its priority.
+//  - macOS: the user-interactive quality-of-service class (SCHED_FIFO's priorities there are Mach base priorities,
+//    below ordinary threads'). Never run: nothing here runs macOS code.
 //  - Windows: THREAD_PRIORITY_TIME_CRITICAL, and the system timer at 1 ms (timeBeginPeriod) for as long as the
 //    ThreadPriority lives: without it a sleep wakes up to 15.6 ms late.
 // What was granted is said in words (for the log); nothing here throws.
@@ -28,7 +30,9 @@ class ThreadPriority {
 
  private:
   bool realtime_ = false;
-  bool timer_period_ = false;
+#ifdef _WIN32
+  bool timer_period_ = false;  // timeBeginPeriod(1) took
+#endif
   std::string description_;
 };
 

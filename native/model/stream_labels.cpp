@@ -63,7 +63,8 @@ LabelStream::LabelStream(const CoverbalModel& model, const StreamLabelOptions& o
       options_(options),
       features_(stream_feature_config(model), options.features),
       inputs_(model.crf_input, static_cast<std::size_t>(std::max(1.0, std::round(options.input_window_s * model.fps)))),
-      decoder_(stream_chain(model.crf.chain, options.switch_penalty), options.crf_lag) {
+      chain_(stream_chain(model.crf.chain, options.switch_penalty)),
+      decoder_(chain_, options.crf_lag) {
   latency_s_ = latency_of(model, options, features_);
   wait_ = observation_wait(model, options);
   const auto& obs = model.crf.observations;
@@ -113,6 +114,9 @@ void LabelStream::update_amount_bias() {
   const long n = std::min(amount_seen_, amount_rows_);
   for (long i = 0; i < n; ++i)  // oldest first
     amount_window_.row(i) = amount_ring_.row((amount_seen_ - n + i) % amount_rows_);
+  // Solved on the model's own chain, as offline solves it: on the decoder's (the switch penalty's) the amount moved
+  // jfk.flac's share less than offline's does (-0.6 / 0.6: 0.103 / 0.945 of frames against offline's 0.0 / 1.0;
+  // 0.024 / 1.000 this way).
   bias_now_ = crf::gesture_bias_for(amount_window_.topRows(n), options_.gesture_amount, model_.crf.chain,
                                     amount_inference_);
   const Eigen::RowVectorXd g = crf::gesture_levels(model_.crf.num_labels());

@@ -1637,8 +1637,9 @@ def room_impulse_response(sample_rate: float, rt60: float, seed: int = 0) -> typ
 def speech_labels(model: Model, path: str, lag: int | None = None, progress: typing.Any = None) -> list[int]:
     """
     Speech file -> the model CRF's label per frame at the model's rate: the whole recording's Viterbi path,
-    or with lag, the labels a stream decodes, each final lag frames after it (crf/fixed_lag.h; the features
-    are still computed from the whole file).
+    or with lag, the model's own chain decoded with a fixed lag, each label final lag frames after it
+    (crf/fixed_lag.h; the features are still computed from the whole file, and a live stream's decoder also
+    takes its preset's switch penalty: stream_speech_labels).
     """
 def stream_speech_labels(model: Model, path: str, preset: str = 'default', pitch_lag: int | None = None, activity_lag: int | None = None, gap_hold_s: float | None = None, crf_lag: int | None = None, observation_ahead: int | None = None, switch_penalty: float | None = None, progress: typing.Any = None) -> dict:
     """

@@ -142,8 +142,9 @@ void bind_model(py::module_& m) {
     return labels;
   }, py::arg("model"), py::arg("path"), py::arg("lag") = py::none(), py::arg("progress") = py::none(),
         "Speech file -> the model CRF's label per frame at the model's rate: the whole recording's Viterbi path,\n"
-        "or with lag, the labels a stream decodes, each final lag frames after it (crf/fixed_lag.h; the features\n"
-        "are still computed from the whole file).");
+        "or with lag, the model's own chain decoded with a fixed lag, each label final lag frames after it\n"
+        "(crf/fixed_lag.h; the features are still computed from the whole file, and a live stream's decoder also\n"
+        "takes its preset's switch penalty: stream_speech_labels).");
 
   static const std::string generate_doc = std::string("Speech file -> gestures. ") + kGeneratedDoc;
   m.def("generate", [](const CoverbalModel& mo, const std::string& path, const std::optional<double>& fps,

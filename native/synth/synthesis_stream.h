@@ -21,11 +21,11 @@
 //     inside long runs (on ZEGGS take 001 the stream's jerk went from 1.47 to 1.23 x offline's, its wrist speed from
 //     1.35 to 1.24 x). max_time_warp 0: captured speed throughout.
 //  3. Transition into the new piece, forward only: the known points are the last two frames already emitted,
-//     x_{b-2} and x_{b-1} (a stream's first frame counts twice), and the new segment's rows s + M - 4, s + M - 3
-//     (the piece keeps its timing: row s + k would play at frame b + k); the M - 4 generated frames
-//     (synth/transition.h) take the place of the piece's first M - 4 rows. So no emitted frame is ever rewritten and
-//     a label change moves the pose at its own frame: the stream adds no latency to the labels'. Lengths are
-//     searched as offline (M <= segment length + 2 so that both right known points lie in the segment).
+//     x_{b-2} and x_{b-1} (a stream's first frame counts twice), and the new piece's rows M - 4 and M - 3 (the
+//     segment as stretched in 2; the piece keeps its timing: its row k would play at frame b + k); the M - 4
+//     generated frames (synth/transition.h) take the place of the piece's first M - 4 rows. So no emitted frame is
+//     ever rewritten and a label change moves the pose at its own frame: the stream adds no latency to the labels'.
+//     Lengths are searched as offline (M <= piece length + 2 so that both right known points lie in the piece).
 //  4. Fallback (sec. 3.3.1): no accepted length drops the piece; f runs alone from x_{b-2}, x_{b-1} over the frames
 //     it would have played, then the next piece of the label transitions from that path.
 //  5. Poses. `capture` decoding (synth/pose_decoding.h): a played frame is its captured pose; generated frames are
@@ -76,7 +76,8 @@ class SynthesisStream {
   // for a label without training segments.
   const Eigen::VectorXd& push(int label);
   long frames() const { return counts_.frames; }
-  // The last frame's latent point [Q], and the training row it played (NaN: generated).
+  // The last frame's latent point [Q], and the training row it played (fractional inside a stretched piece; NaN:
+  // generated).
   const Eigen::VectorXd& latent() const { return x_[1]; }
   double source() const { return last_source_; }
   // The next frame's pose [D] as planned (valid after the first push).
@@ -114,8 +115,9 @@ class SynthesisStream {
   Eigen::VectorXd piece_source_;
   std::deque<int> recent_;
 
-  // The plan: rows [plan_pos_, plan_size_) are the frames to come, in order. Capacity: the longest segment (a
-  // transition takes the place of a segment's first rows; the fallback runs as long as the segment it replaces).
+  // The plan: rows [plan_pos_, plan_size_) are the frames to come, in order. Capacity: the longest segment stretched
+  // by max_stretch_ (a transition takes the place of a piece's first rows; the fallback runs as long as the piece it
+  // replaces).
   Eigen::MatrixXd plan_x_, plan_y_;
   Eigen::VectorXd plan_source_;
   Eigen::Index plan_pos_ = 0, plan_size_ = 0;

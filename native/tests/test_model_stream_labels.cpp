@@ -43,14 +43,18 @@ std::vector<StreamedLabel> run(const std::vector<float>& x, const StreamLabelOpt
   return out;
 }
 
-// The fixed-lag decoder on whole arrays with the stream's chain: the model's, less o.switch_penalty on every
-// change of label.
+// The stream's chain: the model's, less o.switch_penalty on every change of label; and the fixed-lag decoder on whole
+// arrays with it.
+coverbal::crf::ChainWeights sticky(const coverbal::crf::ChainWeights& chain, const StreamLabelOptions& o) {
+  coverbal::crf::ChainWeights c = chain;
+  for (Eigen::Index i = 0; i < c.transition.rows(); ++i)
+    for (Eigen::Index j = 0; j < c.transition.cols(); ++j) c.transition(i, j) -= i == j ? 0 : o.switch_penalty;
+  return c;
+}
+
 std::vector<int> decode(const coverbal::crf::FrameMatrix& unary, const coverbal::crf::ChainWeights& chain,
                         const StreamLabelOptions& o) {
-  coverbal::crf::ChainWeights sticky = chain;
-  for (Eigen::Index i = 0; i < sticky.transition.rows(); ++i)
-    for (Eigen::Index j = 0; j < sticky.transition.cols(); ++j) sticky.transition(i, j) -= i == j ? 0 : o.switch_penalty;
-  coverbal::crf::FixedLagViterbi decoder(sticky, o.crf_lag);
+  coverbal::crf::FixedLagViterbi decoder(sticky(chain, o), o.crf_lag);
   std::vector<int> labels;
   int label = 0;
   for (Eigen::Index t = 0; t < unary.rows(); ++t)
@@ -152,7 +156,7 @@ TEST(ModelStreamLabels, AGestureAmountIsARunningBiasOverTheSpeechSoFar) {
     for (size_t chunk : {size_t{1}, size_t{4096}}) EXPECT_EQ(labels_of(run(x, o, chunk)), reference) << chunk;
     shares.push_back(share(reference));
   }
-  // Amount 0 is the model's own decision; the amount moves the share the way it says (0.024 / 0.733 / 1.000 when
+  // Amount 0 is the model's own decision; the amount moves the share the way it says (0.000 / 0.776 / 1.000 when
   // measured on jfk.flac; offline generate with the same amounts: 0.0 / 0.733 / 1.0).
   EXPECT_EQ(shares[1], share(labels_of(run(x, StreamLabelOptions{}, 160))));
   EXPECT_LT(shares[0], shares[1] - 0.05);
