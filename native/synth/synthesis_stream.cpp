@@ -106,7 +106,8 @@ int SynthesisStream::choose(int label, bool first) {
   for (int c : candidates) {
     const MotionSegment& seg = table_.segments[static_cast<std::size_t>(c)];
     const bool skip = !first && any_long && seg.length < shortest;
-    double cost = config_.length_weight * std::abs(std::log(static_cast<double>(seg.length) / typical));
+    const double log_ratio = std::log(static_cast<double>(seg.length) / typical);
+    double cost = config_.length_weight * (log_ratio < 0 ? -log_ratio : kLongerSegmentWeight * log_ratio);
     if (!first) cost += config_.distance_weight * (table_.latent.row(seg.start).transpose() - x_[1]).squaredNorm() / latent_scale_;
     if (std::find(recent_.begin(), recent_.end(), c) != recent_.end()) cost += config_.repeat_penalty;
     cost += config_.variation * uniform01(rng_);  // drawn for every candidate, skipped or not

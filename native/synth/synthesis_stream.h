@@ -9,8 +9,14 @@
 //     training segments of label l longer than e (half the longest when none is). Segments too short to hold a
 //     transition's right end (shorter than transition_start_length - 2) are left out after the first frame while a
 //     longer one of the label exists: they could only ever give the fallback.
-//       cost(c) = distance_weight |X[c.start] - x_{t-1}|^2 / latent_variance + length_weight |ln(c.length / r_l(e))|
+//       cost(c) = distance_weight |X[c.start] - x_{t-1}|^2 / latent_variance + length_weight a(ln(c.length / r_l(e)))
 //               + repeat_penalty [c among the last repeat_window segments played] + variation u_c
+//       a(z) = -z for a segment shorter than expected (z < 0), kLongerSegmentWeight z for a longer one: offline's
+//     cost is symmetric because it fits the segment to a run it knows; here a segment longer than the run is cut at the
+//     label change, a transition the run's end brings anyway, while a shorter one ends in a chain, one transition more.
+//     (With the symmetric cost the stream was 1.25x offline's jerk and wrist speed on take 001, 1.08x and 1.07x on 003;
+//     with kLongerSegmentWeight 0.5, the one value tried, 1.19x / 1.15x and 1.01x / 1.02x; jfk.flac in offline's band
+//     either way.)
 //     (no distance term for the first frame of the stream; u_c drawn for every candidate, as offline).
 //  2. Playing. A piece plays its segment until the label changes (cut) or the piece ends (chain the next segment of
 //     the same label). A stream cannot know how long a run will last, so nothing is squeezed to fit it; a segment
@@ -55,6 +61,8 @@
 #include "synth/transition.h"
 
 namespace coverbal::synth {
+
+constexpr double kLongerSegmentWeight = 0.5;  // of the length cost, for a segment longer than the run is expected to be
 
 struct SynthesisStreamCounts {
   long frames = 0;        // frames emitted
