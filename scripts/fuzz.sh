@@ -52,7 +52,10 @@ mkdir -p "$build"
 # (scripts/test.sh does that in build-asan).
 tests=OFF
 [[ "${COVERBAL_FUZZ_WITH_TESTS:-0}" == 1 ]] && tests=ON
+# Line tables only for debug information: what the sanitizers' and libFuzzer's stack traces need (file and line), for
+# less compile and link time than full -g.
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCOVERBAL_BUILD_FUZZERS=ON \
+  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only -DNDEBUG" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only -DNDEBUG" \
   -DCOVERBAL_SANITIZE=ON -DCOVERBAL_BUILD_PYTHON=OFF -DCOVERBAL_BUILD_TESTS="$tests" -DCOVERBAL_BUILD_BENCH=OFF \
   > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
 if [[ "$tests" == ON ]]; then

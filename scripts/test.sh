@@ -5,7 +5,8 @@
 #   2. the same unit tests in the Release build,
 #   3. Python tests of the _coverbal module and of scripts/ (pytest, in build/venv-tools: scripts/tools_venv.sh),
 #   4. Blender tests, each file in its own `blender --background` (fails on any Python traceback), then the same
-#      files on PyPI's bpy 4.2, 4.5, 5.0, 5.2 and 5.3 (blender_tests/bpy_matrix.py; COVERBAL_SKIP_BPY=1 skips them),
+#      files on PyPI's bpy 4.2, 4.5, 5.2 and 5.3 (blender_tests/bpy_matrix.py; 5.0 for time: COVERBAL_BPY_RELEASES;
+#      COVERBAL_SKIP_BPY=1 skips them),
 #   5. the Windows x64 and macOS arm64 builds (scripts/build_platforms.sh, zig; macOS x64 is left out for time; built
 #      in the background while stages 3 and 4 run, log in build/platforms.log): the Windows unit tests and coverbal.exe under Wine, every binary's imports, the modules' load under Wine, the
 #      extension zips (scripts/tests/test_platforms.py; COVERBAL_SKIP_PLATFORMS=1 skips them),
@@ -86,9 +87,12 @@ stage "Blender tests" /usr/bin/python3 "$root/blender_tests/run.py"
 # venvs in build/bpy/<version>, each deleted with its wheel once its tests ran but the extension builder's, which the
 # platform stage's zips use (--prune: at most two releases besides that one on disk, the next one made while the tests of
 # one run; bpy_matrix.py without it keeps them all). Each release runs its files two at a time (blender_tests/run.py).
+# The LTS releases and the newest (4.2, 4.5, 5.2, 5.3); 5.0, between two LTSes, is left out for time
+# (COVERBAL_BPY_RELEASES=4.2,4.5,5.0,5.2,5.3 or bpy_matrix.py without --only runs every release).
+bpy_releases="${COVERBAL_BPY_RELEASES:-4.2,4.5,5.2,5.3}"
 if [[ "${COVERBAL_SKIP_BPY:-0}" != 1 ]]; then
-  stage "Blender tests on PyPI bpy (4.2, 4.5, 5.0, 5.2, 5.3)" /usr/bin/python3 "$root/blender_tests/bpy_matrix.py" \
-    --build "$root/build" --prune
+  stage "Blender tests on PyPI bpy (4.2, 4.5, 5.2, 5.3)" /usr/bin/python3 "$root/blender_tests/bpy_matrix.py" \
+    --build "$root/build" --prune --only "$bpy_releases"
 fi
 # Windows and macOS, cross-built here (toolchain, dependencies and builds cached in build/platforms/).
 platform_tests() {
