@@ -27,14 +27,20 @@ def volume_db(ffmpeg, path, seconds):
     raise AssertionError("no volume measured in %s:\n%s" % (path, out[-2000:]))
 
 
-def test_the_demo_preview_has_the_speech_and_shows_the_character(tmp_path):
+@pytest.fixture
+def tools():
+    """(ffmpeg, blender), or the test is skipped saying which is missing."""
     ffmpeg = shutil.which("ffmpeg")
     if not ffmpeg:
         pytest.skip("no ffmpeg (Debian package ffmpeg)")
     try:
-        blender = fs.blender()
+        return ffmpeg, fs.blender()
     except fs.Unavailable as e:
         pytest.skip(str(e))
+
+
+def test_the_demo_preview_has_the_speech_and_shows_the_character(tmp_path, tools):
+    ffmpeg, blender = tools
     out = tmp_path / "preview"
     proc = subprocess.run([blender, "--background", "--factory-startup", "--python-exit-code", "1", "--python",
                            SCRIPT, "--", "--speech", fs.SPEECH, "--rig", RIG, "--out-dir", str(out), "--seconds",
@@ -57,16 +63,10 @@ def test_the_demo_preview_has_the_speech_and_shows_the_character(tmp_path):
     assert len(set(raw)) > 20, "a flat frame: no character"
 
 
-def test_the_real_take_stands_beside_the_generated_motion(tmp_path):
+def test_the_real_take_stands_beside_the_generated_motion(tmp_path, tools):
     """--beside: a second character baked with a BVH of the training skeleton (here what `coverbal generate` wrote
     for the clip with another seed, standing in for a real take) stands to the right, both in the picture."""
-    ffmpeg = shutil.which("ffmpeg")
-    if not ffmpeg:
-        pytest.skip("no ffmpeg (Debian package ffmpeg)")
-    try:
-        blender = fs.blender()
-    except fs.Unavailable as e:
-        pytest.skip(str(e))
+    ffmpeg, blender = tools
     take = tmp_path / "take.bvh"
     subprocess.run([os.path.join(repo.module_dir(), "coverbal"), "generate", repo.DEMO_MODEL, fs.SPEECH, "-o",
                     str(take), "--fps", "30", "--seed", "7"], check=True, stdout=subprocess.DEVNULL, timeout=300)
