@@ -27,8 +27,8 @@ namespace coverbal::cli {
 
 ThreadPriority::ThreadPriority() {
   timer_period_ = timeBeginPeriod(1) == TIMERR_NOERROR;
-  realtime_ = SetThreadPriority(GetCurrentThread(), THREAD_PRIORITY_TIME_CRITICAL) != 0;
-  description_ = std::string(realtime_ ? "time-critical priority" : "normal priority (SetThreadPriority failed)") +
+  const bool raised = SetThreadPriority(GetCurrentThread(), THREAD_PRIORITY_TIME_CRITICAL) != 0;
+  description_ = std::string(raised ? "time-critical priority" : "normal priority (SetThreadPriority failed)") +
                  (timer_period_ ? ", 1 ms timer" : ", default timer (timeBeginPeriod failed)");
 }
 
@@ -43,8 +43,7 @@ ThreadPriority::~ThreadPriority() {
 // (and time-critical timers coalesce least); any user may ask for it.
 ThreadPriority::ThreadPriority() {
   const int rc = pthread_set_qos_class_self_np(QOS_CLASS_USER_INTERACTIVE, 0);
-  realtime_ = rc == 0;
-  description_ = realtime_ ? "user-interactive quality of service"
+  description_ = rc == 0 ? "user-interactive quality of service"
                            : std::string("normal priority (no user-interactive QoS: ") + std::strerror(rc) + ")";
 }
 
@@ -60,7 +59,6 @@ ThreadPriority::ThreadPriority() {
                                     sched_get_priority_max(SCHED_FIFO));
   const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
   if (rc == 0) {
-    realtime_ = true;
     description_ = "real-time priority (SCHED_FIFO " + std::to_string(param.sched_priority) + ")";
     return;
   }

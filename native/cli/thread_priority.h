@@ -25,11 +25,9 @@ class ThreadPriority {
   ~ThreadPriority();
   ThreadPriority(const ThreadPriority&) = delete;
   ThreadPriority& operator=(const ThreadPriority&) = delete;
-  bool realtime() const { return realtime_; }
   const std::string& description() const { return description_; }
 
  private:
-  bool realtime_ = false;
 #ifdef _WIN32
   bool timer_period_ = false;  // timeBeginPeriod(1) took
 #endif

@@ -63,8 +63,7 @@ LabelStream::LabelStream(const CoverbalModel& model, const StreamLabelOptions& o
       options_(options),
       features_(stream_feature_config(model), options.features),
       inputs_(model.crf_input, static_cast<std::size_t>(std::max(1.0, std::round(options.input_window_s * model.fps)))),
-      chain_(stream_chain(model.crf.chain, options.switch_penalty)),
-      decoder_(chain_, options.crf_lag) {
+      decoder_(stream_chain(model.crf.chain, options.switch_penalty), options.crf_lag) {
   latency_s_ = latency_of(model, options, features_);
   wait_ = observation_wait(model, options);
   const auto& obs = model.crf.observations;

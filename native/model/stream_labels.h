@@ -108,7 +108,6 @@ class LabelStream {
   StreamLabelOptions options_;
   audio::FeatureStream features_;
   CrfInputStream inputs_;
-  crf::ChainWeights chain_;  // the model's chain less the switch penalty: what is decoded
   crf::FixedLagViterbi decoder_;
   double latency_s_ = 0;
   long wait_ = 0;  // observation rows waited for
