@@ -97,7 +97,7 @@ synth::Decoding usable_decoding(const CoverbalModel& model, synth::Decoding requ
 }
 
 synth::CaptureData capture_data(const CoverbalModel& model) {
-  return synth::CaptureData{&model.training_poses, &model.gpdm.sequence_lengths};
+  return synth::CaptureData{&model.training_poses, &model.gpdm.sequence_lengths, model.fps};
 }
 
 Eigen::VectorXd training_wrist_speed(const CoverbalModel& model, synth::Decoding decoding) {

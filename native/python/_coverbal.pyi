@@ -1564,10 +1564,12 @@ def generate_samples(model: Model, samples: typing.Any, sample_rate: float, fps:
     override its fields where given (beat_timing: re-time segments to the speech's loudness); so does gesture_amount
     where the speech model labels the frames (GESTURE_AMOUNT_MIN..MAX, 0: the model's own decision).
     """
-def join_generated_runs(mean: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], known_poses: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], known: list[bool]) -> typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n')]:
+def join_generated_runs(mean: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], known_poses: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], known: list[bool], fps: float) -> typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n')]:
     """
     capture decoding's join step (synth/pose_decoding.h): known_poses [T][D] where known [T] is true, elsewhere
-    mean [T][D] plus the correction that continues the known frames' position and velocity on both sides.
+    mean [T][D] plus the correction that continues the known frames' position and velocity on both sides,
+    blended with the cubic Hermite of the known poses by the span between them at the rows' rate fps (a model's
+    fps as its capture decoding does; 0: no blend, the GP's shape throughout).
     """
 def latent_path_statistics(X: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n')], sequence_lengths: list[int]) -> dict:
     """

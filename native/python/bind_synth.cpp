@@ -195,18 +195,20 @@ void bind_synth(py::module_& m) {
   m.def(
       "join_generated_runs",
       [](const Eigen::Ref<const RowMatrix>& mean, const Eigen::Ref<const RowMatrix>& known_poses,
-         const std::vector<bool>& known) {
+         const std::vector<bool>& known, double fps) {
         const Eigen::MatrixXd mu = mean, y = known_poses;
         Eigen::MatrixXd out;
         {
           py::gil_scoped_release release;
-          out = synth::join_generated_runs(mu, y, known);
+          out = synth::join_generated_runs(mu, y, known, fps);
         }
         return RowMatrix(out);
       },
-      py::arg("mean"), py::arg("known_poses"), py::arg("known"),
+      py::arg("mean"), py::arg("known_poses"), py::arg("known"), py::arg("fps"),
       "capture decoding's join step (synth/pose_decoding.h): known_poses [T][D] where known [T] is true, elsewhere\n"
-      "mean [T][D] plus the correction that continues the known frames' position and velocity on both sides.");
+      "mean [T][D] plus the correction that continues the known frames' position and velocity on both sides,\n"
+      "blended with the cubic Hermite of the known poses by the span between them at the rows' rate fps (a model's\n"
+      "fps as its capture decoding does; 0: no blend, the GP's shape throughout).");
   m.def(
       "build_segment_table",
       [](const std::vector<int>& frame_labels, const std::vector<int>& frame_sequence) {

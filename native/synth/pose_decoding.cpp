@@ -58,8 +58,13 @@ void CaptureData::check() const {
   if (!poses->allFinite()) throw std::invalid_argument("capture decoding: training poses are not finite");
 }
 
+double transition_shape_weight(double span_frames, double fps) {
+  if (!(fps > 0)) return 1.0;
+  return std::clamp(span_frames / (kTransitionShapeSpanSeconds * fps), 0.0, 1.0);
+}
+
 Eigen::MatrixXd join_generated_runs(const Eigen::MatrixXd& mean, const Eigen::MatrixXd& known_poses,
-                                    const std::vector<bool>& known) {
+                                    const std::vector<bool>& known, double fps) {
   const Eigen::Index T = mean.rows(), D = mean.cols();
   if (known_poses.rows() != T || known_poses.cols() != D || static_cast<Eigen::Index>(known.size()) != T)
     throw std::invalid_argument("join_generated_runs: mean is " + std::to_string(T) + "x" + std::to_string(D) +
@@ -93,6 +98,7 @@ Eigen::MatrixXd join_generated_runs(const Eigen::MatrixXd& mean, const Eigen::Ma
       t = end;
       continue;
     }
+    const bool both_sides = left.present && right.present;
     if (!left.present) {
       left = right;
       left.frame = t - 1;
@@ -112,6 +118,24 @@ Eigen::MatrixXd join_generated_runs(const Eigen::MatrixXd& mean, const Eigen::Ma
       const double u = tau / d;
       const double s = u * u * (3 - 2 * u);
       poses.row(k) = mean.row(k) + (left.r + m * tau + dv_left * (g(tau) * (1 - s)) - dv_right * (g(d - tau) * s)).transpose();
+    }
+    const double w = both_sides ? transition_shape_weight(d, fps) : 1.0;
+    if (w < 1) {  // the blend with the Hermite of the captured poses (one-frame velocities, 0 where not captured)
+      const Eigen::Index a = left.frame, b = right.frame;
+      auto velocity = [&](Eigen::Index from, Eigen::Index to) -> Eigen::RowVectorXd {
+        if (from < 0 || to < 0 || from >= T || to >= T || !known[static_cast<std::size_t>(from)] ||
+            !known[static_cast<std::size_t>(to)])
+          return Eigen::RowVectorXd::Zero(D);
+        return known_poses.row(to) - known_poses.row(from);
+      };
+      const Eigen::RowVectorXd ya = known_poses.row(a), yb = known_poses.row(b);
+      const Eigen::RowVectorXd ma = velocity(a - 1, a) * d, mb = velocity(b, b + 1) * d;
+      for (Eigen::Index k = t; k < end; ++k) {
+        const double u = static_cast<double>(k - a) / d, u2 = u * u, u3 = u2 * u;
+        const Eigen::RowVectorXd h = (2 * u3 - 3 * u2 + 1) * ya + (u3 - 2 * u2 + u) * ma + (3 * u2 - 2 * u3) * yb +
+                                     (u3 - u2) * mb;
+        poses.row(k) = (1 - w) * h + w * poses.row(k);
+      }
     }
     t = end;
   }
@@ -160,7 +184,7 @@ Eigen::MatrixXd capture_poses(const PoseDecoder& decoder, const SynthesisResult&
     captured[static_cast<std::size_t>(t)] = true;
   }
 
-  return join_generated_runs(mean, poses, captured);
+  return join_generated_runs(mean, poses, captured, capture.fps);
 }
 
 Eigen::MatrixXd decode_synthesis(const PoseDecoder& decoder, const SynthesisResult& result, Decoding decoding,

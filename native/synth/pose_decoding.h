@@ -23,9 +23,21 @@
 //             3/d^2 of the velocity difference), a straight line of residuals is reproduced exactly, and the
 //             correction never bulges more than 2 frames of the velocity difference, where a cubic Hermite's
 //             full tangents would reach d/4 frames of it in a long run. A run at the start or end of the track has
-//             one captured side: the missing side takes that side's r and v = 0. The model-rate poses are then
-//             resampled to the output rate with the same Catmull-Rom as latent paths (pose vectors are
-//             continuous exp maps along each take).
+//             one captured side: the missing side takes that side's r and v = 0.
+//             Shape: a run with captured frames on both sides is then blended with the cubic Hermite of the
+//             captured poses themselves (position and one-frame velocity at a and b, the tangents d v_a and d v_b
+//             in u):
+//               pose(t) = (1 - w) H(t) + w (mean(x(t)) + c(t)),   w = min(1, d / (kTransitionShapeSpanSeconds fps))
+//             Both terms continue position and velocity at both ends, so the blend does too. Over a short span
+//             the motion is mostly set by its ends and the GP's latent path adds more error than shape; over a
+//             long one the Hermite is far too smooth and wrong in the middle. On real gaps cut out of the ZEGGS
+//             takes (scripts/eval/gaps.py, the gap ends training frames as a transition's are), the weight that
+//             gave the lowest position error with the jerk at least 0.7x the real gap's grew about linearly with the
+//             span on both takes (0.2-0.3 at 0.4 s, 0.3-0.4 at 0.67 s, 0.7 at 1.07 s, 1 at 2.07 s): a straight
+//             line through 0 fitted to each take gives 1.63 s and 1.59 s for full weight (docs/synthesis.md,
+//             "Transitions"). fps <= 0 (CaptureData::fps unset): w = 1, the GP's shape throughout.
+//             The model-rate poses are then resampled to the output rate with the same Catmull-Rom as latent paths
+//             (pose vectors are continuous exp maps along each take).
 //
 // Shapes: latent [T][Q] and source [T] at the model rate; training poses [N][D] (the rows of the segment table's
 // latent matrix, takes back to back with lengths summing to N); output [frame_count_out][D].
@@ -49,18 +61,25 @@ Decoding parse_decoding(const std::string& name);               // throws std::i
 std::string decoding_names(const char* separator = ", ");       // every decoding, the default first
 const std::vector<Decoding>& all_decodings();                   // the same, as values
 
+// The span between a generated run's captured frames at which its shape is the GP's alone (see "Shape" above).
+constexpr double kTransitionShapeSpanSeconds = 1.6;
+// The GP's weight w in a generated run whose captured frames are `span_frames` apart at `fps` (<= 0: 1).
+double transition_shape_weight(double span_frames, double fps);
+
 // The training capture that `capture` decoding plays: pose vectors [N][D] and the takes' lengths (sum N).
 struct CaptureData {
   const Eigen::MatrixXd* poses = nullptr;
   const std::vector<int>* sequence_lengths = nullptr;
+  double fps = 0;  // the capture's (the model's) frame rate: the Hermite blend of generated runs; 0: none
   // Both given, take lengths >= 1 summing to the poses' rows, poses finite; throws std::invalid_argument.
   void check() const;
 };
 
 // The join step of `capture` decoding on its own: known_poses [T][D] where known[t] (its other rows are ignored),
-// elsewhere mean [T][D] plus the correction c(t) above. Also what the evaluation's gap test fills real gaps with.
+// elsewhere mean [T][D] plus the correction c(t) above, blended with the Hermite of the known poses at the rows'
+// frame rate fps (<= 0: no blend). Also what the evaluation's gap test fills real gaps with.
 Eigen::MatrixXd join_generated_runs(const Eigen::MatrixXd& mean, const Eigen::MatrixXd& known_poses,
-                                    const std::vector<bool>& known);
+                                    const std::vector<bool>& known, double fps);
 
 // Poses at the model rate [T][D] for `capture` decoding (see above). result.latent and result.source: [T].
 // source values outside [0, N-1] throw std::invalid_argument.

@@ -228,7 +228,7 @@ void SynthesisStream::finish_plan(long generated, int segment, bool dropped) {
     throw std::invalid_argument("synthesis stream: the decoder returned " + std::to_string(mean.rows()) + "x" +
                                 std::to_string(mean.cols()) + " poses for " + std::to_string(W) + "x" +
                                 std::to_string(D_));
-  plan_y_.topRows(generated) = join_generated_runs(mean, known_poses, known).middleRows(2, generated);
+  plan_y_.topRows(generated) = join_generated_runs(mean, known_poses, known, capture_->fps).middleRows(2, generated);
 }
 
 const Eigen::VectorXd& SynthesisStream::push(int label) {

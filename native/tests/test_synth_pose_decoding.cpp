@@ -245,6 +245,68 @@ TEST(CaptureDecoding, TheVelocityTermsNeverOvershootLikeAFullHermite) {
   }
 }
 
+TEST(CaptureDecoding, RunsBetweenCapturedFramesBlendWithTheirHermiteByTheirSpan) {
+  // A bent curve of captured poses around a gap and a decoder whose mean is far off: with the capture's frame rate
+  // given, each generated frame is (1 - w) H + w G, G the join without the rate (the GP's shape), H the cubic Hermite
+  // of the captured poses at the gap's ends with their one-frame velocities, w = span / (1.6 s x fps) up to 1.
+  const double fps = 15;
+  for (int gap : {3, 5, 9, 15, 23, 30, 60}) {
+    const int T = gap + 8, a = 3, b = a + gap + 1;  // captured 0..a and b..T-1
+    Eigen::MatrixXd Y(T, 2);
+    for (int i = 0; i < T; ++i) Y.row(i) = Eigen::RowVector2d(std::sin(0.3 * i), 0.02 * i * i);
+    const std::vector<int> takes = {T};
+    const LinearDecoder decoder((Eigen::MatrixXd(2, 2) << 0.4, -0.1, 0.2, 0.3).finished(), 0.05, 1.0);
+    SynthesisResult r;
+    r.latent = Eigen::MatrixXd::Zero(T, 2);
+    for (int t = 0; t < T; ++t) r.latent.row(t) = Eigen::RowVector2d(std::cos(0.7 * t), 0.1 * t);
+    r.source = Eigen::VectorXd::Constant(T, kNaN);
+    for (int t = 0; t <= a; ++t) r.source(t) = t;
+    for (int t = b; t < T; ++t) r.source(t) = t;
+    const Eigen::MatrixXd G = capture_poses(decoder, r, CaptureData{&Y, &takes});
+    const Eigen::MatrixXd P = capture_poses(decoder, r, CaptureData{&Y, &takes, fps});
+    const double d = b - a, w = std::min(1.0, d / (kTransitionShapeSpanSeconds * fps));
+    EXPECT_DOUBLE_EQ(transition_shape_weight(d, fps), w);
+    const Eigen::RowVector2d ma = (Y.row(a) - Y.row(a - 1)) * d, mb = (Y.row(b + 1) - Y.row(b)) * d;
+    for (int t = 0; t < T; ++t) {
+      if (t <= a || t >= b) {
+        EXPECT_EQ((P.row(t) - Y.row(t)).norm(), 0.0) << gap << " " << t;  // captured frames as they are
+        continue;
+      }
+      const double u = (t - a) / d;
+      const Eigen::RowVector2d H = (2 * u * u * u - 3 * u * u + 1) * Y.row(a) + (u * u * u - 2 * u * u + u) * ma +
+                                   (3 * u * u - 2 * u * u * u) * Y.row(b) + (u * u * u - u * u) * mb;
+      EXPECT_LT((P.row(t) - ((1 - w) * H + w * G.row(t))).norm(), 1e-12) << gap << " " << t;
+    }
+    if (w < 1) {
+      EXPECT_GT((P - G).cwiseAbs().maxCoeff(), 1e-3) << gap;  // the blend does move short runs
+    }
+  }
+  EXPECT_DOUBLE_EQ(transition_shape_weight(12, 0), 1.0);  // no frame rate: the GP's shape
+  EXPECT_DOUBLE_EQ(transition_shape_weight(100, 15), 1.0);
+}
+
+TEST(CaptureDecoding, TheHermiteBlendReproducesALineAndLeavesOneSidedRuns) {
+  const int T = 30;
+  Eigen::MatrixXd Y(T, 2);
+  for (int i = 0; i < T; ++i) Y.row(i) = Eigen::RowVector2d(0.02 * i, -0.01 * i + 0.3);
+  const std::vector<int> takes = {T};
+  const LinearDecoder decoder((Eigen::MatrixXd(2, 2) << 0.4, -0.1, 0.2, 0.3).finished(), 0.05, 1.0);
+  SynthesisResult r;
+  r.latent = Eigen::MatrixXd::Zero(T, 2);
+  for (int t = 0; t < T; ++t) r.latent.row(t) = Eigen::RowVector2d(std::cos(0.7 * t), 0.1 * t);
+  r.source = Eigen::VectorXd::Constant(T, kNaN);
+  for (int t : {0, 1, 2, 9, 10, 11}) r.source(t) = t;  // a run between captured frames, then a free run to the end
+  const Eigen::MatrixXd G = capture_poses(decoder, r, CaptureData{&Y, &takes});
+  const Eigen::MatrixXd P = capture_poses(decoder, r, CaptureData{&Y, &takes, 15.0});
+  // Between frames 2 and 9 the decoder's residuals are not a line, but a line of poses is its own Hermite, so only
+  // the GP's share w of their bend stays: P - Y = w (G - Y) there.
+  const double w = transition_shape_weight(7, 15);
+  EXPECT_LT(w, 0.5);
+  for (int t = 3; t < 9; ++t) EXPECT_LT((P.row(t) - Y.row(t) - w * (G.row(t) - Y.row(t))).norm(), 1e-12) << t;
+  // The run after frame 11 has no captured frame after it: left as the join made it.
+  EXPECT_EQ((P.bottomRows(T - 12) - G.bottomRows(T - 12)).cwiseAbs().maxCoeff(), 0.0);
+}
+
 TEST(CaptureDecoding, RemovesTheDecodersTremorThatGpMeanDecodingKeeps) {
   const Fixture f = smooth_table(11);
   const DampedPredictor p;

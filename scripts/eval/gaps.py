@@ -101,7 +101,7 @@ def fill(cb, model, Y, a, length, method, ends=None):
     if method.endswith("(paper)"):
         clip[2:-2] = mean[2:-2]
         return clip
-    return np.asarray(cb.join_generated_runs(mean, clip, known.tolist()))
+    return np.asarray(cb.join_generated_runs(mean, clip, known.tolist(), model.fps))
 
 
 def _interval(values):

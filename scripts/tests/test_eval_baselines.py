@@ -149,8 +149,9 @@ def test_join_generated_runs_keeps_known_frames_and_reproduces_a_line(cb):
     line = np.outer(np.arange(T), [0.1, -0.2]) + [1.0, 2.0]
     known = [t < 5 or t >= 15 for t in range(T)]
     mean = np.zeros((T, 2))
-    out = np.asarray(cb.join_generated_runs(mean, line, known))
-    np.testing.assert_allclose(out, line, atol=1e-12)
     wild = line.copy()
     wild[5:15] = 99.0  # rows of generated frames in known_poses are ignored
-    np.testing.assert_allclose(np.asarray(cb.join_generated_runs(mean, wild, known)), line, atol=1e-12)
+    for fps in (0.0, 15.0):  # without and with the Hermite blend: a line is its own Hermite
+        out = np.asarray(cb.join_generated_runs(mean, line, known, fps))
+        np.testing.assert_allclose(out, line, atol=1e-12)
+        np.testing.assert_allclose(np.asarray(cb.join_generated_runs(mean, wild, known, fps)), line, atol=1e-12)
