@@ -43,7 +43,8 @@ from eval.metrics import smoothness  # noqa: E402
 # measured. The "low" preset is the first row, "default" the fifth.
 CHAIN = [(2, 5, 0.3, 1, 0, 0.0), (2, 5, 0.3, 1, 0, 1.0), (2, 5, 0.3, 1, 1, 0.0), (2, 5, 0.3, 1, -1, 0.0),
          (5, 12, 0.3, 2, 0, 1.0), (5, 12, 0.3, 2, 0, 0.0), (5, 15, 0.3, 2, 0, 1.0), (5, 15, 0.3, 2, -1, 1.0),
-         (5, 25, 0.3, 2, -1, 1.0), (5, 40, 0.3, 4, -1, 1.0)]
+         (5, 25, 0.3, 2, -1, 1.0), (5, 40, 0.3, 4, -1, 1.0),
+         (5, 70, 0.0, 2, 0, 1.0)]  # the last: an activity lag of the gap fill's 0.7 s, so every pause's end is known
 
 
 # The columns both tables end with: (heading, format, key or keys of a row).
