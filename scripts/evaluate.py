@@ -11,14 +11,15 @@ scripts/eval/baselines.py and docs/evaluation.md for exactly what each one does.
 wrist speed, 4-15 Hz wrist-velocity power) is reported as ratios to the held-out capture, all measured on
 glitch-free frames (scripts/eval/metrics.py, glitch_free).
 
-Usage: python3 scripts/evaluate.py [--out out/eval] [--iterations 150] [--inducing 200] [--reuse-models]
-                                           [--early-stopping N]
+Usage: /usr/bin/python3 scripts/evaluate.py [--out out/eval] [--iterations 150] [--inducing 200] [--reuse-models]
+                                                    [--early-stopping N]
 Module and data: as scripts/repo.py finds them (COVERBAL_MODULE_DIR / build/native of this checkout,
 COVERBAL_SHARED_DATA / ../shared/data).
 ZEGGS data is CC BY-NC-ND: this script only reads it; outputs are statistics and plots in out/ (gitignored).
 """
 import argparse
 import html
+import importlib.util
 import json
 import os
 import sys
@@ -441,6 +442,12 @@ def main():
             if not os.path.exists(os.path.join(args.data, f)):
                 print(f"evaluate: skipped, shared data not found: {os.path.join(args.data, f)}", file=sys.stderr)
                 return 0
+    missing = [m for m in ("matplotlib", "scipy") if importlib.util.find_spec(m) is None]
+    if missing:  # before minutes of work, not at the first plot
+        print(f"evaluate: {sys.executable} has no {' or '.join(missing)} (the report's plots and intervals need them): "
+              "run it with a Python that has them, e.g. Debian's /usr/bin/python3 or scripts/tools_venv.sh's",
+              file=sys.stderr)
+        return 2
     os.makedirs(args.out, exist_ok=True)
     cb = repo.load_native()
     t_start = time.time()
