@@ -69,7 +69,8 @@ add_library(coverbal_dep_sndfile INTERFACE)
 add_library(coverbal_dep_samplerate INTERFACE)
 add_library(coverbal_dep_lapack INTERFACE)
 # OSC output and sound-device input of `coverbal stream` (cli/stream_output.h, cli/device_input.h): liblo and PortAudio
-# where the build has them (Debian: liblo-dev, portaudio19-dev); the cross builds go without and say so.
+# where the build has them (Debian: liblo-dev, portaudio19-dev). The cross builds link both built static from Debian's
+# sources (scripts/platforms/deps.sh); macOS goes without PortAudio, and says so.
 add_library(coverbal_dep_osc INTERFACE)
 add_library(coverbal_dep_audio_device INTERFACE)
 if(COVERBAL_PLATFORM)
@@ -84,6 +85,23 @@ if(COVERBAL_PLATFORM)
   find_package(OpenBLAS CONFIG REQUIRED)
   target_link_libraries(coverbal_dep_lapack INTERFACE OpenBLAS::OpenBLAS)
   target_compile_definitions(coverbal_dep_lapack INTERFACE COVERBAL_BLAS_PREFIX=scipy_)
+  find_package(liblo CONFIG)
+  if(TARGET liblo::liblo_static)
+    target_link_libraries(coverbal_dep_osc INTERFACE liblo::liblo_static)
+    target_compile_definitions(coverbal_dep_osc INTERFACE COVERBAL_HAVE_LIBLO=1)
+  else()
+    message(STATUS "liblo not found in the dependencies: coverbal stream will have no OSC/VMC output")
+  endif()
+  # PortAudio on Windows only (scripts/platforms/deps.sh: static, MME and WASAPI); macOS' CoreAudio SDK is not here.
+  find_library(COVERBAL_PORTAUDIO_STATIC NAMES portaudio_static)
+  find_path(COVERBAL_PORTAUDIO_INCLUDE portaudio.h)
+  if(WIN32 AND COVERBAL_PORTAUDIO_STATIC AND COVERBAL_PORTAUDIO_INCLUDE)
+    target_link_libraries(coverbal_dep_audio_device INTERFACE "${COVERBAL_PORTAUDIO_STATIC}" winmm ole32 uuid)
+    target_include_directories(coverbal_dep_audio_device INTERFACE "${COVERBAL_PORTAUDIO_INCLUDE}")
+    target_compile_definitions(coverbal_dep_audio_device INTERFACE COVERBAL_HAVE_PORTAUDIO=1)
+  else()
+    message(STATUS "no PortAudio in the ${COVERBAL_PLATFORM} build: coverbal stream will have no sound-device input")
+  endif()
   if(APPLE)
     # The install names are @rpath/libscipy_openblas.dylib and @rpath/libsndfile.1.dylib; both ship beside the
     # module (and the CLI), so the only run path is the binary's own folder, never this machine's build folder.

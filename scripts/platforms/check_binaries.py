@@ -5,8 +5,8 @@ Windows or macOS needed):
 
 Windows (.exe, .pyd, .dll; llvm-readobj --coff-imports)
   - Windows' own DLLs only from ALLOWED_WINDOWS (the kernel, the UCRT api sets, shell32 for the UTF-16 command
-    line, advapi32/bcrypt for random numbers, winmm for the 1 ms timer of paced output): no MinGW runtime (libstdc++, libgcc_s, libwinpthread) that a
-    Windows machine does not have;
+    line, advapi32/bcrypt for random numbers, winmm for the 1 ms timer of paced output, ws2_32/wsock32/iphlpapi for
+    liblo's OSC sockets): no MinGW runtime (libstdc++, libgcc_s, libwinpthread) that a Windows machine does not have;
   - pythonXY.dll only in a .pyd, of its own Python version, and only symbols that version's headers declare
     (api.txt of scripts/platforms/python_dev.sh): a symbol outside the API would fail to load on Windows;
   - any other DLL only if it sits in --bundled (what the package ships beside the binary).
@@ -29,7 +29,7 @@ import sys
 
 ALLOWED_WINDOWS = re.compile(
     r"^(kernel32|ntdll|api-ms-win-crt-[a-z0-9-]+|api-ms-win-core-[a-z0-9-]+|ucrtbase|shell32|advapi32|bcrypt|"
-    r"bcryptprimitives|user32|ws2_32|ole32|shlwapi|winmm)\.dll$", re.I)
+    r"bcryptprimitives|user32|ws2_32|wsock32|iphlpapi|ole32|shlwapi|winmm)\.dll$", re.I)
 # The MSVC runtime: every CPython for Windows (python3XY.dll) needs it, so it is loaded in any process that loads a
 # module; OpenBLAS (scipy-openblas32) links it. Allowed only for DLLs and modules, never for a program.
 MSVC_RUNTIME = re.compile(r"^vcruntime140(_1)?\.dll$", re.I)

@@ -2,9 +2,9 @@
 # Cross-builds the core's third-party libraries for one release platform (windows-x64, macos-arm64, macos-x64)
 # with zig (scripts/platforms/toolchain.sh, cmake/toolchains/zig.cmake), as static Release (-O2) libraries, into
 # the CMake install prefix BUILD_DIR/platforms/PLATFORM/deps (include/, lib/, lib/cmake/, share/licenses/NAME/):
-#   samplerate, googletest (gtest, gmock, gtest_main), and the header-only eigen3 and nlohmann_json, each from
-#   Debian's source package of one fixed suite (SUITE below, whatever this machine runs, so that Debian 12 and
-#   13 hosts build the same versions);
+#   samplerate, googletest (gtest, gmock, gtest_main), the header-only eigen3 and nlohmann_json, liblo (the CLI's
+#   OSC output) and, for Windows, portaudio (the CLI's sound-device input), each from Debian's source package of one
+#   fixed suite (SUITE below, whatever this machine runs, so that Debian 12 and 13 hosts build the same versions);
 #   sndfile: libsndfile as its maintainers build it for each platform, the shared library of PyPI's soundfile
 #   wheel (libsndfile 1.2.2 with FLAC, Ogg Vorbis, Opus and MPEG layer I-III read and MP3 written, its codecs
 #   linked into it), with sndfile.h from Debian's libsndfile source of the same version, a MinGW import library
@@ -222,6 +222,27 @@ debian_lib googletest googletest "${googletest_args[@]}"
 debian_lib eigen3 eigen3 -DEIGEN_BUILD_DOC=OFF -DEIGEN_BUILD_PKGCONFIG=ON -DEIGEN_TEST_NOQT=ON \
   -DCMAKE_Fortran_COMPILER=NOTFOUND
 debian_lib nlohmann_json nlohmann-json3 -DJSON_BuildTests=OFF -DJSON_Install=ON -DJSON_MultipleHeaders=ON
+# liblo for `coverbal stream`'s OSC/VMC output: sending only, so without its server thread (no pthreads on Windows).
+if ! done_already liblo; then
+  source_dir liblo
+  cmake_build liblo "$src/cmake" -DWITH_TOOLS=OFF -DWITH_TESTS=OFF -DWITH_EXAMPLES=OFF -DWITH_CPP_TESTS=OFF \
+    -DWITH_STATIC=ON -DTHREADING=OFF
+  licenses liblo "$src"
+  echo "Debian $SUITE source liblo $(cat "$src/.debian-version")" > "$stamps/liblo"
+fi
+# PortAudio (sound-device input of `coverbal stream`) for Windows, with the MME and WASAPI host APIs (macOS' would need
+# Apple's CoreAudio SDK, which zig does not have). Debian's portaudio19 (19.6) installs only its shared library; one
+# line added to its CMakeLists.txt installs the static one it builds too, which the CLI links.
+if [[ "$platform" == windows-* ]] && ! done_already portaudio; then
+  source_dir portaudio19
+  grep -q "INSTALL(TARGETS portaudio_static" "$src/CMakeLists.txt" ||
+    echo "INSTALL(TARGETS portaudio_static DESTINATION lib)  # added by Coverbal's scripts/platforms/deps.sh" \
+      >> "$src/CMakeLists.txt"
+  cmake_build portaudio "$src" -DPA_USE_WMME=ON -DPA_USE_WASAPI=ON -DPA_USE_DS=OFF -DPA_USE_WDMKS=OFF \
+    -DPA_USE_WDMKS_DEVICE_INFO=OFF -DPA_USE_ASIO=OFF -DPA_BUILD_TESTS=OFF -DPA_BUILD_EXAMPLES=OFF
+  licenses portaudio "$src"
+  echo "Debian $SUITE source portaudio19 $(cat "$src/.debian-version")" > "$stamps/portaudio"
+fi
 
 # --- shared libraries from PyPI wheels ----------------------------------------------------------------------
 # Downloads PyPI's wheel DIST==VERSION for this platform (pip, no dependencies, binary only, no pip cache) into

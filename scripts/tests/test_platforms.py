@@ -4,6 +4,8 @@
 - the core's and the CLI's GoogleTest programs for Windows, under Wine, through ctest;
 - coverbal.exe generate on assets/speech/jfk.flac with the demo model, under Wine: the same labels as the Linux
   build and the same poses within 1e-4 rad;
+- coverbal.exe stream under Wine, speech piped in, VMC sent over UDP to liblo's oscdump here: the same frames, bones
+  and values as the Linux build's; and from a sound device (PortAudio's MME through Wine's ALSA driver);
 - every Windows and macOS binary against what it may import (scripts/platforms/check_binaries.py);
 - each Windows _coverbal .pyd loaded under Wine beside a stub pythonXY.dll of exactly the API its headers declare,
   Wine's "No implementation" log treated as a failure;
@@ -184,6 +186,92 @@ def test_windows_generate_matches_linux():
         print("largest difference: %.3g rad, %.3g position units" % (worst_rad, worst_pos))
         assert worst_rad <= 1e-4
         assert worst_pos <= 1e-3
+
+
+def vmc_frames(lines):
+    """oscdump lines of VMC bundles -> [(time, {name: [7 floats]})] per frame, in the order sent."""
+    frames = []
+    for line in lines:
+        words = line.split()
+        if len(words) < 3:
+            continue
+        if words[1] == "/VMC/Ext/T":
+            frames.append((float(words[3]), {}))
+        elif words[1] == "/VMC/Ext/Bone/Pos" and frames:
+            frames[-1][1][words[3].strip('"')] = [float(w) for w in words[4:11]]
+    return frames
+
+
+def test_windows_stream_sends_vmc_like_linux():
+    """coverbal.exe stream under Wine, raw samples piped in, VMC out over UDP to liblo's oscdump on this machine:
+    the same frames, bones and values as the Linux build's to another oscdump."""
+    require_wine()
+    from osc_support import OscDump
+    exe = os.path.join(platform_build("windows-x64"), "native", "coverbal.exe")
+    model = os.path.join(ROOT, "addon", "coverbal", "models", "demo.cvb")
+    raw = subprocess.run(["ffmpeg", "-v", "error", "-i", os.path.join(ROOT, "assets", "speech", "jfk.flac"), "-t", "3",
+                          "-f", "s16le", "-ac", "1", "-ar", "16000", "-"], check=True, stdout=subprocess.PIPE,
+                         timeout=120).stdout
+    got = {}
+    for name, cmd in (("linux", [host_coverbal()]), ("windows", [wine_run(), exe])):
+        dump = OscDump()
+        try:
+            proc = subprocess.run(cmd + ["stream", model, "--out", "vmc://127.0.0.1:%d" % dump.port], input=raw,
+                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=300)
+            assert proc.returncode == 0, "%s: %s" % (name, proc.stdout.decode(errors="replace")[-3000:])
+            out = proc.stdout.decode(errors="replace")
+            m = re.search(r"(\d+) model frames", out)
+            assert m, out
+            frames = 2 * int(m.group(1)) - 1  # 30 fps poses from the model's 15 fps frames
+            # The last frame's time, then its last bone, close the wait.
+            lines = dump.until(lambda line: line.endswith("/VMC/Ext/T f %.6f" % ((frames - 1) / 30)))
+            lines += dump.until(lambda line: "LeftHand" in line)
+            got[name] = vmc_frames(lines)
+        finally:
+            dump.close()
+    linux, windows = got["linux"], got["windows"]
+    assert len(windows) == len(linux) > 80
+    worst = 0.0
+    for (ta, a), (tb, b) in zip(linux, windows):
+        assert ta == tb and set(a) == set(b) and "RightHand" in a
+        worst = max(worst, max(abs(x - y) for k in a for x, y in zip(a[k], b[k])))
+    print("largest difference of a VMC value: %.3g" % worst)
+    assert worst <= 1e-4
+
+
+def test_windows_stream_opens_a_sound_device_under_wine(tmp_path):
+    """coverbal.exe stream --input device under Wine: PortAudio's MME host API finds the capture device Wine makes of
+    an ALSA device (ALSA's file plugin, defined in a temporary HOME's .asoundrc, so the machine's sound setup is not
+    touched), opens it and streams from it until --seconds; a missing device is refused naming the ones there are.
+    What the samples hold is not checked: Wine's ALSA capture delivers silence from the file plugin (Linux's
+    PortAudio reads the same device's samples exactly: test_stream_cli.py)."""
+    require_wine()
+    exe = os.path.join(platform_build("windows-x64"), "native", "coverbal.exe")
+    model = os.path.join(ROOT, "addon", "coverbal", "models", "demo.cvb")
+    raw = tmp_path / "speech.raw"
+    raw.write_bytes(bytes(2 * 16000 * 6))
+    home = tmp_path / "home"
+    home.mkdir()
+    (home / ".asoundrc").write_text('pcm.!default {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n'
+                                    '  infile "%s"\n  format "raw"\n}\n' % raw)
+    env = dict(os.environ, HOME=str(home))
+    listed = subprocess.run([wine_run(), exe, "stream", model, "--list-devices"], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, errors="replace", timeout=300)
+    assert listed.returncode == 0, listed.stderr[-2000:]
+    inputs = [line.split("\t")[0] for line in listed.stdout.splitlines() if "\tMME\t" in line]
+    if "In: default" not in inputs:
+        pytest.skip("Wine made no capture device of the ALSA device here (PortAudio lists: %s)"
+                    % (listed.stdout.strip() or "nothing"))
+    proc = subprocess.run([wine_run(), exe, "stream", model, "--input", "device:In: default", "--rate", "16000",
+                           "--seconds", "2"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                          errors="replace", timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "device 'In: default'" in proc.stderr
+    frames = [line for line in proc.stdout.splitlines() if line.startswith("{")]
+    assert abs(len(frames) - 60) <= 2, len(frames)
+    proc = subprocess.run([wine_run(), exe, "stream", model, "--input", "device:no_such_device"], env=env,
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, errors="replace", timeout=300)
+    assert proc.returncode == 1 and "no such input device" in proc.stderr and "In: default" in proc.stderr
 
 
 def stub_python_dll(version, folder):

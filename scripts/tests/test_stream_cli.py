@@ -4,17 +4,14 @@ same frame indices, labels and decision times as the Python StreamSession on the
 OSC receiver (liblo's oscdump) with the bones named through the bone map; bad arguments refused by name."""
 import json
 import os
-import queue
 import re
-import shutil
-import socket
 import subprocess
-import threading
 
 import numpy as np
 import pytest
 
 import repo
+from osc_support import OscDump
 
 SPEECH = os.path.join(repo.ASSETS, "speech", "jfk.flac")
 VMC_BONES = {"Hips", "Spine", "Chest", "UpperChest", "RightShoulder", "RightUpperArm", "RightLowerArm", "RightHand",
@@ -94,59 +91,6 @@ def test_raw_input_that_ends_inside_a_sample_frame_is_said(speech_s16):
     proc = stream(["--format", "s16le", "--channels", "2"], speech_s16[:16001 * 4 + 3])
     assert proc.returncode == 0, proc.stderr.decode()
     assert "ended inside a sample frame (3 bytes left out)" in proc.stderr.decode()
-
-
-class OscDump:
-    """liblo's oscdump on a free UDP port, its lines collected by a thread; ready once a probe came through."""
-
-    def __init__(self):
-        for tool in ("oscdump", "oscsend"):
-            if not shutil.which(tool):
-                pytest.skip("%s (Debian's liblo-tools) is not installed" % tool)
-        self.lines = queue.Queue()
-        for _ in range(20):
-            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-                s.bind(("127.0.0.1", 0))
-                self.port = s.getsockname()[1]
-            self.proc = subprocess.Popen(["oscdump", "-L", str(self.port)], stdout=subprocess.PIPE,
-                                         stderr=subprocess.STDOUT, universal_newlines=True)
-            threading.Thread(target=self._read, daemon=True).start()
-            if self._probe():
-                return
-            self.close()
-        pytest.fail("oscdump never received a probe on any port tried")
-
-    def _read(self):
-        for line in self.proc.stdout:
-            self.lines.put(line.rstrip("\n"))
-        self.lines.put(None)
-
-    def _probe(self):
-        while self.proc.poll() is None:  # a port taken meanwhile ends oscdump: try another
-            subprocess.run(["oscsend", "127.0.0.1", str(self.port), "/probe", "i", "1"], check=True, timeout=60)
-            try:
-                line = self.lines.get(timeout=2)  # a probe lost before oscdump listened is sent again
-            except queue.Empty:
-                continue
-            if line is None:
-                return False
-            if "/probe" in line:
-                return True
-        return False
-
-    def until(self, predicate):
-        """Lines up to and including the first that satisfies predicate."""
-        got = []
-        while True:
-            line = self.lines.get(timeout=120)
-            assert line is not None, "oscdump ended"
-            got.append(line)
-            if predicate(line):
-                return got
-
-    def close(self):
-        self.proc.kill()
-        self.proc.wait()
 
 
 def test_vmc_over_osc_reaches_a_real_receiver_with_the_bone_map(speech_s16, tmp_path):
