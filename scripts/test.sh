@@ -43,7 +43,8 @@ fi
 stage "C++ unit tests (Release)" ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
 
 # The Windows and macOS builds (stage 5) start now, in the background at a lower priority (nice 10): the Python and
-# Blender stages keep about one core busy and the builds use what is left (a fresh clone's command took 49 min with
+# Blender stages keep both cores busy much of the time (two Blender test files at once) and the builds take what is
+# left (a fresh clone's command took 49 min with
 # the stages one after another). Their output goes to build/platforms.log; stage 5 waits for them, then tests what
 # they built.
 platform_builds_pid=""
@@ -91,7 +92,7 @@ stage "Blender tests" /usr/bin/python3 "$root/blender_tests/run.py"
 # (COVERBAL_BPY_RELEASES=4.2,4.5,5.0,5.2,5.3 or bpy_matrix.py without --only runs every release).
 bpy_releases="${COVERBAL_BPY_RELEASES:-4.2,4.5,5.2,5.3}"
 if [[ "${COVERBAL_SKIP_BPY:-0}" != 1 ]]; then
-  stage "Blender tests on PyPI bpy (4.2, 4.5, 5.2, 5.3)" /usr/bin/python3 "$root/blender_tests/bpy_matrix.py" \
+  stage "Blender tests on PyPI bpy (${bpy_releases//,/, })" /usr/bin/python3 "$root/blender_tests/bpy_matrix.py" \
     --build "$root/build" --prune --only "$bpy_releases"
 fi
 # Windows and macOS, cross-built here (toolchain, dependencies and builds cached in build/platforms/).
