@@ -193,6 +193,9 @@ Eigen::MatrixXd decode_synthesis(const PoseDecoder& decoder, const SynthesisResu
     case Decoding::kGpMean:
       return decode_resampled(decoder, result.latent, fps_in, fps_out, frame_count_out);
     case Decoding::kCapture:
+      if (capture.fps > 0 && std::abs(capture.fps - fps_in) > 1e-9 * fps_in)
+        throw std::invalid_argument("decode_synthesis: the capture is at " + std::to_string(capture.fps) +
+                                    " fps, the synthesis at " + std::to_string(fps_in));
       return resample_latent(capture_poses(decoder, result, capture), fps_in, fps_out, frame_count_out);
   }
   throw std::invalid_argument("decode_synthesis: unknown decoding");

@@ -85,8 +85,8 @@ Eigen::MatrixXd join_generated_runs(const Eigen::MatrixXd& mean, const Eigen::Ma
 // source values outside [0, N-1] throw std::invalid_argument.
 Eigen::MatrixXd capture_poses(const PoseDecoder& decoder, const SynthesisResult& result, const CaptureData& capture);
 
-// Poses at the output rate [frame_count_out][D] by either decoding. `capture` needs capture.poses (else
-// std::invalid_argument); `gp-mean` ignores it (decode_resampled of result.latent).
+// Poses at the output rate [frame_count_out][D] by either decoding. `capture` needs capture.poses, and a capture.fps
+// (where given) equal to fps_in (else std::invalid_argument); `gp-mean` ignores it (decode_resampled of result.latent).
 Eigen::MatrixXd decode_synthesis(const PoseDecoder& decoder, const SynthesisResult& result, Decoding decoding,
                                  const CaptureData& capture, double fps_in, double fps_out, long frame_count_out);
 

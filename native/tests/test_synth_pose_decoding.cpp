@@ -305,6 +305,22 @@ TEST(CaptureDecoding, TheHermiteBlendReproducesALineAndLeavesOneSidedRuns) {
   for (int t = 3; t < 9; ++t) EXPECT_LT((P.row(t) - Y.row(t) - w * (G.row(t) - Y.row(t))).norm(), 1e-12) << t;
   // The run after frame 11 has no captured frame after it: left as the join made it.
   EXPECT_EQ((P.bottomRows(T - 12) - G.bottomRows(T - 12)).cwiseAbs().maxCoeff(), 0.0);
+  // A captured frame with no captured neighbour outside the run (frame 0 here) gives the Hermite no velocity there.
+  Eigen::MatrixXd bent = Y;
+  for (int i = 0; i < T; ++i) bent(i, 1) += 0.01 * i * i;
+  SynthesisResult q = r;
+  q.source = Eigen::VectorXd::Constant(T, kNaN);
+  for (int t : {0, 7, 8}) q.source(t) = t;
+  const Eigen::MatrixXd Gq = capture_poses(decoder, q, CaptureData{&bent, &takes});
+  const Eigen::MatrixXd Pq = capture_poses(decoder, q, CaptureData{&bent, &takes, 15.0});
+  const double d = 7, wq = transition_shape_weight(d, 15);
+  const Eigen::RowVectorXd mb = (bent.row(8) - bent.row(7)) * d;
+  for (int t = 1; t < 7; ++t) {
+    const double u = t / d;
+    const Eigen::RowVectorXd H = (2 * u * u * u - 3 * u * u + 1) * bent.row(0) + (3 * u * u - 2 * u * u * u) * bent.row(7) +
+                                 (u * u * u - u * u) * mb;
+    EXPECT_LT((Pq.row(t) - ((1 - wq) * H + wq * Gq.row(t))).norm(), 1e-12) << t;
+  }
 }
 
 TEST(CaptureDecoding, RemovesTheDecodersTremorThatGpMeanDecodingKeeps) {
@@ -341,6 +357,9 @@ TEST(CaptureDecoding, AllGeneratedIsTheDecoderMeanAndBadInputIsRefused) {
   const std::vector<int> wrong = {5};
   EXPECT_THROW(capture_poses(decoder, r, CaptureData{&Y, &wrong}), std::invalid_argument);
   EXPECT_THROW(decode_synthesis(decoder, r, Decoding::kCapture, CaptureData{}, 15, 30, 24), std::invalid_argument);
+  EXPECT_THROW(decode_synthesis(decoder, r, Decoding::kCapture, CaptureData{&Y, &f.take_lengths, 30.0}, 15, 30, 24),
+               std::invalid_argument);  // a capture at another rate than the synthesis
+  EXPECT_NO_THROW(decode_synthesis(decoder, r, Decoding::kCapture, CaptureData{&Y, &f.take_lengths, 15.0}, 15, 30, 24));
   EXPECT_NO_THROW(decode_synthesis(decoder, r, Decoding::kGpMean, CaptureData{}, 15, 30, 24));
   r.source.resize(5);
   EXPECT_THROW(capture_poses(decoder, r, capture), std::invalid_argument);

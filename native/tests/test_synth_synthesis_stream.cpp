@@ -193,6 +193,61 @@ TEST(SynthSynthesisStream, GeneratedPosesCarryTheCapturesResidualThrough) {
   EXPECT_GT(r.counts.transitions, 5);
 }
 
+TEST(SynthSynthesisStream, GeneratedRunsBlendWithTheHermiteOfTheFramesAroundThem) {
+  // With the capture's frame rate given, a transition's frames are join_generated_runs of its window at that rate: the
+  // two frames emitted before it and the two captured rows after it known, the decoder's mean of the latent path
+  // elsewhere, so the GP's shape is blended with the Hermite of those frames by the span (synth/pose_decoding.h). The
+  // latent path and the rows played do not change with the rate; the transitions' poses do.
+  const DampedPredictor f;
+  const CurvedDecoder decoder;
+  const SegmentTable table = random_table(2, 6, 10, 40, 11);
+  const Eigen::MatrixXd Y = capture_of(table, Eigen::RowVectorXd::Constant(4, 0.02));
+  const std::vector<int> lengths{static_cast<int>(table.latent.rows())};
+  std::vector<int> labels;
+  for (int run = 0; run < 12; ++run) labels.insert(labels.end(), 45, run % 2);  // transitions end before a change
+  const double fps = 15;
+  const CaptureData without_rate{&Y, &lengths}, with_rate{&Y, &lengths, fps};
+  // Every transition accepted: a fallback's free run is decoded before the piece after it is known (one-sided, so
+  // never blended), which this check would otherwise have to tell apart.
+  SynthesisConfig config;
+  config.transition_threshold = 1e9;
+  SynthesisStream plain(table, f, f, decoder, &without_rate, config),
+      blended(table, f, f, decoder, &with_rate, config);
+  const Streamed a = run(plain, labels), b = run(blended, labels);
+  EXPECT_TRUE(a.latent == b.latent);
+  const Eigen::Index T = b.poses.rows();
+  int checked = 0;
+  double moved = 0;
+  for (Eigen::Index t = 2; t < T;) {
+    if (std::isfinite(b.source(t))) {
+      ++t;
+      continue;
+    }
+    Eigen::Index end = t;
+    while (end < T && !std::isfinite(b.source(end))) ++end;
+    // A label change inside the run started a second plan from frames the first had generated: two windows.
+    bool one_plan = true;
+    for (Eigen::Index k = t + 1; k < end; ++k)
+      one_plan = one_plan && labels[static_cast<std::size_t>(k)] == labels[static_cast<std::size_t>(k - 1)];
+    if (one_plan && end + 2 <= T && std::isfinite(b.source(end + 1))) {
+      const Eigen::Index W = end - t + 4;
+      const Eigen::MatrixXd window = b.latent.middleRows(t - 2, W);
+      Eigen::MatrixXd known_poses = b.poses.middleRows(t - 2, W);
+      std::vector<bool> known(static_cast<std::size_t>(W), false);
+      known[0] = known[1] = known[static_cast<std::size_t>(W - 2)] = known[static_cast<std::size_t>(W - 1)] = true;
+      const Eigen::MatrixXd expected = join_generated_runs(decoder.decode(window), known_poses, known, fps);
+      EXPECT_LT((b.poses.middleRows(t, end - t) - expected.middleRows(2, end - t)).cwiseAbs().maxCoeff(), 1e-9)
+          << "frames " << t << ".." << end;
+      moved = std::max(moved, (b.poses.middleRows(t, end - t) - a.poses.middleRows(t, end - t)).cwiseAbs().maxCoeff());
+      ++checked;
+    }
+    t = end;
+  }
+  EXPECT_EQ(b.counts.fallbacks, 0);
+  EXPECT_GE(checked, 5);
+  EXPECT_GT(moved, 1e-3);  // the blend is on in the stream
+}
+
 TEST(SynthSynthesisStream, PiecesStretchTowardsTheExpectedRun) {
   // Segments shorter than the run a label is expected to go on for play slower, by at most 1 / (1 - max_time_warp),
   // never faster than captured: inside a piece the training row advances by one constant step in [1 - w, 1] per frame,

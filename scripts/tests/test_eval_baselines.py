@@ -155,3 +155,27 @@ def test_join_generated_runs_keeps_known_frames_and_reproduces_a_line(cb):
         out = np.asarray(cb.join_generated_runs(mean, line, known, fps))
         np.testing.assert_allclose(out, line, atol=1e-12)
         np.testing.assert_allclose(np.asarray(cb.join_generated_runs(mean, wild, known, fps)), line, atol=1e-12)
+
+
+def test_join_generated_runs_blends_the_gp_run_with_the_hermite_of_the_captured_poses(cb):
+    # A bent track: at fps > 0 a run with captured frames on both sides is (1 - w) H + w G, G the run without the
+    # blend (fps 0), H the cubic Hermite of the captured poses (one-frame velocities), w = d / (1.6 s * fps).
+    T, a, b = 20, 4, 15
+    t = np.arange(T, dtype=float)
+    track = np.stack([np.sin(0.4 * t), 0.05 * t * t, np.cos(0.3 * t)], axis=1)
+    known = [i <= a or i >= b for i in range(T)]
+    mean = np.stack([np.cos(0.7 * t), -0.1 * t, np.sin(1.1 * t)], axis=1)  # the GP's shape, unlike the track
+    gp = np.asarray(cb.join_generated_runs(mean, track, known, 0.0))
+    d = b - a
+    u = (t[a + 1:b] - a) / d
+    h00, h10, h01, h11 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u, -2 * u**3 + 3 * u**2, u**3 - u**2
+    va, vb = track[a] - track[a - 1], track[b + 1] - track[b]
+    hermite = (np.outer(h00, track[a]) + np.outer(h10, d * va) + np.outer(h01, track[b]) + np.outer(h11, d * vb))
+    for fps in (15.0, 30.0):
+        w = min(1.0, d / (1.6 * fps))
+        out = np.asarray(cb.join_generated_runs(mean, track, known, fps))
+        np.testing.assert_allclose(out[known], track[known], atol=1e-12)
+        np.testing.assert_allclose(out[a + 1:b], (1 - w) * hermite + w * gp[a + 1:b], atol=1e-9)
+        assert np.abs(out[a + 1:b] - gp[a + 1:b]).max() > 0.1  # the blend moved the run
+    # A long span at a low rate keeps the GP's shape alone.
+    np.testing.assert_allclose(np.asarray(cb.join_generated_runs(mean, track, known, 6.0)), gp, atol=1e-12)
