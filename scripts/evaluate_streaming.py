@@ -9,7 +9,7 @@ speech, against the offline labels (whole-recording features and Viterbi path):
 2. streaming_chain.md: the whole chain streamed (coverbal.stream_speech_labels, native/model/stream_labels.h):
    causal features (pitch lag, activity lag, pause hold; running levels and calibration), causal CRF inputs
    (running medians) and the fixed-lag decoder with its switch penalty, for each setting of CHAIN, with its algorithmic
-   latency.
+   latency and the agreement of its speaking flags with offline speech activity (generate()'s).
 3. streaming_motion.md: the live session (coverbal.StreamSession, native/stream/session.h), speech pushed 10 ms
    at a time, poses at 30 fps, against generate() on the same file: the smoothness measures of scripts/evaluate.py
    (jerk, acceleration, wrist speed, 4-15 Hz wrist power over the wrists and elbows, eval/metrics.py, glitch-free
@@ -44,6 +44,7 @@ from eval.metrics import smoothness  # noqa: E402
 CHAIN = [(2, 5, 0.3, 1, 0, 0.0), (2, 5, 0.3, 1, 0, 1.0), (2, 5, 0.3, 1, 1, 0.0), (2, 5, 0.3, 1, -1, 0.0),
          (5, 12, 0.3, 2, 0, 1.0), (5, 12, 0.3, 2, 0, 0.0), (5, 15, 0.3, 2, 0, 1.0), (5, 15, 0.3, 2, -1, 1.0),
          (5, 25, 0.3, 2, -1, 1.0), (5, 40, 0.3, 4, -1, 1.0),
+         (5, 12, 0.0, 2, 0, 1.0),  # the default preset with no pause held
          (5, 70, 0.0, 2, 0, 1.0)]  # the last: an activity lag of the gap fill's 0.7 s, so every pause's end is known
 
 
@@ -177,6 +178,7 @@ def main(argv=None):
     rows, chain, motion = [], [], []
     for path in speech_files():  # jfk.flac at least: the bundled copy where no shared data is
         offline = np.asarray(cb.speech_labels(model, path))
+        speaking = np.asarray(cb.generate(model, path, seed=0)["speaking"]) if args.chain == "all" else None
         for lag in lags:
             stream = np.asarray(cb.speech_labels(model, path, lag=lag))
             rows.append(dict(speech=os.path.basename(path), frames=len(offline), lag=lag,
@@ -192,6 +194,7 @@ def main(argv=None):
                               activity_lag=activity_lag, gap_hold_s=hold, crf_lag=crf_lag, observation_ahead=ahead,
                               switch_penalty=penalty,
                               latency_s=got["latency_s"], agreement=float(np.mean(stream == offline)),
+                              speaking_agreement=float(np.mean(np.asarray(got["speaking"]) == speaking)),
                               share_offline=float(np.mean(offline > 0)), share_stream=float(np.mean(stream > 0)),
                               runs_offline=runs(offline), runs_stream=runs(stream),
                               observation_shown="all" if ahead < 0 else str(ahead)))
@@ -206,7 +209,8 @@ def main(argv=None):
             ("speech", "%s", "speech"), ("pitch / activity lag (10 ms)", "%d / %d", ("pitch_lag", "activity_lag")),
             ("pause hold (s)", "%.2f", "gap_hold_s"), ("CRF lag (frames)", "%d", "crf_lag"),
             ("observation rows waited for", "%s", "observation_shown"), ("switch penalty", "%.1f", "switch_penalty"),
-            ("latency (s)", "%.3f", "latency_s")] + COMMON_COLUMNS)
+            ("latency (s)", "%.3f", "latency_s")] + COMMON_COLUMNS
+            + [("speaking agreement", "%.4f", "speaking_agreement")])
     if motion:
         write_table(args.out, "streaming_motion", motion, [
             ("speech", "%s", "speech"), ("system", "%s", "system"),
