@@ -33,9 +33,9 @@
 //             long one the Hermite is far too smooth and wrong in the middle. On real gaps cut out of the ZEGGS
 //             takes (scripts/eval/gaps.py, the gap ends training frames as a transition's are), the weight that
 //             gave the lowest position error with the jerk at least 0.7x the real gap's grew about linearly with the
-//             span on both takes (0.2-0.3 at 0.4 s, 0.3-0.4 at 0.67 s, 0.7 at 1.07 s, 1 at 2.07 s): a straight
-//             line through 0 fitted to each take gives 1.63 s and 1.59 s for full weight (docs/synthesis.md,
-//             "Transitions"). fps <= 0 (CaptureData::fps unset): w = 1, the GP's shape throughout.
+//             span on both takes (0.2-0.3 at 0.4 s, 0.3-0.4 at 0.67 s, 0.7 at 1.07 s, 1 or none at 2.07 s): a
+//             straight line through 0 fitted to each take gives 1.63 s and 1.59 s for full weight (docs/synthesis.md,
+//             "Transitions"; scripts/eval/gap_blend.py). fps <= 0 (CaptureData::fps unset): w = 1, the GP's shape throughout.
 //             The model-rate poses are then resampled to the output rate with the same Catmull-Rom as latent paths
 //             (pose vectors are continuous exp maps along each take).
 //
