@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // A sound device as `coverbal stream`'s input (cli/cmd_stream.cpp): PortAudio's blocking read of 16-bit samples from
-// an input device (a microphone; on Linux any ALSA PCM, e.g. one an ~/.asoundrc defines). Builds without PortAudio
-// (COVERBAL_HAVE_PORTAUDIO unset: the Windows and macOS builds) refuse it saying so.
+// an input device (a microphone; on Linux any ALSA PCM, e.g. one an ~/.asoundrc defines; on Windows the MME and WASAPI
+// devices). Builds without PortAudio (COVERBAL_HAVE_PORTAUDIO unset: the macOS build) refuse it saying so.
 #pragma once
 
 #include <cstddef>

@@ -7,8 +7,8 @@
 //                       qx qy qz qw per bone. Port 39539 is what VMC receivers listen on by default.
 //   osc://HOST:PORT     plain OSC (skeleton space), one bundle per frame: /coverbal/frame j time label decided,
 //                       /coverbal/bone NAME px py pz qx qy qz qw per bone
-// OSC goes through liblo; a build without it (COVERBAL_HAVE_LIBLO unset, e.g. the Windows and macOS builds) refuses
-// the two OSC forms saying so.
+// OSC goes through liblo (Debian's on Linux; built static from Debian's source for Windows and macOS,
+// scripts/platforms/deps.sh); a build without it (COVERBAL_HAVE_LIBLO unset) refuses the two OSC forms saying so.
 #pragma once
 
 #include <chrono>

@@ -16,7 +16,7 @@
 //     label change, a transition the run's end brings anyway, while a shorter one ends in a chain, one transition more.
 //     (With the symmetric cost the stream was 1.25x offline's jerk and wrist speed on take 001, 1.08x and 1.07x on 003;
 //     with kLongerSegmentWeight 0.5, the one value tried, 1.19x / 1.15x and 1.01x / 1.02x; jfk.flac in offline's band
-//     either way.)
+//     either way; measured before both decodings blended generated runs with the captured poses' Hermite.)
 //     (no distance term for the first frame of the stream; u_c drawn for every candidate, as offline).
 //  2. Playing. A piece plays its segment until the label changes (cut) or the piece ends (chain the next segment of
 //     the same label). A stream cannot know how long a run will last, so nothing is squeezed to fit it; a segment

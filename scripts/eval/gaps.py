@@ -9,9 +9,10 @@ on each side are the known points, and every method fills the gap:
 
 - pipeline: the paper's GP interpolation (forward f + backward g, blended) between the known frames' latent points,
   decoded as the pipeline's default `capture` decoding decodes generated frames: GP mean plus the correction
-  joining them to the real frames on both sides (join_generated_runs, synth/pose_decoding.h);
+  joining them to the real frames on both sides, blended with the cubic Hermite of the real frames by the gap's
+  span (join_generated_runs, synth/pose_decoding.h);
 - GP mean (paper): the same latent path, plain GP mean (the paper's decoding);
-- f only: the fallback, f run forward from the two frames before the gap, joined as in the pipeline;
+- f only: the fallback, f run forward from the two frames before the gap, joined and blended as in the pipeline;
 - f only (paper): the same, plain GP mean;
 - pose lerp: a linear blend in pose space from the last frame before the gap to the first after it;
 - cubic Hermite: a cubic in pose space through those two frames with the real one-frame velocities there.
