@@ -34,6 +34,7 @@ ROOT = repo.ROOT
 from eval import metrics as M  # noqa: E402
 from eval import baselines as B  # noqa: E402
 from eval import gaps as G  # noqa: E402
+from eval import training  # noqa: E402
 from eval.audio import audio_onsets  # noqa: E402
 
 EVAL_JOINTS = ["RightHand", "LeftHand", "RightForeArm", "LeftForeArm"]  # wrists, elbows (joint origins)
@@ -76,8 +77,7 @@ def run_direction(cb, args, train, test, log):
             + (f", early stopping on {args.early_stopping} poses)" if args.early_stopping else ")"))
         lines = []
         model = cb.train_model([(tr_bvh, tr_wav)], log=lines.append, gpdm_validation_poses=args.early_stopping,
-                               gpdm=cb.GpdmConfig(latent_dim=9, inducing_points=args.inducing,
-                                                  lbfgs=cb.LbfgsParams(max_iterations=args.iterations)))
+                               gpdm=training.gpdm_config(cb, args.inducing, args.iterations))
         model.save(model_path)
         with open(os.path.join(args.out, f"train_{train}.log"), "w") as f:
             f.write("\n".join(lines) + "\n")
@@ -231,8 +231,7 @@ def run_direction(cb, args, train, test, log):
         return eval_positions(cb, cb.motion_from_pose_vectors(model.skeleton, np.ascontiguousarray(Y), joints, model.fps))
 
     info["gaps"] = G.gap_test(cb, cb.resample(cb.read_bvh(te_bvh), model.fps), joints, gap_positions,
-                              cb.GpdmConfig(latent_dim=9, inducing_points=args.inducing,
-                                            lbfgs=cb.LbfgsParams(max_iterations=args.iterations)),
+                              training.gpdm_config(cb, args.inducing, args.iterations),
                               seed=args.seed, log=lambda s: log(f"[{train}->{test}] {s}"))
     timings["gap_test_s"] = time.time() - t0
     plots = make_plots(cb, args.out, train, test, P, fps, gt_labels, labels, motions, model, syn, windows)
@@ -428,8 +427,7 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "eval"))
     ap.add_argument("--pairs", default="001_Neutral_0:003_Neutral_2,003_Neutral_2:001_Neutral_0",
                     help="train:test take pairs, comma separated")
-    ap.add_argument("--iterations", type=int, default=150, help="GPDM L-BFGS iterations")
-    ap.add_argument("--inducing", type=int, default=200, help="sparse GPDM inducing points")
+    training.add_arguments(ap)
     ap.add_argument("--fps", type=float, default=30.0, help="output / evaluation frame rate")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--reuse-models", action="store_true", help="load out/eval/model_<train>.cvb if it exists")

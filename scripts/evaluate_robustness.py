@@ -30,6 +30,7 @@ import numpy as np
 
 import repo
 from eval import degrade
+from eval import training
 from eval.baselines import context_window
 from eval.metrics import balanced_accuracy
 from eval.audio import read_audio_mono
@@ -105,8 +106,7 @@ def train_or_load(cb, args, train, log):
         log("%s: training (Q = 9, 15 fps, sparse M = %d, %d iterations, CRF l2 %s, augmentation %s)"
             % (train, args.inducing, args.iterations, "default" if l2 is None else "%g" % l2,
                "default" if augment is None else augment))
-        opts = cb.TrainOptions(gpdm=cb.GpdmConfig(latent_dim=9, inducing_points=args.inducing,
-                                                  lbfgs=cb.LbfgsParams(max_iterations=args.iterations)))
+        opts = cb.TrainOptions(gpdm=training.gpdm_config(cb, args.inducing, args.iterations))
         if l2 is not None:
             crf = opts.crf
             crf.l2 = l2
@@ -185,8 +185,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", default=repo.shared_data("zeggs"))
     ap.add_argument("--out", default=os.path.join(repo.ROOT, "out", "robustness"))
-    ap.add_argument("--iterations", type=int, default=150, help="GPDM L-BFGS iterations")
-    ap.add_argument("--inducing", type=int, default=200, help="sparse GPDM inducing points")
+    training.add_arguments(ap)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--reuse-models", action="store_true", help="load OUT/model_<train>.cvb if it exists")
     ap.add_argument("--gesture-amount", type=float, default=0.0, help="Gesture Amount for the pipeline's labels")

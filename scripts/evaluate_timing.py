@@ -40,6 +40,7 @@ ROOT = repo.ROOT
 
 from eval import metrics as M  # noqa: E402
 from eval import baselines as B  # noqa: E402
+from eval import training  # noqa: E402
 from eval.audio import audio_onsets, read_audio_mono  # noqa: E402
 from evaluate import canonical as _canonical  # noqa: E402  (the common frame of scripts/evaluate.py)
 
@@ -111,8 +112,7 @@ def train_or_reuse(cb, args, train, scheme, log):
         t0 = time.time()
         model = cb.train_model([(os.path.join(d, train + ".bvh"), os.path.join(d, train + ".wav"))],
                                annotation=cb.AnnotationConfig(scheme=scheme),
-                               gpdm=cb.GpdmConfig(latent_dim=9, inducing_points=args.inducing,
-                                                  lbfgs=cb.LbfgsParams(max_iterations=args.iterations)))
+                               gpdm=training.gpdm_config(cb, args.inducing, args.iterations))
         model.save(path)
         log(f"trained {scheme} on {train} in {time.time() - t0:.0f} s")
     return cb.load_model(path)
@@ -205,8 +205,7 @@ def main():
     ap.add_argument("--data", default=repo.shared_data("zeggs"))
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "timing"))
     ap.add_argument("--seeds", type=int, default=3)
-    ap.add_argument("--iterations", type=int, default=150)
-    ap.add_argument("--inducing", type=int, default=200)
+    training.add_arguments(ap)
     ap.add_argument("--reuse-models", action="store_true")
     args = ap.parse_args()
     if not os.path.isdir(args.data):

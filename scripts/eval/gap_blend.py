@@ -26,6 +26,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import repo  # noqa: E402
 from eval import gaps as G  # noqa: E402
 from eval import metrics as M  # noqa: E402
+from eval import training  # noqa: E402
 
 WEIGHTS = np.round(np.arange(0, 1.0001, 0.05), 2)
 GRIDS = {"0.1": WEIGHTS[::2], "0.05": WEIGHTS}  # the default was chosen on the 0.1 grid; the finer one as a check
@@ -106,8 +107,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--takes", default="001_Neutral_0,003_Neutral_2")
     ap.add_argument("--fps", type=float, default=15.0)
-    ap.add_argument("--iterations", type=int, default=150)
-    ap.add_argument("--inducing", type=int, default=200)
+    training.add_arguments(ap)
     args = ap.parse_args(argv)
     zeggs = repo.shared_data("zeggs")
     takes = args.takes.split(",")
@@ -117,8 +117,7 @@ def main(argv=None):
         return 0
     cb = repo.load_native()
     joints = list(cb.load_model(repo.DEMO_MODEL).pose_joints)
-    config = cb.GpdmConfig(latent_dim=9, inducing_points=args.inducing,
-                           lbfgs=cb.LbfgsParams(max_iterations=args.iterations))
+    config = training.gpdm_config(cb, args.inducing, args.iterations)
     print("| take | gap | " + " | ".join("w = %g" % w for w in SHOWN) + " | pose lerp | "
           + " | ".join("chosen w (%s grid)" % g for g in GRIDS) + " |")
     print("|---|---|" + "---|" * (len(SHOWN) + 1 + len(GRIDS)))
