@@ -16,6 +16,11 @@ speech, against the offline labels (whole-recording features and Viterbi path):
    frames) as ratios to the mean of generate() over five variation seeds, the stream's mean over the same seeds,
    each with its band (least and most over the seeds), the real take of the speech where there is one, the gesture share and label runs per minute, and the
    latency the poses left with (the most a pose left after its time), for each preset.
+4. streaming_motion_held_out.md (--held-out): the same on speech the motion model never saw. The demo model's takes
+   are its own training takes, and offline on a training take's speech fits that take's own segments to its runs
+   (their lengths match), replaying much of the capture; so one model per ZEGGS take with audio is trained here (the
+   settings of scripts/evaluate.py; kept in OUT as model_<take>.cvb and reused) and measured on every other speech
+   file.
 
 For each speech file (the ZEGGS takes with audio and jfk.flac): agreement with the offline labels (share of
 frames), the gesture share of both, and the number of label runs of both. The pause hold of the features was chosen
@@ -23,7 +28,7 @@ on the ZEGGS training takes' speech-activity agreement (docs/features.md "Stream
 penalty on the same takes' label runs (docs/streaming.md); jfk.flac is the speech nothing was chosen on.
 
 Usage: python3 scripts/evaluate_streaming.py [--out out/streaming] [--lags 0,1,2,4,8,16] [--chain all|none]
-                                            [--motion all|none]
+                                            [--motion all|none] [--held-out]
 Module and data: as scripts/repo.py finds them.
 """
 import argparse
@@ -36,6 +41,7 @@ import numpy as np
 import repo  # noqa: E402  (scripts/repo.py: this checkout's paths and the _coverbal loader)
 from eval.audio import read_audio_mono  # noqa: E402
 from eval.metrics import smoothness  # noqa: E402
+from eval import training  # noqa: E402
 
 
 # (pitch lag, activity lag: 10 ms analysis frames; pause hold: s; CRF lag, observation rows waited for (-1: the
@@ -163,6 +169,32 @@ def speech_files():
     return out
 
 
+MODEL_COLUMN = [("motion model", "%s", "model")]
+
+
+def held_out_motion(cb, out):
+    """motion_rows of a model trained on each ZEGGS take with audio, on every speech file but that take's."""
+    zeggs = repo.shared_data("zeggs")
+    takes = [f[:-4] for f in sorted(os.listdir(zeggs)) if f.endswith(".wav")] if os.path.isdir(zeggs) else []
+    if not takes:
+        print("evaluate_streaming: --held-out skipped: no ZEGGS takes in %s" % zeggs, file=sys.stderr)
+        return []
+    os.makedirs(out, exist_ok=True)
+    rows = []
+    for take in takes:
+        path = os.path.join(out, "model_%s.cvb" % take)
+        if not os.path.exists(path):
+            print("evaluate_streaming: training on %s" % take, file=sys.stderr, flush=True)
+            model = cb.train_model([(os.path.join(zeggs, take + ".bvh"), os.path.join(zeggs, take + ".wav"))],
+                                   gpdm=training.gpdm_config(cb))
+            model.save(path)
+        model = cb.load_model(path)
+        for speech in speech_files():
+            if os.path.basename(speech) != take + ".wav":
+                rows += [dict(r, model=take[:3]) for r in motion_rows(cb, model, speech, cb.STREAM_PRESETS)]
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default=os.path.join(repo.ROOT, "out", "streaming"))
@@ -171,6 +203,8 @@ def main(argv=None):
     ap.add_argument("--chain", choices=("all", "none"), default="all", help="measure the streamed chain too")
     ap.add_argument("--motion", choices=("all", "none"), default="all",
                     help="measure the live session's motion against generate() too")
+    ap.add_argument("--held-out", action="store_true",
+                    help="also train a model per ZEGGS take and measure the stream's motion on the other speech")
     args = ap.parse_args(argv)
     cb = repo.load_native()
     model = cb.load_model(args.model)
@@ -211,18 +245,21 @@ def main(argv=None):
             ("observation rows waited for", "%s", "observation_shown"), ("switch penalty", "%.1f", "switch_penalty"),
             ("latency (s)", "%.3f", "latency_s")] + COMMON_COLUMNS
             + [("speaking agreement", "%.4f", "speaking_agreement")])
-    if motion:
-        write_table(args.out, "streaming_motion", motion, [
-            ("speech", "%s", "speech"), ("system", "%s", "system"),
-            ("latency / slowest pose (s)", "%.3f / %.3f", ("latency_s", "latest_s")),
-            ("jerk (cm/s^3)", "%.0f", "jerk"), ("x offline (band)", "%.2f (%s)", ("jerk_ratio", "jerk_band")),
-            ("acceleration", "%.0f", "acceleration"),
-            ("x offline (band)", "%.2f (%s)", ("acceleration_ratio", "acceleration_band")),
-            ("wrist speed (cm/s)", "%.1f", "wrist_speed"),
-            ("x offline (band)", "%.2f (%s)", ("wrist_speed_ratio", "wrist_speed_band")),
-            ("4-15 Hz power", "%.0f", "band_power"),
-            ("x offline (band)", "%.2f (%s)", ("band_power_ratio", "band_power_band")),
-            ("gesture share", "%.3f", "share"), ("label runs / min", "%.1f", "runs_per_min")])
+    held_out = held_out_motion(cb, args.out) if args.held_out else []
+    for stem, table in (("streaming_motion", motion), ("streaming_motion_held_out", held_out)):
+        if not table:
+            continue
+        write_table(args.out, stem, table, (MODEL_COLUMN if table is held_out else []) + [
+                ("speech", "%s", "speech"), ("system", "%s", "system"),
+                ("latency / slowest pose (s)", "%.3f / %.3f", ("latency_s", "latest_s")),
+                ("jerk (cm/s^3)", "%.0f", "jerk"), ("x offline (band)", "%.2f (%s)", ("jerk_ratio", "jerk_band")),
+                ("acceleration", "%.0f", "acceleration"),
+                ("x offline (band)", "%.2f (%s)", ("acceleration_ratio", "acceleration_band")),
+                ("wrist speed (cm/s)", "%.1f", "wrist_speed"),
+                ("x offline (band)", "%.2f (%s)", ("wrist_speed_ratio", "wrist_speed_band")),
+                ("4-15 Hz power", "%.0f", "band_power"),
+                ("x offline (band)", "%.2f (%s)", ("band_power_ratio", "band_power_band")),
+                ("gesture share", "%.3f", "share"), ("label runs / min", "%.1f", "runs_per_min")])
     return 0
 
 

@@ -53,6 +53,9 @@ SynthesisStream::SynthesisStream(const SegmentTable& table, const LatentPredicto
   for (std::size_t s = 0; s < table.segments.size(); ++s)
     by_label_[static_cast<std::size_t>(table.segments[s].label)].push_back(static_cast<int>(s));
   run_lengths_.resize(by_label_.size());
+  std::size_t most = 0;
+  for (const auto& c : by_label_) most = std::max(most, c.size());
+  ranked_.reserve(most);
   for (std::size_t l = 0; l < by_label_.size(); ++l) {
     for (int seg : by_label_[l]) run_lengths_[l].push_back(table.segments[static_cast<std::size_t>(seg)].length);
     std::sort(run_lengths_[l].begin(), run_lengths_[l].end());
@@ -92,8 +95,7 @@ double SynthesisStream::expected_remaining(int label, long elapsed) const {
 }
 
 int SynthesisStream::choose(int label, bool first) {
-  int best = -1;
-  double best_cost = std::numeric_limits<double>::infinity();
+  ranked_.clear();
   const double typical = expected_remaining(label, label == label_ ? run_elapsed_ : 0);
   typical_ = typical;
   const std::vector<int>& candidates = by_label_[static_cast<std::size_t>(label)];
@@ -111,12 +113,13 @@ int SynthesisStream::choose(int label, bool first) {
     if (!first) cost += config_.distance_weight * (table_.latent.row(seg.start).transpose() - x_[1]).squaredNorm() / latent_scale_;
     if (std::find(recent_.begin(), recent_.end(), c) != recent_.end()) cost += config_.repeat_penalty;
     cost += config_.variation * uniform01(rng_);  // drawn for every candidate, skipped or not
-    if (!skip && cost < best_cost) {
-      best_cost = cost;
-      best = c;
-    }
+    if (!skip) ranked_.emplace_back(cost, c);
   }
-  return best;
+  // The cheapest few in order (ties: the earlier segment, as a strict minimum over the table's order would pick).
+  const auto tries = std::min<std::ptrdiff_t>(kTransitionCandidates, static_cast<std::ptrdiff_t>(ranked_.size()));
+  std::partial_sort(ranked_.begin(), ranked_.begin() + tries, ranked_.end());
+  ranked_.resize(static_cast<std::size_t>(tries));
+  return ranked_.front().second;
 }
 
 long SynthesisStream::piece_length(const MotionSegment& seg) const {
@@ -149,7 +152,20 @@ void SynthesisStream::plan_start(int segment) {
   finish_plan(0, segment, false);
 }
 
-void SynthesisStream::plan_into(int segment) {
+void SynthesisStream::plan_into() {
+  for (const auto& candidate : ranked_)
+    if (plan_transition(candidate.second)) return;
+  // The fallback over the frames the cheapest segment's piece would have played.
+  const MotionSegment& seg = table_.segments[static_cast<std::size_t>(ranked_.front().second)];
+  const long L = piece_length(seg);
+  plan_x_.topRows(L) = roll_forward(x_[0], x_[1], L, forward_);
+  plan_source_.head(L).setConstant(kGenerated);
+  plan_size_ = L;
+  plan_kind_ = PlanKind::kFallback;
+  finish_plan(L, -1, true);
+}
+
+bool SynthesisStream::plan_transition(int segment) {
   const MotionSegment& seg = table_.segments[static_cast<std::size_t>(segment)];
   stretch_piece(seg, piece_length(seg));
   const long L = piece_x_.rows();
@@ -173,13 +189,9 @@ void SynthesisStream::plan_into(int segment) {
     plan_size_ = L;
     plan_kind_ = PlanKind::kTransition;
     finish_plan(generated, segment, false);
-    return;
+    return true;
   }
-  plan_x_.topRows(L) = roll_forward(x_[0], x_[1], L, forward_);
-  plan_source_.head(L).setConstant(kGenerated);
-  plan_size_ = L;
-  plan_kind_ = PlanKind::kFallback;
-  finish_plan(L, -1, true);
+  return false;
 }
 
 // Poses of the plan: the captured rows, and the generated first `generated` rows joined to the emitted frames (and
@@ -237,7 +249,8 @@ const Eigen::VectorXd& SynthesisStream::push(int label) {
     plan_start(choose(label, true));
   } else if (label != label_) {
     if (!plan_started_) ++counts_.discarded;
-    plan_into(choose(label, false));
+    choose(label, false);
+    plan_into();
   }
   // Emit the plan's next frame.
   if (!plan_started_) {  // a plan is counted once it plays (a chain a label change replaced never did)
@@ -265,7 +278,10 @@ const Eigen::VectorXd& SynthesisStream::push(int label) {
   label_ = label;
   ++counts_.frames;
   // The piece ran out: plan the next one of the same label now, so that the next frame is always planned.
-  if (plan_pos_ == plan_size_) plan_into(choose(label_, false));
+  if (plan_pos_ == plan_size_) {
+    choose(label_, false);
+    plan_into();
+  }
   next_ = plan_y_.row(plan_pos_).transpose();
   return pose_;
 }

@@ -32,8 +32,17 @@
 //     generated frames (synth/transition.h) take the place of the piece's first M - 4 rows. So no emitted frame is
 //     ever rewritten and a label change moves the pose at its own frame: the stream adds no latency to the labels'.
 //     Lengths are searched as offline (M <= piece length + 2 so that both right known points lie in the piece).
-//  4. Fallback (sec. 3.3.1): no accepted length drops the piece; f runs alone from x_{b-2}, x_{b-1} over the frames
-//     it would have played, then the next piece of the label transitions from that path.
+//  4. Fallback (sec. 3.3.1). Where no length is accepted into the chosen segment, the next cheapest segments of the
+//     label by the cost of 1 are tried in turn, kTransitionCandidates in all (offline can eat back into the frames
+//     before a join, a stream cannot, so its joins are rejected more often: with a model of one ZEGGS take, 8-13 of
+//     55-63 joins against offline's 3-5 of 29-32, each one free run of f; with two candidates 2-4 (three: 1-4), and on
+//     the other take's speech the stream's jerk went from 1.34x to 1.18x offline's, its 4-15 Hz wrist power from
+//     2.8x to 1.8x; the demo model's joins were all accepted before, so nothing changed there). When none of them
+//     takes a transition, the piece of the cheapest is dropped: f runs alone from x_{b-2}, x_{b-1} over the frames it
+//     would have played, then the next piece of the label transitions from that path. A planning step that tries
+//     every candidate costs that many transition searches: with that model the longest 10 ms push took 13-15 ms
+//     with one candidate, 15-23 ms with two and 23-24 ms with three (scripts/bench.py, one run; the demo model's
+//     about 3 ms either way), hence two.
 //  5. Poses. `capture` decoding (synth/pose_decoding.h): a played frame is its captured pose; generated frames are
 //     the GP mean plus join_generated_runs' correction, anchored on the two emitted frames before (their residuals
 //     y - mean(x), whatever they were) and the two captured frames after, so pose and velocity continue on both
@@ -50,6 +59,7 @@
 #include <cstdint>
 #include <deque>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -63,6 +73,7 @@
 namespace coverbal::synth {
 
 constexpr double kLongerSegmentWeight = 0.5;  // of the length cost, for a segment longer than the run is expected to be
+constexpr int kTransitionCandidates = 2;       // segments tried for a transition, cheapest first, before the fallback
 
 struct SynthesisStreamCounts {
   long frames = 0;        // frames emitted
@@ -95,12 +106,13 @@ class SynthesisStream {
   double transition_threshold() const { return search_.threshold; }
 
  private:
-  int choose(int label, bool first);
+  int choose(int label, bool first);  // ranks the label's segments by cost into ranked_; returns the cheapest
   double expected_remaining(int label, long elapsed) const;
   long piece_length(const MotionSegment& seg) const;      // frames to play the segment in (stretched or not)
   void stretch_piece(const MotionSegment& seg, long length);  // piece_x_, piece_source_
   void plan_start(int segment);
-  void plan_into(int segment);  // transition from the emitted frames, or the fallback
+  void plan_into();  // transition from the emitted frames into one of the first ranked_ segments, or the fallback
+  bool plan_transition(int segment);  // false: no length accepted (nothing planned)
   void finish_plan(long generated, int segment, bool dropped);
   void check_label(int label) const;
 
@@ -122,6 +134,7 @@ class SynthesisStream {
   Eigen::MatrixXd piece_x_;  // the chosen segment's latent rows, stretched to the piece's length
   Eigen::VectorXd piece_source_;
   std::deque<int> recent_;
+  std::vector<std::pair<double, int>> ranked_;  // the last choice's candidates (cost, segment), cheapest first
 
   // The plan: rows [plan_pos_, plan_size_) are the frames to come, in order. Capacity: the longest segment stretched
   // by max_stretch_ (a transition takes the place of a piece's first rows; the fallback runs as long as the piece it

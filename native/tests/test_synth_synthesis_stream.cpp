@@ -283,7 +283,9 @@ TEST(SynthSynthesisStream, PiecesStretchTowardsTheExpectedRun) {
       (step < 1 - 1e-9 ? stretched : whole) += 1;
     }
   }
-  EXPECT_GT(stretched, 20);  // 43 when written (0 with stretching off)
+  // 16 steps (43 when written, before a rejected join tried the next cheapest segment, often a longer one that needs
+  // no stretch; 0 with stretching off).
+  EXPECT_GT(stretched, 10);
   // max_time_warp 0: every piece at captured speed.
   SynthesisConfig still = config;
   still.max_time_warp = 0;
@@ -340,6 +342,47 @@ TEST(SynthSynthesisStream, FallbackIsTheFreeRunOfF) {
   const Eigen::MatrixXd expected = roll_forward(r.latent.row(13).transpose(), r.latent.row(14).transpose(), 15, f);
   EXPECT_LE((r.latent.middleRows(15, 15) - expected).cwiseAbs().maxCoeff(), 1e-12);
   for (int t = 15; t < 30; ++t) EXPECT_FALSE(std::isfinite(r.source(t))) << t;
+}
+
+TEST(SynthSynthesisStream, ARejectedJoinTriesTheNextCheapestSegmentBeforeTheFallback) {
+  // Label 1 has two segments: one far from everything, the cheapest by length (40 frames against an expected 30;
+  // no distance cost, no variation), and one near the label-0 motion. No transition into the far one is accepted,
+  // so the stream joins the near one instead of running f alone.
+  const DampedPredictor f;
+  const CurvedDecoder decoder;
+  SegmentTable table = random_table(1, 3, 20, 30, 17);
+  const int far = static_cast<int>(table.latent.rows()), near = far + 40;
+  Eigen::MatrixXd latent(near + 20, 2);
+  latent.topRows(far) = table.latent;
+  for (int k = 0; k < 40; ++k) latent.row(far + k) << 50.0 + 0.01 * k, 50.0;
+  latent.middleRows(near, 20) = table.latent.topRows(20).array() + 0.01;  // label 0's first frames, nudged
+  table.latent = latent;
+  table.segments.push_back({1, 0, far, 40});
+  table.segments.push_back({1, 0, near, 20});
+  const Eigen::MatrixXd Y = capture_of(table, Eigen::RowVectorXd::Zero(4));
+  const std::vector<int> lengths{static_cast<int>(table.latent.rows())};
+  const CaptureData capture{&Y, &lengths};
+  std::vector<int> labels(15, 0);
+  labels.resize(35, 1);
+  SynthesisConfig config;
+  config.distance_weight = 0;
+  config.variation = 0;
+  config.max_time_warp = 0;
+  SynthesisStream s(table, f, f, decoder, &capture, config);
+  const Streamed r = run(s, labels);
+  EXPECT_EQ(r.counts.fallbacks, 0);
+  EXPECT_GE(r.counts.transitions, 1);
+  int played = 0;
+  for (int t = 15; t < 35; ++t) {
+    if (!std::isfinite(r.source(t))) continue;
+    EXPECT_GE(r.source(t), near) << t;  // never the far segment
+    ++played;
+  }
+  EXPECT_GT(played, 5);
+  // The far segment alone (the near one taken out) gives the fallback: the cheapest was tried first.
+  table.segments.pop_back();
+  SynthesisStream alone(table, f, f, decoder, &capture, config);
+  EXPECT_EQ(run(alone, labels).counts.fallbacks, 1);
 }
 
 TEST(SynthSynthesisStream, SeedsVaryAndGpMeanDecodesEveryFrame) {
