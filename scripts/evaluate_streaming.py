@@ -19,7 +19,7 @@ speech, against the offline labels (whole-recording features and Viterbi path):
 4. streaming_motion_held_out.md (--held-out): the same on speech the motion model never saw. The demo model's takes
    are its own training takes, and offline on a training take's speech fits that take's own segments to its runs
    (their lengths match), replaying much of the capture; so one model per ZEGGS take with audio is trained here (the
-   settings of scripts/evaluate.py; kept in OUT as model_<take>.cvb and reused) and measured on every other speech
+   settings of scripts/evaluate.py; kept in OUT as model_<take>_M<inducing>_i<iterations>.cvb and reused) and measured on every other speech
    file.
 
 For each speech file (the ZEGGS takes with audio and jfk.flac): agreement with the offline labels (share of
@@ -182,7 +182,8 @@ def held_out_motion(cb, out):
     os.makedirs(out, exist_ok=True)
     rows = []
     for take in takes:
-        path = os.path.join(out, "model_%s.cvb" % take)
+        # The settings in the name: a model trained with other settings is never reused.
+        path = os.path.join(out, "model_%s_M%d_i%d.cvb" % (take, training.GPDM_INDUCING, training.GPDM_ITERATIONS))
         if not os.path.exists(path):
             print("evaluate_streaming: training on %s" % take, file=sys.stderr, flush=True)
             model = cb.train_model([(os.path.join(zeggs, take + ".bvh"), os.path.join(zeggs, take + ".wav"))],

@@ -41,8 +41,8 @@
 //     takes a transition, the piece of the cheapest is dropped: f runs alone from x_{b-2}, x_{b-1} over the frames it
 //     would have played, then the next piece of the label transitions from that path. A planning step that tries
 //     every candidate costs that many transition searches: with that model the longest 10 ms push took 13-15 ms
-//     with one candidate, 15-23 ms with two and 23-24 ms with three (scripts/bench.py, one run; the demo model's
-//     about 3 ms either way), hence two.
+//     with one candidate, 15 ms (`default`) / 22 ms (`low`) with two and 23-24 ms with three (scripts/bench.py, one
+//     run; the demo model's about 3 ms either way), hence two.
 //  5. Poses. `capture` decoding (synth/pose_decoding.h): a played frame is its captured pose; generated frames are
 //     the GP mean plus join_generated_runs' correction, anchored on the two emitted frames before (their residuals
 //     y - mean(x), whatever they were) and the two captured frames after, so pose and velocity continue on both
@@ -74,6 +74,7 @@ namespace coverbal::synth {
 
 constexpr double kLongerSegmentWeight = 0.5;  // of the length cost, for a segment longer than the run is expected to be
 constexpr int kTransitionCandidates = 2;       // segments tried for a transition, cheapest first, before the fallback
+static_assert(kTransitionCandidates >= 1, "the cheapest segment is always tried");
 
 struct SynthesisStreamCounts {
   long frames = 0;        // frames emitted
@@ -134,7 +135,7 @@ class SynthesisStream {
   Eigen::MatrixXd piece_x_;  // the chosen segment's latent rows, stretched to the piece's length
   Eigen::VectorXd piece_source_;
   std::deque<int> recent_;
-  std::vector<std::pair<double, int>> ranked_;  // the last choice's candidates (cost, segment), cheapest first
+  std::vector<std::pair<double, int>> ranked_;  // the last choice's cheapest kTransitionCandidates (cost, segment)
 
   // The plan: rows [plan_pos_, plan_size_) are the frames to come, in order. Capacity: the longest segment stretched
   // by max_stretch_ (a transition takes the place of a piece's first rows; the fallback runs as long as the piece it

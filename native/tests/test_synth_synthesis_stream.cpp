@@ -379,10 +379,50 @@ TEST(SynthSynthesisStream, ARejectedJoinTriesTheNextCheapestSegmentBeforeTheFall
     ++played;
   }
   EXPECT_GT(played, 5);
-  // The far segment alone (the near one taken out) gives the fallback: the cheapest was tried first.
+  // Every join accepted: the far segment, the cheapest, is the one played (it was tried first).
+  SynthesisConfig accept_all = config;
+  accept_all.transition_threshold = 1e9;
+  SynthesisStream lenient(table, f, f, decoder, &capture, accept_all);
+  const Streamed l = run(lenient, labels);
+  int played_far = 0;
+  for (int t = 15; t < 35; ++t) played_far += std::isfinite(l.source(t)) && l.source(t) >= far && l.source(t) < near;
+  EXPECT_GT(played_far, 5);
+  // The far segment alone (the near one taken out) gives the fallback.
   table.segments.pop_back();
   SynthesisStream alone(table, f, f, decoder, &capture, config);
   EXPECT_EQ(run(alone, labels).counts.fallbacks, 1);
+}
+
+TEST(SynthSynthesisStream, WhenEveryCandidateIsRejectedTheFreeRunLastsTheCheapestPiece) {
+  // Label 1's two segments are both far away: 40 frames (the cheapest against an expected 30) and 20. Both joins
+  // are rejected, so f runs alone over the cheapest's 40 frames: one free run for a 40-frame label run (20 frames
+  // would have needed two).
+  const DampedPredictor f;
+  const CurvedDecoder decoder;
+  SegmentTable table = random_table(1, 3, 20, 30, 17);
+  const int a = static_cast<int>(table.latent.rows()), b = a + 40;
+  Eigen::MatrixXd latent(b + 20, 2);
+  latent.topRows(a) = table.latent;
+  for (int k = 0; k < 40; ++k) latent.row(a + k) << 50.0 + 0.01 * k, 50.0;
+  for (int k = 0; k < 20; ++k) latent.row(b + k) << -50.0 - 0.01 * k, -50.0;
+  table.latent = latent;
+  table.segments.push_back({1, 0, a, 40});
+  table.segments.push_back({1, 0, b, 20});
+  const Eigen::MatrixXd Y = capture_of(table, Eigen::RowVectorXd::Zero(4));
+  const std::vector<int> lengths{static_cast<int>(table.latent.rows())};
+  const CaptureData capture{&Y, &lengths};
+  std::vector<int> labels(15, 0);
+  labels.resize(55, 1);
+  SynthesisConfig config;
+  config.distance_weight = 0;
+  config.variation = 0;
+  config.max_time_warp = 0;
+  SynthesisStream s(table, f, f, decoder, &capture, config);
+  const Streamed r = run(s, labels);
+  EXPECT_EQ(r.counts.fallbacks, 1);
+  const Eigen::MatrixXd expected = roll_forward(r.latent.row(13).transpose(), r.latent.row(14).transpose(), 40, f);
+  EXPECT_LE((r.latent.middleRows(15, 40) - expected).cwiseAbs().maxCoeff(), 1e-12);
+  for (int t = 15; t < 55; ++t) EXPECT_FALSE(std::isfinite(r.source(t))) << t;
 }
 
 TEST(SynthSynthesisStream, SeedsVaryAndGpMeanDecodesEveryFrame) {

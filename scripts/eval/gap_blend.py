@@ -100,7 +100,7 @@ def fitted_span(res, fps, grid):
     used = [s for s in res if pick[s] is not None and pick[s] < 1]
     spans = np.array([(res[s][0] + 1) / fps for s in used])
     w = np.array([pick[s] for s in used])
-    return float(np.sum(spans * spans) / np.sum(spans * w)) if len(w) else float("nan")
+    return float(np.sum(spans * spans) / np.sum(spans * w)) if np.sum(spans * w) > 0 else float("nan")
 
 
 def main(argv=None):

@@ -44,6 +44,10 @@ def test_the_streamed_chain_table(tmp_path, monkeypatch):
     # Not waiting for the observation window's rows ahead (2 at 15 fps) saves 2 frames.
     assert abs(chain[1]["latency_s"] - chain[2]["latency_s"] - 2 / 15) < 1e-9
     assert open(tmp_path / "streaming_chain.md").read().count("| jfk.flac |") == 3
+    # The stream's speaking flags against offline speech activity (0.891 on jfk.flac with 120-150 ms of activity
+    # lag when measured); with no activity lag a pause's start cannot be told from a dip, so they agree less.
+    assert 0.8 < chain[1]["speaking_agreement"] <= 1.0
+    assert chain[0]["speaking_agreement"] < chain[1]["speaking_agreement"]
 
 
 def test_the_live_motion_table(tmp_path, monkeypatch):
@@ -64,3 +68,15 @@ def test_the_live_motion_table(tmp_path, monkeypatch):
         lo, hi = (float(x) for x in r["jerk_band"].split("-"))
         assert lo <= r["jerk_ratio"] <= hi
     assert open(tmp_path / "streaming_motion.md").read().count("| jfk.flac |") == 3
+
+
+def test_held_out_motion_is_skipped_saying_so_without_zeggs_takes(tmp_path, monkeypatch, capsys):
+    clip = os.path.join(repo.ASSETS, "speech", "jfk.flac")
+    monkeypatch.setattr(evaluate_streaming, "speech_files", lambda: [clip])
+    empty = tmp_path / "no-data"
+    empty.mkdir()
+    monkeypatch.setattr(evaluate_streaming.repo, "shared_data", lambda *parts: str(empty))
+    assert evaluate_streaming.main(["--out", str(tmp_path / "out"), "--lags", "0", "--chain", "none",
+                                    "--motion", "none", "--held-out"]) == 0
+    assert "--held-out skipped: no ZEGGS takes" in capsys.readouterr().err
+    assert not (tmp_path / "out" / "streaming_motion_held_out.md").exists()
