@@ -131,10 +131,8 @@ Eigen::MatrixXd join_generated_runs(const Eigen::MatrixXd& mean, const Eigen::Ma
       const Eigen::RowVectorXd ya = known_poses.row(a), yb = known_poses.row(b);
       const Eigen::RowVectorXd ma = velocity(a - 1, a) * d, mb = velocity(b, b + 1) * d;
       for (Eigen::Index k = t; k < end; ++k) {
-        const double u = static_cast<double>(k - a) / d, u2 = u * u, u3 = u2 * u;
-        const Eigen::RowVectorXd h = (2 * u3 - 3 * u2 + 1) * ya + (u3 - 2 * u2 + u) * ma + (3 * u2 - 2 * u3) * yb +
-                                     (u3 - u2) * mb;
-        poses.row(k) = (1 - w) * h + w * poses.row(k);
+        const HermiteWeights h = hermite_weights(static_cast<double>(k - a) / d);
+        poses.row(k) = (1 - w) * (h.h00 * ya + h.h10 * ma + h.h01 * yb + h.h11 * mb) + w * poses.row(k);
       }
     }
     t = end;

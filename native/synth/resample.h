@@ -14,6 +14,16 @@
 
 namespace coverbal::synth {
 
+// The cubic Hermite basis at s in [0, 1]: the curve from p0 to p1 with tangents m0, m1 (per unit s) is
+// h00 p0 + h10 m0 + h01 p1 + h11 m1.
+struct HermiteWeights {
+  double h00, h10, h01, h11;
+};
+inline HermiteWeights hermite_weights(double s) {
+  const double s2 = s * s, s3 = s2 * s;
+  return {2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2};
+}
+
 // Value of the Catmull-Rom spline through the rows of samples [S][Q] at fractional row index u
 // (clamped to [0, S-1]). Returns [Q]. S >= 1 (S = 1 gives that row).
 Eigen::VectorXd catmull_rom_at(const Eigen::Ref<const Eigen::MatrixXd>& samples, double u);

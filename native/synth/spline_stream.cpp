@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "synth/resample.h"
+
 namespace coverbal::synth {
 
 SplineStream::SplineStream(Eigen::Index dimension, double fps_in, double fps_out) : D_(dimension) {
@@ -40,10 +42,9 @@ long SplineStream::push(const Eigen::Ref<const Eigen::VectorXd>& knot,
       continue;
     }
     const double s = std::clamp(position(frames_out_) - static_cast<double>(k - 1), 0.0, 1.0);
-    const double s2 = s * s, s3 = s2 * s;
-    const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
+    const HermiteWeights h = hermite_weights(s);
     for (Eigen::Index d = 0; d < D_; ++d)
-      out.push_back(h00 * y_prev_(d) + h10 * m_prev_(d) + h01 * knot(d) + h11 * m_(d));
+      out.push_back(h.h00 * y_prev_(d) + h.h10 * m_prev_(d) + h.h01 * knot(d) + h.h11 * m_(d));
   }
   y_prev_ = knot;
   m_prev_.swap(m_);

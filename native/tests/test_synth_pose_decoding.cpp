@@ -245,6 +245,28 @@ TEST(CaptureDecoding, TheVelocityTermsNeverOvershootLikeAFullHermite) {
   }
 }
 
+// The Hermite blend's tests: a decoder whose mean is far off the capture, and a wavy latent path [T][2] with every
+// frame generated (source NaN) until the test marks some captured.
+const LinearDecoder& off_decoder() {
+  static const LinearDecoder decoder((Eigen::MatrixXd(2, 2) << 0.4, -0.1, 0.2, 0.3).finished(), 0.05, 1.0);
+  return decoder;
+}
+
+SynthesisResult wavy_generated(int T) {
+  SynthesisResult r;
+  r.latent.resize(T, 2);
+  for (int t = 0; t < T; ++t) r.latent.row(t) = Eigen::RowVector2d(std::cos(0.7 * t), 0.1 * t);
+  r.source = Eigen::VectorXd::Constant(T, kNaN);
+  return r;
+}
+
+// The cubic Hermite at u in [0, 1] from p0 to p1 with tangents m0, m1 (per unit u): the tests' own oracle.
+Eigen::RowVectorXd hermite(const Eigen::RowVectorXd& p0, const Eigen::RowVectorXd& m0, const Eigen::RowVectorXd& p1,
+                           const Eigen::RowVectorXd& m1, double u) {
+  return (2 * u * u * u - 3 * u * u + 1) * p0 + (u * u * u - 2 * u * u + u) * m0 + (3 * u * u - 2 * u * u * u) * p1 +
+         (u * u * u - u * u) * m1;
+}
+
 TEST(CaptureDecoding, RunsBetweenCapturedFramesBlendWithTheirHermiteByTheirSpan) {
   // A bent curve of captured poses around a gap and a decoder whose mean is far off: with the capture's frame rate
   // given, each generated frame is (1 - w) H + w G, G the join without the rate (the GP's shape), H the cubic Hermite
@@ -255,11 +277,8 @@ TEST(CaptureDecoding, RunsBetweenCapturedFramesBlendWithTheirHermiteByTheirSpan)
     Eigen::MatrixXd Y(T, 2);
     for (int i = 0; i < T; ++i) Y.row(i) = Eigen::RowVector2d(std::sin(0.3 * i), 0.02 * i * i);
     const std::vector<int> takes = {T};
-    const LinearDecoder decoder((Eigen::MatrixXd(2, 2) << 0.4, -0.1, 0.2, 0.3).finished(), 0.05, 1.0);
-    SynthesisResult r;
-    r.latent = Eigen::MatrixXd::Zero(T, 2);
-    for (int t = 0; t < T; ++t) r.latent.row(t) = Eigen::RowVector2d(std::cos(0.7 * t), 0.1 * t);
-    r.source = Eigen::VectorXd::Constant(T, kNaN);
+    const LinearDecoder& decoder = off_decoder();
+    SynthesisResult r = wavy_generated(T);
     for (int t = 0; t <= a; ++t) r.source(t) = t;
     for (int t = b; t < T; ++t) r.source(t) = t;
     const Eigen::MatrixXd G = capture_poses(decoder, r, CaptureData{&Y, &takes});
@@ -272,9 +291,7 @@ TEST(CaptureDecoding, RunsBetweenCapturedFramesBlendWithTheirHermiteByTheirSpan)
         EXPECT_EQ((P.row(t) - Y.row(t)).norm(), 0.0) << gap << " " << t;  // captured frames as they are
         continue;
       }
-      const double u = (t - a) / d;
-      const Eigen::RowVector2d H = (2 * u * u * u - 3 * u * u + 1) * Y.row(a) + (u * u * u - 2 * u * u + u) * ma +
-                                   (3 * u * u - 2 * u * u * u) * Y.row(b) + (u * u * u - u * u) * mb;
+      const Eigen::RowVectorXd H = hermite(Y.row(a), ma, Y.row(b), mb, (t - a) / d);
       EXPECT_LT((P.row(t) - ((1 - w) * H + w * G.row(t))).norm(), 1e-12) << gap << " " << t;
     }
     if (w < 1) {
@@ -290,11 +307,8 @@ TEST(CaptureDecoding, TheHermiteBlendReproducesALineAndLeavesOneSidedRuns) {
   Eigen::MatrixXd Y(T, 2);
   for (int i = 0; i < T; ++i) Y.row(i) = Eigen::RowVector2d(0.02 * i, -0.01 * i + 0.3);
   const std::vector<int> takes = {T};
-  const LinearDecoder decoder((Eigen::MatrixXd(2, 2) << 0.4, -0.1, 0.2, 0.3).finished(), 0.05, 1.0);
-  SynthesisResult r;
-  r.latent = Eigen::MatrixXd::Zero(T, 2);
-  for (int t = 0; t < T; ++t) r.latent.row(t) = Eigen::RowVector2d(std::cos(0.7 * t), 0.1 * t);
-  r.source = Eigen::VectorXd::Constant(T, kNaN);
+  const LinearDecoder& decoder = off_decoder();
+  SynthesisResult r = wavy_generated(T);
   for (int t : {0, 1, 2, 9, 10, 11}) r.source(t) = t;  // a run between captured frames, then a free run to the end
   const Eigen::MatrixXd G = capture_poses(decoder, r, CaptureData{&Y, &takes});
   const Eigen::MatrixXd P = capture_poses(decoder, r, CaptureData{&Y, &takes, 15.0});
@@ -308,17 +322,14 @@ TEST(CaptureDecoding, TheHermiteBlendReproducesALineAndLeavesOneSidedRuns) {
   // A captured frame with no captured neighbour outside the run (frame 0 here) gives the Hermite no velocity there.
   Eigen::MatrixXd bent = Y;
   for (int i = 0; i < T; ++i) bent(i, 1) += 0.01 * i * i;
-  SynthesisResult q = r;
-  q.source = Eigen::VectorXd::Constant(T, kNaN);
+  SynthesisResult q = wavy_generated(T);
   for (int t : {0, 7, 8}) q.source(t) = t;
   const Eigen::MatrixXd Gq = capture_poses(decoder, q, CaptureData{&bent, &takes});
   const Eigen::MatrixXd Pq = capture_poses(decoder, q, CaptureData{&bent, &takes, 15.0});
   const double d = 7, wq = transition_shape_weight(d, 15);
   const Eigen::RowVectorXd mb = (bent.row(8) - bent.row(7)) * d;
   for (int t = 1; t < 7; ++t) {
-    const double u = t / d;
-    const Eigen::RowVectorXd H = (2 * u * u * u - 3 * u * u + 1) * bent.row(0) + (3 * u * u - 2 * u * u * u) * bent.row(7) +
-                                 (u * u * u - u * u) * mb;
+    const Eigen::RowVectorXd H = hermite(bent.row(0), Eigen::RowVectorXd::Zero(2), bent.row(7), mb, t / d);
     EXPECT_LT((Pq.row(t) - ((1 - wq) * H + wq * Gq.row(t))).norm(), 1e-12) << t;
   }
 }

@@ -70,6 +70,51 @@ int segment_of_row(const SegmentTable& table, int row) {
   return -1;
 }
 
+// Label 0's segments (random_table(1, 3, 20, 30, 17)) and, after their rows, one label-1 segment per block of latent
+// rows [n][2], in order.
+SegmentTable label_zero_then(const std::vector<Eigen::MatrixXd>& label_one) {
+  SegmentTable table = random_table(1, 3, 20, 30, 17);
+  Eigen::Index rows = table.latent.rows();
+  for (const Eigen::MatrixXd& block : label_one) rows += block.rows();
+  Eigen::MatrixXd latent(rows, 2);
+  Eigen::Index at = table.latent.rows();
+  latent.topRows(at) = table.latent;
+  for (const Eigen::MatrixXd& block : label_one) {
+    latent.middleRows(at, block.rows()) = block;
+    table.segments.push_back({1, 0, static_cast<int>(at), static_cast<int>(block.rows())});
+    at += block.rows();
+  }
+  table.latent = latent;
+  return table;
+}
+
+// n latent rows far from label 0's, at (x, y) drifting by `step` in x per row.
+Eigen::MatrixXd far_block(int n, double x, double y, double step) {
+  Eigen::MatrixXd block(n, 2);
+  for (int k = 0; k < n; ++k) block.row(k) << x + step * k, y;
+  return block;
+}
+
+// The table's own poses as a one-take capture (capture_of, no residual).
+struct OneTakeCapture {
+  explicit OneTakeCapture(const SegmentTable& table)
+      : poses(capture_of(table, Eigen::RowVectorXd::Zero(4))), lengths{static_cast<int>(table.latent.rows())} {}
+  OneTakeCapture(const OneTakeCapture&) = delete;
+  OneTakeCapture& operator=(const OneTakeCapture&) = delete;
+  Eigen::MatrixXd poses;
+  std::vector<int> lengths;
+  CaptureData data{&poses, &lengths};
+};
+
+// Segments chosen by their length alone: no distance cost, no variation, captured speed.
+SynthesisConfig by_length_only() {
+  SynthesisConfig config;
+  config.distance_weight = 0;
+  config.variation = 0;
+  config.max_time_warp = 0;
+  return config;
+}
+
 TEST(SynthSynthesisStream, PlayedFramesAreTheCaptureAndTransitionsFollowThePaper) {
   const DampedPredictor f;
   const CurvedDecoder decoder;
@@ -324,19 +369,11 @@ TEST(SynthSynthesisStream, FallbackIsTheFreeRunOfF) {
   // Label 1's only segment is far from everything: no transition into it is short enough, so f runs alone.
   const DampedPredictor f;
   const CurvedDecoder decoder;
-  SegmentTable table = random_table(1, 3, 20, 30, 17);
-  const int start = static_cast<int>(table.latent.rows());
-  Eigen::MatrixXd latent(start + 20, 2);
-  latent.topRows(start) = table.latent;
-  for (int k = 0; k < 20; ++k) latent.row(start + k) << 50.0 + 0.01 * k, 50.0;
-  table.latent = latent;
-  table.segments.push_back({1, 0, start, 20});
-  const Eigen::MatrixXd Y = capture_of(table, Eigen::RowVectorXd::Zero(4));
-  const std::vector<int> lengths{static_cast<int>(table.latent.rows())};
-  const CaptureData capture{&Y, &lengths};
+  const SegmentTable table = label_zero_then({far_block(20, 50, 50, 0.01)});
+  const OneTakeCapture capture(table);
   std::vector<int> labels(15, 0);
   labels.resize(30, 1);
-  SynthesisStream s(table, f, f, decoder, &capture);
+  SynthesisStream s(table, f, f, decoder, &capture.data);
   const Streamed r = run(s, labels);
   EXPECT_EQ(r.counts.fallbacks, 1);
   const Eigen::MatrixXd expected = roll_forward(r.latent.row(13).transpose(), r.latent.row(14).transpose(), 15, f);
@@ -350,25 +387,15 @@ TEST(SynthSynthesisStream, ARejectedJoinTriesTheNextCheapestSegmentBeforeTheFall
   // so the stream joins the near one instead of running f alone.
   const DampedPredictor f;
   const CurvedDecoder decoder;
-  SegmentTable table = random_table(1, 3, 20, 30, 17);
-  const int far = static_cast<int>(table.latent.rows()), near = far + 40;
-  Eigen::MatrixXd latent(near + 20, 2);
-  latent.topRows(far) = table.latent;
-  for (int k = 0; k < 40; ++k) latent.row(far + k) << 50.0 + 0.01 * k, 50.0;
-  latent.middleRows(near, 20) = table.latent.topRows(20).array() + 0.01;  // label 0's first frames, nudged
-  table.latent = latent;
-  table.segments.push_back({1, 0, far, 40});
-  table.segments.push_back({1, 0, near, 20});
-  const Eigen::MatrixXd Y = capture_of(table, Eigen::RowVectorXd::Zero(4));
-  const std::vector<int> lengths{static_cast<int>(table.latent.rows())};
-  const CaptureData capture{&Y, &lengths};
+  const Eigen::MatrixXd label_zero_start = random_table(1, 3, 20, 30, 17).latent.topRows(20);
+  SegmentTable table = label_zero_then({far_block(40, 50, 50, 0.01),
+                                        label_zero_start.array() + 0.01});  // label 0's first frames, nudged
+  const int far = table.segments[table.segments.size() - 2].start, near = table.segments.back().start;
+  const OneTakeCapture capture(table);
   std::vector<int> labels(15, 0);
   labels.resize(35, 1);
-  SynthesisConfig config;
-  config.distance_weight = 0;
-  config.variation = 0;
-  config.max_time_warp = 0;
-  SynthesisStream s(table, f, f, decoder, &capture, config);
+  const SynthesisConfig config = by_length_only();
+  SynthesisStream s(table, f, f, decoder, &capture.data, config);
   const Streamed r = run(s, labels);
   EXPECT_EQ(r.counts.fallbacks, 0);
   EXPECT_GE(r.counts.transitions, 1);
@@ -382,14 +409,14 @@ TEST(SynthSynthesisStream, ARejectedJoinTriesTheNextCheapestSegmentBeforeTheFall
   // Every join accepted: the far segment, the cheapest, is the one played (it was tried first).
   SynthesisConfig accept_all = config;
   accept_all.transition_threshold = 1e9;
-  SynthesisStream lenient(table, f, f, decoder, &capture, accept_all);
+  SynthesisStream lenient(table, f, f, decoder, &capture.data, accept_all);
   const Streamed l = run(lenient, labels);
   int played_far = 0;
   for (int t = 15; t < 35; ++t) played_far += std::isfinite(l.source(t)) && l.source(t) >= far && l.source(t) < near;
   EXPECT_GT(played_far, 5);
   // The far segment alone (the near one taken out) gives the fallback.
   table.segments.pop_back();
-  SynthesisStream alone(table, f, f, decoder, &capture, config);
+  SynthesisStream alone(table, f, f, decoder, &capture.data, config);
   EXPECT_EQ(run(alone, labels).counts.fallbacks, 1);
 }
 
@@ -399,25 +426,11 @@ TEST(SynthSynthesisStream, WhenEveryCandidateIsRejectedTheFreeRunLastsTheCheapes
   // would have needed two).
   const DampedPredictor f;
   const CurvedDecoder decoder;
-  SegmentTable table = random_table(1, 3, 20, 30, 17);
-  const int a = static_cast<int>(table.latent.rows()), b = a + 40;
-  Eigen::MatrixXd latent(b + 20, 2);
-  latent.topRows(a) = table.latent;
-  for (int k = 0; k < 40; ++k) latent.row(a + k) << 50.0 + 0.01 * k, 50.0;
-  for (int k = 0; k < 20; ++k) latent.row(b + k) << -50.0 - 0.01 * k, -50.0;
-  table.latent = latent;
-  table.segments.push_back({1, 0, a, 40});
-  table.segments.push_back({1, 0, b, 20});
-  const Eigen::MatrixXd Y = capture_of(table, Eigen::RowVectorXd::Zero(4));
-  const std::vector<int> lengths{static_cast<int>(table.latent.rows())};
-  const CaptureData capture{&Y, &lengths};
+  const SegmentTable table = label_zero_then({far_block(40, 50, 50, 0.01), far_block(20, -50, -50, -0.01)});
+  const OneTakeCapture capture(table);
   std::vector<int> labels(15, 0);
   labels.resize(55, 1);
-  SynthesisConfig config;
-  config.distance_weight = 0;
-  config.variation = 0;
-  config.max_time_warp = 0;
-  SynthesisStream s(table, f, f, decoder, &capture, config);
+  SynthesisStream s(table, f, f, decoder, &capture.data, by_length_only());
   const Streamed r = run(s, labels);
   EXPECT_EQ(r.counts.fallbacks, 1);
   const Eigen::MatrixXd expected = roll_forward(r.latent.row(13).transpose(), r.latent.row(14).transpose(), 40, f);

@@ -4,12 +4,12 @@
 
 On each take, the gap test's gaps (scripts/eval/gaps.py: GAPS_PER_LENGTH per length, a motion model trained on the
 rest of the take, two real frames known on each side) are filled by the blend (1 - w) H + w P of the cubic Hermite H
-of the known poses and the GP transition P decoded as capture decoding joins it without the blend (fps 0), for w
-from 0 to 1 in steps of 0.05. For each length: the weight with the lowest mean position error whose jerk is at least
-MIN_JERK of the real gap's (on the 0.1 grid the default was chosen on, and on the 0.05 grid); then a line through 0,
-w = span / T, fitted (least squares) to the lengths whose weight is below 1 (a length where no weight reaches MIN_JERK
-is left out), span = (gap frames + 1) / fps, the time between the known frames either side. Positions on the gap
-model's own skeleton.
+of the known poses and the GP transition P decoded as capture decoding joins it without the blend (gaps.fill,
+blend_fps 0), for w from 0 to 1 in steps of 0.05. For each length: the weight with the lowest mean position error
+whose jerk is at least MIN_JERK of the real gap's (on the 0.1 grid the default was chosen on, and on the 0.05 grid);
+then a line through 0, w = span / T, fitted (least squares) to the lengths whose weight is below 1 (a length where
+no weight reaches MIN_JERK is left out), span = (gap frames + 1) / fps, the time between the known frames either
+side. Positions on the gap model's own skeleton.
 
 Usage: /usr/bin/python3 scripts/eval/gap_blend.py [--takes 001_Neutral_0,003_Neutral_2] [--fps 15]
 Prints a Markdown table (position error cm / jerk ratio per weight, the chosen weights) and the fitted T per take
@@ -59,7 +59,7 @@ def sweep(cb, take_bvh, joints, fps, gpdm_config):
             real = positions(Y[a - 2:a + length + 2])
             real_jerk = M.derivative_norms(real, fps, 3).mean()
             hermite = G.fill(cb, model, Y, a, length, "cubic Hermite", ends)
-            gp = gp_fill(cb, model, Y, a, length, ends)
+            gp = G.fill(cb, model, Y, a, length, "pipeline", ends, blend_fps=0.0)  # the GP transition unblended
             lp = positions(G.fill(cb, model, Y, a, length, "pose lerp", ends))
             lerp.append(np.linalg.norm(lp[2:-2] - real[2:-2], axis=-1).mean())
             for w in WEIGHTS:
@@ -69,17 +69,6 @@ def sweep(cb, take_bvh, joints, fps, gpdm_config):
         out[s] = (length, float(np.mean(lerp)), {w: (float(np.mean(pos[w])), float(np.mean(jerk[w]))) for w in WEIGHTS})
         print("  %s: %g s done" % (os.path.basename(take_bvh), s), file=sys.stderr, flush=True)
     return out
-
-
-def gp_fill(cb, model, Y, a, length, ends):
-    """The gap test's pipeline fill without the Hermite blend (join_generated_runs at fps 0)."""
-    clip = np.array(Y[a - 2:a + length + 2], dtype=float)
-    known = np.zeros(len(clip), dtype=bool)
-    known[[0, 1, -2, -1]] = True
-    latent = np.asarray(cb.synth_transition(np.ascontiguousarray(ends), length + 4, model.forward,
-                                            model.backward)["path"])
-    mean = np.asarray(model.gpdm.predict_mean(np.ascontiguousarray(latent)))
-    return np.asarray(cb.join_generated_runs(mean, clip, known.tolist(), 0.0))
 
 
 G_JOINTS = ["RightHand", "LeftHand", "RightForeArm", "LeftForeArm"]  # wrists and elbows, as scripts/evaluate.py

@@ -69,9 +69,11 @@ def train_without_gaps(cb, motion, starts, length, gpdm_config):
     return model, rows
 
 
-def fill(cb, model, Y, a, length, method, ends=None):
+def fill(cb, model, Y, a, length, method, ends=None, blend_fps=None):
     """Pose vectors [length + 4][D] for frames a-2 .. a+length+1 of Y [F][D]: the known frames real, the gap filled
-    by `method`. ends [4][Q]: the known frames' latent points (default: projected into the model's latent space)."""
+    by `method`. ends [4][Q]: the known frames' latent points (default: projected into the model's latent space).
+    blend_fps: the rate join_generated_runs blends the joined methods with the Hermite at (default the model's, as
+    the pipeline does; 0: no blend, the GP's shape alone)."""
     clip = np.array(Y[a - 2:a + length + 2], dtype=float)
     known = np.zeros(len(clip), dtype=bool)
     known[[0, 1, -2, -1]] = True
@@ -102,7 +104,8 @@ def fill(cb, model, Y, a, length, method, ends=None):
     if method.endswith("(paper)"):
         clip[2:-2] = mean[2:-2]
         return clip
-    return np.asarray(cb.join_generated_runs(mean, clip, known.tolist(), model.fps))
+    return np.asarray(cb.join_generated_runs(mean, clip, known.tolist(),
+                                             model.fps if blend_fps is None else blend_fps))
 
 
 def _interval(values):
