@@ -32,7 +32,7 @@ const SynthesisConfig& checked(const SynthesisConfig& config, const SegmentTable
 SynthesisStream::SynthesisStream(const SegmentTable& table, const LatentPredictor& forward,
                                  const LatentPredictor& backward, const PoseDecoder& decoder,
                                  const CaptureData* capture, const SynthesisConfig& config)
-    : table_(table), forward_(forward), backward_(backward), decoder_(decoder), capture_(capture),
+    : table_(table), forward_(forward), backward_(backward), decoder_(decoder), capture_(capture), run_(forward),
       config_(checked(config, table)), rng_(config.seed) {
   Q_ = table.dimension();
   if (capture_) {
@@ -158,7 +158,8 @@ void SynthesisStream::plan_into() {
   // The fallback over the frames the cheapest segment's piece would have played.
   const MotionSegment& seg = table_.segments[static_cast<std::size_t>(ranked_.front().second)];
   const long L = piece_length(seg);
-  plan_x_.topRows(L) = roll_forward(x_[0], x_[1], L, forward_);
+  run_.start(x_[0], x_[1]);  // the candidates' forward trajectory, as far as they ran it
+  plan_x_.topRows(L) = run_.rows(L).topRows(L);
   plan_source_.head(L).setConstant(kGenerated);
   plan_size_ = L;
   plan_kind_ = PlanKind::kFallback;
@@ -178,7 +179,8 @@ bool SynthesisStream::plan_transition(int segment) {
     e.last = piece_x_.row(m - 3).transpose();
     return e;
   };
-  const TransitionSearchResult found = search_transition(ends_for_length, forward_, backward_, search_);
+  // Every candidate's every length runs f from the emitted frames: run_ makes each of those predictions once.
+  const TransitionSearchResult found = search_transition(ends_for_length, run_, backward_, search_);
   if (found.accepted) {
     const long generated = found.length - 4;
     plan_x_.topRows(generated) = found.path.path.middleRows(2, generated);

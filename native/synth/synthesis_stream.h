@@ -122,6 +122,7 @@ class SynthesisStream {
   const LatentPredictor& backward_;
   const PoseDecoder& decoder_;
   const CaptureData* capture_;
+  ForwardRun run_;  // f from the emitted frames, shared by a plan's candidates, their lengths and the fallback
   SynthesisConfig config_;
   TransitionSearchParams search_;
   Eigen::Index Q_ = 0, D_ = 0;

@@ -17,15 +17,17 @@ Eigen::VectorXd checked_predict(const LatentPredictor& predictor, const Eigen::V
   return x;
 }
 
-}  // namespace
-
-TransitionPath interpolate_transition(const TransitionEnds& ends, int length, const LatentPredictor& forward,
-                                      const LatentPredictor& backward) {
+void check_ends(const TransitionEnds& ends, int length) {
   if (length < 4) throw std::invalid_argument("interpolate_transition: length must be >= 4, got " + std::to_string(length));
   const Eigen::Index q = ends.first.size();
   if (ends.second.size() != q || ends.second_last.size() != q || ends.last.size() != q)
     throw std::invalid_argument("interpolate_transition: the four known points differ in dimension");
-  const int m = length;
+}
+
+// The path of length m whose forward rows 2 .. m-3 are forward_rows' rows 0 .. m-5.
+TransitionPath blend_transition(const TransitionEnds& ends, int m, const Eigen::MatrixXd& forward_rows,
+                                const LatentPredictor& backward) {
+  const Eigen::Index q = ends.first.size();
   TransitionPath out;
   out.forward.resize(m, q);
   out.backward.resize(m, q);
@@ -36,17 +38,9 @@ TransitionPath interpolate_transition(const TransitionEnds& ends, int length, co
     p->row(m - 2) = ends.second_last.transpose();
     p->row(m - 1) = ends.last.transpose();
   }
-  // forward[k] = f(forward[k-2], forward[k-1]),  k = 2 .. M-3 (0-based; paper's i = k+1 = 3 .. M-2)
-  Eigen::VectorXd a = ends.first, b = ends.second;
-  for (int k = 2; k <= m - 3; ++k) {
-    Eigen::VectorXd x = checked_predict(forward, a, b, "forward");
-    out.forward.row(k) = x.transpose();
-    a = std::move(b);
-    b = std::move(x);
-  }
+  if (m > 4) out.forward.middleRows(2, m - 4) = forward_rows.topRows(m - 4);
   // backward[k] = g(backward[k+2], backward[k+1]),  k = M-3 .. 2
-  a = ends.last;
-  b = ends.second_last;
+  Eigen::VectorXd a = ends.last, b = ends.second_last;
   for (int k = m - 3; k >= 2; --k) {
     Eigen::VectorXd x = checked_predict(backward, a, b, "backward");
     out.backward.row(k) = x.transpose();
@@ -66,6 +60,44 @@ TransitionPath interpolate_transition(const TransitionEnds& ends, int length, co
   return out;
 }
 
+}  // namespace
+
+void ForwardRun::start(const Eigen::VectorXd& first, const Eigen::VectorXd& second) {
+  if (first.size() != second.size()) throw std::invalid_argument("forward run: points differ in dimension");
+  if (started_ && first.size() == first_.size() && first == first_ && second == second_) return;
+  first_ = first;
+  second_ = second;
+  computed_ = 0;
+  started_ = true;
+}
+
+const Eigen::MatrixXd& ForwardRun::rows(Eigen::Index count) {
+  if (!started_) throw std::logic_error("forward run: rows() before start()");
+  if (count < 0) throw std::invalid_argument("forward run: negative count");
+  if (count <= computed_) return rows_;
+  if (rows_.rows() < count || rows_.cols() != first_.size()) {
+    Eigen::MatrixXd grown(std::max<Eigen::Index>(count, 2 * rows_.rows()), first_.size());
+    if (computed_ > 0) grown.topRows(computed_) = rows_.topRows(computed_);
+    rows_ = std::move(grown);
+  }
+  for (Eigen::Index r = computed_; r < count; ++r) {
+    const Eigen::VectorXd a = r >= 2 ? Eigen::VectorXd(rows_.row(r - 2).transpose()) : r == 1 ? second_ : first_;
+    const Eigen::VectorXd b = r >= 1 ? Eigen::VectorXd(rows_.row(r - 1).transpose()) : second_;
+    rows_.row(r) = checked_predict(forward_, a, b, "forward").transpose();
+    ++predictions_;
+  }
+  computed_ = count;
+  return rows_;
+}
+
+TransitionPath interpolate_transition(const TransitionEnds& ends, int length, const LatentPredictor& forward,
+                                      const LatentPredictor& backward) {
+  check_ends(ends, length);
+  ForwardRun run(forward);
+  run.start(ends.first, ends.second);
+  return blend_transition(ends, length, run.rows(length - 4), backward);
+}
+
 double mean_square_step(const Eigen::MatrixXd& path) {
   if (path.rows() < 2) throw std::invalid_argument("mean_square_step: need at least 2 frames");
   double sum = 0;
@@ -82,12 +114,20 @@ void TransitionSearchParams::check() const {
 
 TransitionSearchResult search_transition(const EndsForLength& ends_for_length, const LatentPredictor& forward,
                                          const LatentPredictor& backward, const TransitionSearchParams& params) {
+  ForwardRun run(forward);
+  return search_transition(ends_for_length, run, backward, params);
+}
+
+TransitionSearchResult search_transition(const EndsForLength& ends_for_length, ForwardRun& run,
+                                         const LatentPredictor& backward, const TransitionSearchParams& params) {
   params.check();
   TransitionSearchResult result;
   for (int m = params.start_length; m <= params.max_length; m += params.length_step) {
     std::optional<TransitionEnds> ends = ends_for_length(m);
     if (!ends) break;  // this and every longer length do not fit
-    result.path = interpolate_transition(*ends, m, forward, backward);
+    check_ends(*ends, m);
+    run.start(ends->first, ends->second);  // keeps the rows already made when the left ends did not move
+    result.path = blend_transition(*ends, m, run.rows(m - 4), backward);
     result.length = m;
     ++result.tries;
     if (result.path.mean_square_step <= params.threshold) {
@@ -107,15 +147,9 @@ Eigen::MatrixXd roll_forward(const Eigen::VectorXd& before_last, const Eigen::Ve
                              const LatentPredictor& forward) {
   if (count < 0) throw std::invalid_argument("roll_forward: negative count");
   if (before_last.size() != last.size()) throw std::invalid_argument("roll_forward: points differ in dimension");
-  Eigen::MatrixXd out(count, last.size());
-  Eigen::VectorXd a = before_last, b = last;
-  for (long t = 0; t < count; ++t) {
-    Eigen::VectorXd x = checked_predict(forward, a, b, "forward");
-    out.row(t) = x.transpose();
-    a = std::move(b);
-    b = std::move(x);
-  }
-  return out;
+  ForwardRun run(forward);
+  run.start(before_last, last);
+  return run.rows(count).topRows(count);
 }
 
 }  // namespace coverbal::synth

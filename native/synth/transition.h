@@ -71,12 +71,40 @@ struct TransitionSearchResult {
   TransitionPath path;     // accepted path, or the last one tried (empty when none was feasible)
 };
 
+// The forward trajectory from two points, forward[k] k = 2, 3, ... as above, computed as far as it is asked for and
+// kept. Every length a search tries runs f from the same two points while the left ends stay put (the stream's: its
+// emitted frames), and so do a stream's candidates and its fallback: one ForwardRun serves them all with each
+// prediction made once. Rows are the same numbers interpolate_transition and roll_forward compute.
+class ForwardRun {
+ public:
+  explicit ForwardRun(const LatentPredictor& forward) : forward_(forward) {}
+  // Starts over from (first, second) unless they equal the points the kept rows come from (exactly).
+  void start(const Eigen::VectorXd& first, const Eigen::VectorXd& second);
+  // Rows [0, count) of the trajectory after `second`: row r = forward[r + 2] = f(row r-2, row r-1). Computes what is
+  // missing; the reference stays valid until the next start() or a longer rows() (which may reallocate).
+  const Eigen::MatrixXd& rows(Eigen::Index count);
+  Eigen::Index computed() const { return computed_; }
+  long predictions() const { return predictions_; }  // made since construction (a diagnostic for tests)
+
+ private:
+  const LatentPredictor& forward_;
+  Eigen::VectorXd first_, second_;
+  Eigen::MatrixXd rows_;  // [capacity][Q], rows [0, computed_) valid
+  Eigen::Index computed_ = 0;
+  long predictions_ = 0;
+  bool started_ = false;
+};
+
 // Ends for a trial length M, or nullopt when M does not fit (e.g. the neighbouring segments are too short to
 // give up the frames). Synthesis uses this because the known points move as a longer transition eats further
 // into its neighbours. Lengths are tried in increasing order and the search stops at the first that does not fit.
 using EndsForLength = std::function<std::optional<TransitionEnds>(int length)>;
 
 TransitionSearchResult search_transition(const EndsForLength& ends_for_length, const LatentPredictor& forward,
+                                         const LatentPredictor& backward, const TransitionSearchParams& params);
+// The same search, its forward trajectories taken from `run` (which holds the forward predictor): the result equals
+// the one above.
+TransitionSearchResult search_transition(const EndsForLength& ends_for_length, ForwardRun& run,
                                          const LatentPredictor& backward, const TransitionSearchParams& params);
 
 // Fixed ends (the same four points for every length).

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Synthetic segment tables and label tracks for the synthesis tests (synth/synthesize.h, synth/synthesis_stream.h):
-// smooth random latent paths, one cluster per label, and a stable stand-in for learnt dynamics.
+// smooth random latent paths, one cluster per label, a stable stand-in for learnt dynamics, and a predictor that counts.
 #pragma once
 
 #include <cstdint>
@@ -71,6 +71,20 @@ inline std::vector<int> random_labels(int frames, int classes, int max_run, std:
 class DampedPredictor final : public LatentPredictor {
  public:
   Eigen::VectorXd predict(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const override { return b + 0.8 * (b - a); }
+};
+
+// Counts the predictions it passes on to another predictor.
+class CountingPredictor final : public LatentPredictor {
+ public:
+  explicit CountingPredictor(const LatentPredictor& inner) : inner_(inner) {}
+  Eigen::VectorXd predict(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const override {
+    ++calls;
+    return inner_.predict(a, b);
+  }
+  mutable long calls = 0;
+
+ private:
+  const LatentPredictor& inner_;
 };
 
 }  // namespace coverbal::synth

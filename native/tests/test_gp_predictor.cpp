@@ -107,3 +107,29 @@ TEST(LatentPredictor, SubsamplesLargeTrainingSets) {
   const Eigen::VectorXd a = X.row(200).transpose(), b = X.row(201).transpose();
   EXPECT_LT((f.predict(a, b) - X.row(202).transpose()).norm(), 0.1 * (X.row(202) - X.row(201)).norm());
 }
+
+// predict() keeps |U_p|^2, U^T W and 1^T W: the same prediction as the kernel's own b + k(u, U) W, with and without
+// the linear and bias terms, far from the data and near it.
+TEST(LatentPredictor, PredictionEqualsTheKernelFormula) {
+  const Eigen::MatrixXd X = limit_cycle(150, 0.7, 0.3);
+  SecondOrderPredictor f = SecondOrderPredictor::train(X, {150}, PredictorDirection::kForward);
+  for (int variant = 0; variant < 3; ++variant) {
+    f.kernel.has_linear = variant != 1;
+    f.kernel.has_bias = variant != 0;
+    f.kernel.bias = 0.3;
+    for (double scale : {0.0, 1.0, 5.0}) {
+      const Eigen::VectorXd a = X.row(40).transpose() * (1 + scale), b = X.row(41).transpose() * (1 + scale);
+      Eigen::MatrixXd u(1, 6);
+      u << a.transpose(), b.transpose();
+      const Eigen::VectorXd expected = b + (cross_kernel(f.kernel, u, f.inputs) * f.weights).transpose();
+      EXPECT_LT((f.predict(a, b) - expected).cwiseAbs().maxCoeff(), 1e-12 * (1 + expected.cwiseAbs().maxCoeff()))
+          << "variant " << variant << ", scale " << scale;
+    }
+  }
+  SecondOrderPredictor unprepared;
+  unprepared.inputs = f.inputs;
+  unprepared.weights = f.weights;
+  EXPECT_THROW(unprepared.predict(X.row(0).transpose(), X.row(1).transpose()), std::logic_error);
+  unprepared.weights.conservativeResize(10, Eigen::NoChange);
+  EXPECT_THROW(unprepared.prepare(), std::invalid_argument);
+}

@@ -430,9 +430,16 @@ TEST(SynthSynthesisStream, WhenEveryCandidateIsRejectedTheFreeRunLastsTheCheapes
   const OneTakeCapture capture(table);
   std::vector<int> labels(15, 0);
   labels.resize(55, 1);
-  SynthesisStream s(table, f, f, decoder, &capture.data, by_length_only());
+  const CountingPredictor counted_f(f), counted_g(f);
+  SynthesisStream s(table, counted_f, counted_g, decoder, &capture.data, by_length_only());
   const Streamed r = run(s, labels);
   EXPECT_EQ(r.counts.fallbacks, 1);
+  // At frame 15 one forward run from the emitted frames serves both candidates' every length and the fallback: its
+  // 40 frames are that plan's forward predictions (a run per length and candidate would make 182 + 90 + 40); backward
+  // runs start at each length's own right ends (13 lengths for the 40 frames, 9 for the 20: 182 + 90). When the free
+  // run ends (the last frame) the next piece is planned the same way, from other emitted frames: 26 + 272 more.
+  EXPECT_EQ(counted_f.calls, 40 + 26);
+  EXPECT_EQ(counted_g.calls, 2 * (182 + 90));
   const Eigen::MatrixXd expected = roll_forward(r.latent.row(13).transpose(), r.latent.row(14).transpose(), 40, f);
   EXPECT_LE((r.latent.middleRows(15, 40) - expected).cwiseAbs().maxCoeff(), 1e-12);
   for (int t = 15; t < 55; ++t) EXPECT_FALSE(std::isfinite(r.source(t))) << t;

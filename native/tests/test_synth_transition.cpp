@@ -2,6 +2,7 @@
 // GP interpolation transitions (paper sec. 3.3): hand-computed cases, the blend weights, an independent 1-based
 // reference implementation of the paper's formula, exact endpoints, and the adaptive length search (3.3.1).
 #include <cmath>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -10,6 +11,7 @@
 #include "synth/latent_model.h"
 #include "synth/transition.h"
 #include "portable_random.h"
+#include "synthetic_tables.h"
 
 namespace coverbal::synth {
 namespace {
@@ -206,6 +208,77 @@ TEST(SynthTransition, SearchStopsAtFirstLengthThatDoesNotFit) {
   EXPECT_EQ(asked, (std::vector<int>{6, 8, 10, 12}));
   p.start_length = 4;
   EXPECT_THROW(p.check(), std::invalid_argument);
+}
+
+// ForwardRun: its rows are f run by hand from the two points; each is predicted once however often it is asked
+// for; the same points keep them, other points start over.
+TEST(SynthTransition, ForwardRunPredictsEachRowOnce) {
+  const MixingPredictor mixing(0.4, 0.85);
+  const CountingPredictor f(mixing);
+  const Eigen::VectorXd p0 = vec({0.1, -0.3, 0.5}), p1 = vec({0.4, -0.1, 0.2});
+  Eigen::MatrixXd by_hand(12, 3);
+  Eigen::VectorXd a = p0, b = p1;
+  for (int r = 0; r < 12; ++r) {
+    by_hand.row(r) = mixing.predict(a, b).transpose();
+    a = b;
+    b = by_hand.row(r).transpose();
+  }
+  ForwardRun run(f);
+  EXPECT_THROW(run.rows(1), std::logic_error);
+  run.start(p0, p1);
+  EXPECT_EQ(run.rows(5).topRows(5), by_hand.topRows(5));
+  EXPECT_EQ(run.rows(3).topRows(3), by_hand.topRows(3));
+  EXPECT_EQ(run.rows(12), by_hand);  // grown past its first capacity
+  EXPECT_EQ(f.calls, 12);
+  run.start(Eigen::VectorXd(p0), Eigen::VectorXd(p1));  // equal points: the rows are kept
+  EXPECT_EQ(run.rows(12), by_hand);
+  EXPECT_EQ(f.calls, 12);
+  run.start(p1, p0);
+  EXPECT_EQ(run.computed(), 0);
+  EXPECT_EQ(run.rows(1).row(0), mixing.predict(p1, p0).transpose());
+  EXPECT_EQ(f.calls, 13);
+  EXPECT_EQ(run.predictions(), 13);
+  EXPECT_THROW(run.start(vec({1}), vec({1, 2})), std::invalid_argument);
+  EXPECT_EQ(roll_forward(p0, p1, 12, mixing), by_hand);
+}
+
+// A search whose left ends stay put (the stream's) runs f once for its longest length; every length's path is still
+// interpolate_transition's for its ends, bit for bit, and a search whose left ends move (offline's) gives the same
+// result through a shared run as through its own.
+TEST(SynthTransition, SearchWithFixedLeftEndsPredictsForwardOnce) {
+  const MixingPredictor mixing_f(0.3, 0.9), mixing_g(-0.2, 0.8);
+  const CountingPredictor f(mixing_f), g(mixing_g);
+  TransitionSearchParams p;
+  p.threshold = 1e-9;  // never accepted: all 13 lengths, 6 .. 30
+  const Eigen::VectorXd l0 = vec({0, 0.1}), l1 = vec({0.2, 0.1});
+  auto right = [](int m) { return vec({3 + 0.1 * m, -1 + 0.05 * m}); };
+  const EndsForLength fixed_left = [&](int m) -> std::optional<TransitionEnds> {
+    return ends_of(l0, l1, right(m), right(m + 1));
+  };
+  const TransitionSearchResult r = search_transition(fixed_left, f, g, p);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(r.tries, 13);
+  EXPECT_EQ(f.calls, 26);   // the longest length's M - 4 rows (one run per length would make 182)
+  EXPECT_EQ(g.calls, 182);  // the backward run starts at each length's own right ends
+  const TransitionPath last = interpolate_transition(*fixed_left(30), 30, mixing_f, mixing_g);
+  EXPECT_EQ(r.path.path, last.path);
+  EXPECT_EQ(r.path.forward, last.forward);
+  EXPECT_EQ(r.path.backward, last.backward);
+  EXPECT_EQ(r.path.mean_square_step, last.mean_square_step);
+
+  const EndsForLength moving_left = [&](int m) -> std::optional<TransitionEnds> {
+    return ends_of(vec({-0.01 * m, 0.1}), l1, right(m), right(m + 1));
+  };
+  p.threshold = 0.05;
+  ForwardRun shared(mixing_f);
+  shared.start(l0, l1);
+  shared.rows(30);
+  const TransitionSearchResult own = search_transition(moving_left, mixing_f, mixing_g, p),
+                               through_shared = search_transition(moving_left, shared, mixing_g, p);
+  EXPECT_EQ(own.tries, through_shared.tries);
+  EXPECT_EQ(own.accepted, through_shared.accepted);
+  EXPECT_EQ(own.path.path, through_shared.path.path);
+  EXPECT_EQ(own.path.path, interpolate_transition(*moving_left(own.length), own.length, mixing_f, mixing_g).path);
 }
 
 TEST(SynthTransition, RollForwardWithConstantVelocityIsALine) {

@@ -124,15 +124,39 @@ SecondOrderPredictor SecondOrderPredictor::train(const Eigen::MatrixXd& X, const
   if (!cholesky_lower(K)) throw std::runtime_error("latent predictor: kernel matrix not positive definite");
   model.weights = steps;
   cholesky_solve(K, model.weights);
+  model.prepare();
   return model;
+}
+
+void SecondOrderPredictor::prepare() {
+  if (inputs.rows() != weights.rows() || inputs.cols() != 2 * weights.cols())
+    throw std::invalid_argument("latent predictor: inputs and weights differ in shape");
+  input_norms_ = inputs.rowwise().squaredNorm();
+  inputs_weights_ = inputs.transpose() * weights;
+  weight_sums_ = weights.colwise().sum();
 }
 
 Eigen::VectorXd SecondOrderPredictor::predict(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const {
   const Eigen::Index q = latent_dim();
   if (a.size() != q || b.size() != q) throw std::invalid_argument("latent predictor: a and b must be [Q]");
-  Eigen::MatrixXd u(1, 2 * q);
-  u << a.transpose(), b.transpose();
-  return b + (cross_kernel(kernel, u, inputs) * weights).transpose();
+  if (input_norms_.size() != inputs.rows() || inputs_weights_.rows() != inputs.cols() ||
+      inputs_weights_.cols() != q)
+    throw std::logic_error("latent predictor: predict() before prepare()");
+  thread_local Eigen::VectorXd k;  // [P] the RBF part of k(u, U), reused across calls on a thread
+  k.resize(inputs.rows());
+  k.noalias() = inputs.leftCols(q) * a;
+  k.noalias() += inputs.rightCols(q) * b;
+  const double uu = a.squaredNorm() + b.squaredNorm();
+  k = ((uu + input_norms_.array() - 2.0 * k.array()).max(0.0) * (-0.5 * kernel.rbf_inverse_width)).exp() *
+      kernel.rbf_variance;
+  Eigen::VectorXd x = b;
+  x.noalias() += weights.transpose() * k;
+  if (kernel.has_linear) {
+    x.noalias() += kernel.linear_variance * inputs_weights_.topRows(q).transpose() * a;
+    x.noalias() += kernel.linear_variance * inputs_weights_.bottomRows(q).transpose() * b;
+  }
+  if (kernel.has_bias) x += kernel.bias * weight_sums_.transpose();
+  return x;
 }
 
 std::map<std::string, Eigen::MatrixXd> SecondOrderPredictor::arrays(const std::string& prefix) const {
@@ -168,6 +192,7 @@ SecondOrderPredictor SecondOrderPredictor::from_arrays(const std::map<std::strin
   m.weights = get("weights");
   if (m.inputs.rows() != m.weights.rows() || m.inputs.cols() != 2 * m.weights.cols())
     throw std::invalid_argument("latent predictor from_arrays: inconsistent shapes");
+  m.prepare();
   return m;
 }
 

@@ -61,14 +61,24 @@ class SecondOrderPredictor {
   static void training_triples(const Eigen::MatrixXd& X, const std::vector<int>& sequence_lengths,
                                PredictorDirection direction, Eigen::MatrixXd& A, Eigen::MatrixXd& B, Eigen::MatrixXd& T);
 
-  // a, b: [Q] (forward: x_{t-2}, x_{t-1}; backward: x_{t+2}, x_{t+1}). Returns x_t [Q].
+  // a, b: [Q] (forward: x_{t-2}, x_{t-1}; backward: x_{t+2}, x_{t+1}). Returns x_t [Q]. Computed as
+  //   b + rbf(u, U)^T W + linear_variance (U^T W)^T u + bias 1^T W
+  // with |U_p|^2, U^T W and 1^T W kept by prepare(): one pass over U for the distances, one over W, nothing
+  // allocated but the result (the same numbers as b + k(u, U) W to rounding; test_gp_predictor).
   Eigen::VectorXd predict(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const;
+  // Keeps what predict() reuses; train() and from_arrays() call it, and so must whoever changes inputs or weights.
+  void prepare();
   Eigen::Index latent_dim() const { return weights.cols(); }
 
   // Named arrays under `prefix` (e.g. "forward.") for the model file.
   std::map<std::string, Eigen::MatrixXd> arrays(const std::string& prefix) const;
   static SecondOrderPredictor from_arrays(const std::map<std::string, Eigen::MatrixXd>& arrays,
                                           const std::string& prefix);
+
+ private:
+  Eigen::VectorXd input_norms_;       // [P] |U_p|^2
+  Eigen::MatrixXd inputs_weights_;    // [2Q][Q] U^T W
+  Eigen::RowVectorXd weight_sums_;    // [Q] 1^T W
 };
 
 }  // namespace coverbal::gp
