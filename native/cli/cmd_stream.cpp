@@ -145,6 +145,8 @@ int run(const Args& args, Io& io) {
   const double chunk_s = args.get_double("chunk-ms", 10) / 1000;
   if (!(chunk_s > 0 && chunk_s <= 1)) throw UsageError("--chunk-ms must be in (0, 1000]");
   const double seconds = args.get_double("seconds", 0);
+  const double margin_s = args.get_double("margin-ms", stream::kSendMarginSeconds * 1000) / 1000;
+  if (!(margin_s >= 0 && margin_s <= 1)) throw UsageError("--margin-ms must be in [0, 1000]");
   if (!(seconds >= 0)) throw UsageError("--seconds must be >= 0");
   const double metres = args.get_double("metres-per-unit", 0.01);
   if (!(metres > 0)) throw UsageError("--metres-per-unit must be > 0");
@@ -252,11 +254,13 @@ int run(const Args& args, Io& io) {
       session.push(samples.data(), n, push_channels, push_rate, out, source.c_str());
     }
     if (!latency_said) {  // known once the first samples set the rate (the converter's hold counts)
-      io.err << "coverbal stream: latency " << session.latency_seconds() << " s (delay the sound by it to line up)\n";
+      io.err << "coverbal stream: latency " << session.latency_seconds() << " s; paced poses leave "
+             << session.send_delay_seconds(margin_s) << " s after their time (" << margin_s * 1000
+             << " ms more for compute): delay the sound by that to line up\n";
       latency_said = true;
-      if (paced) paced->start(start, session.latency_seconds());
-      if (audio_out) {  // the sound delayed by the latency: that much silence first
-        const auto silence = static_cast<std::size_t>(std::llround(session.latency_seconds() * push_rate));
+      if (paced) paced->start(start, session.send_delay_seconds(margin_s));
+      if (audio_out) {  // the sound delayed as the poses are: that much silence first
+        const auto silence = static_cast<std::size_t>(std::llround(session.send_delay_seconds(margin_s) * push_rate));
         write_s16(*audio_out, std::vector<float>(silence * static_cast<std::size_t>(push_channels), 0.0f).data(),
                   silence * static_cast<std::size_t>(push_channels), audio_path);
       }
@@ -267,7 +271,7 @@ int run(const Args& args, Io& io) {
   if (bad_pushes > 1) io.err << "coverbal stream: warning: " << bad_pushes << " reads held bad samples (read as silence)\n";
   if (carried) io.err << "coverbal stream: warning: the input ended inside a sample frame (" << carried << " bytes left out)\n";
   if (overflows) io.err << "coverbal stream: warning: the device dropped input " << overflows << " time(s) (not read in time)\n";
-  if (paced && !latency_said) paced->start(start, session.latency_seconds());  // no input at all
+  if (paced && !latency_said) paced->start(start, session.send_delay_seconds(margin_s));  // no input at all
   session.flush(out);
   emit();
   sink->finish();
@@ -307,8 +311,8 @@ const CommandRegistration reg({
     "  coverbal stream MODEL --input device --rate 48000 --out vmc://127.0.0.1:39539   (a microphone)\n"
     "  tts ... | coverbal stream MODEL --out vmc://HOST:39539 --audio-out - | aplay -f S16_LE -r 16000   (TTS in sync)\n"
     "Ends at the end of the input, or on Ctrl-C after the poses of what was read. The latency (how far a pose\n"
-    "leaves after its time) is printed once the first samples arrived: a TTS player delays its sound by it to\n"
-    "line sound and motion up. A read holding bad samples (NaN, out of range) is taken as silence, with a warning.",
+    "leaves after its time) and the delay paced poses are sent at (the latency and --margin-ms for compute) are\n"
+    "printed once the first samples arrived: a TTS player delays its sound by the second to line sound and motion up. A read holding bad samples (NaN, out of range) is taken as silence, with a warning.",
     {
         {"input", 'i', true, false,
          "raw samples on standard input (-, the default), a sound device (device: the default input, device:NAME one "
@@ -337,8 +341,13 @@ const CommandRegistration reg({
                                       "comes (e.g. | aplay -f S16_LE -r RATE), sound and motion line up", "PATH|-"},
         {"realtime", 0, false, false, "read a sound file at the pace it would be spoken (standard input is read as "
                                       "it comes); implies --pace", ""},
-        {"pace", 0, false, false, "send each pose at its time plus the latency after the first sample arrived: a "
-                                  "steady frame rate instead of the bursts poses are decided in (on for devices)", ""},
+        {"pace", 0, false, false, "send each pose at its time plus the latency and the margin after the first sample "
+                                  "arrived: a steady frame rate instead of the bursts poses are decided in (on for "
+                                  "devices)", ""},
+        {"margin-ms", 0, true, false, "what paced poses and --audio-out wait beyond the latency, for the compute of "
+                                      "the push that makes a pose final, ms (default " +
+                                      std::to_string(static_cast<int>(std::lround(stream::kSendMarginSeconds * 1000))) +
+                                      ")", "MS"},
     },
     run,
 });

@@ -98,6 +98,9 @@ void bind_session(py::module_& m) {
            }, (std::string("Ends the utterance: the rest of its poses. ") + kPosesDoc).c_str())
       .def_property_readonly("latency_s", [](const PySession& s) { return s.session->latency_seconds(); },
                              "how far the output lags the input, seconds: the most a pose leaves after its time")
+      .def_property_readonly("send_delay_s", [](const PySession& s) { return s.session->send_delay_seconds(); },
+                             "when a paced sender sends a pose after its time, and what a player delays the sound by: "
+                             "latency_s and a margin for compute (SEND_MARGIN_S)")
       .def_property_readonly("label_latency_s", [](const PySession& s) { return s.session->label_latency_seconds(); },
                              "from a sample to the label that depends on it, seconds")
       .def_property_readonly("dimension", [](const PySession& s) { return s.session->dimension(); })
@@ -123,6 +126,7 @@ void bind_stream(py::module_& m) {
   std::vector<std::string> preset_names;
   for (const auto& p : model::stream_presets()) preset_names.push_back(p.name);
   m.attr("STREAM_PRESETS") = preset_names;
+  m.attr("SEND_MARGIN_S") = stream::kSendMarginSeconds;  // what StreamSession.send_delay_s adds to latency_s
   m.def("stream_speech_labels", [](const model::CoverbalModel& mo, const std::string& path, const std::string& preset,
                                    const std::optional<long>& pitch_lag, const std::optional<long>& activity_lag,
                                    const std::optional<double>& gap_hold_s, const std::optional<int>& crf_lag,

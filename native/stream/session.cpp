@@ -65,6 +65,12 @@ double Session::latency_seconds() const {
   return labels_.latency_seconds() + held_s_ + spline_.wait_knots() / model_.fps;
 }
 
+double Session::send_delay_seconds(double margin_s) const {
+  if (!(margin_s >= 0 && std::isfinite(margin_s)))
+    throw std::invalid_argument("stream session: the send margin must be >= 0 seconds");
+  return latency_seconds() + margin_s;
+}
+
 void Session::take(SessionPoses& out) {
   // The labels are taken whatever happens: one the synthesis refuses must not stay queued for every later push.
   struct Clear {

@@ -33,6 +33,14 @@
 
 namespace coverbal::stream {
 
+// What a paced sender (or a TTS player) waits beyond latency_seconds(): room for the compute of the push that makes a
+// pose final, which otherwise makes every pose decided at the last moment late by that much. A third of a stream's
+// poses are decided exactly at their latency (an output frame between two model frames leaves with the later one),
+// so without a margin each plan's compute shows as jitter. The budget for a push's 99th percentile; a 10 ms push of
+// the demo model took at most 3.8 ms (scripts/bench.py, docs/streaming.md), one that rejects every candidate with a
+// one-take model up to 8.4 ms, a pose then late by the rest. `coverbal stream --margin-ms` overrides it.
+constexpr double kSendMarginSeconds = 0.005;
+
 struct SessionOptions {
   model::StreamLabelOptions labels = model::stream_preset("default");
   synth::SynthesisConfig synthesis;  // seed and selection/transition settings (beat timing is not streamed)
@@ -73,6 +81,9 @@ class Session {
   // clock (the labels' latency, the rate converter's hold once a rate other than the analysis rate was pushed, and
   // the output spline's wait). What a TTS player delays the sound by so that sound and motion line up.
   double latency_seconds() const;
+  // When a paced sender sends a pose, seconds after its own time, and what a TTS player delays the sound by: the
+  // latency and a margin for compute (>= 0).
+  double send_delay_seconds(double margin_s = kSendMarginSeconds) const;
   double label_latency_seconds() const { return labels_.latency_seconds(); }
   int dimension() const { return synthesis_.dimension(); }
   double fps() const { return options_.fps; }

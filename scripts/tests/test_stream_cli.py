@@ -70,19 +70,30 @@ def test_bad_samples_are_read_as_silence_and_the_stream_goes_on(speech_s16):
     assert abs(len(proc.stdout.decode().splitlines()) - 2 * 30) <= 3
 
 
-def test_audio_out_is_the_input_delayed_by_the_latency(speech_s16, tmp_path):
-    """--audio-out: what a TTS player plays so that sound and motion line up: the latency's worth of silence, then the
-    samples exactly as they came in."""
+def test_audio_out_is_the_input_delayed_as_paced_poses_are(speech_s16, tmp_path):
+    """--audio-out: what a TTS player plays so that sound and motion line up: the send delay's worth of silence (the
+    latency and the core's margin for compute, or --margin-ms), then the samples exactly as they came in."""
     clip = speech_s16[:2 * 16000 * 2]
-    out = tmp_path / "delayed.raw"
-    proc = stream(["--audio-out", str(out)], clip)
-    assert proc.returncode == 0, proc.stderr.decode()
-    latency = float(re.search(r"latency ([0-9.]+) s", proc.stderr.decode()).group(1))
-    got = np.frombuffer(out.read_bytes(), dtype="<i2")
-    silence = int(round(latency * 16000))
-    assert abs(silence - 0.391 * 16000) <= 2
-    np.testing.assert_array_equal(got[:silence], 0)
-    np.testing.assert_array_equal(got[silence:], np.frombuffer(clip, dtype="<i2"))
+    cb = repo.load_native()
+    for margin_ms in (None, 0, 20):
+        out = tmp_path / "delayed.raw"
+        proc = stream(["--audio-out", str(out)] + ([] if margin_ms is None else ["--margin-ms", str(margin_ms)]), clip)
+        assert proc.returncode == 0, proc.stderr.decode()
+        said = re.search(r"latency ([0-9.]+) s; paced poses leave ([0-9.]+) s after", proc.stderr.decode())
+        latency, delay = float(said.group(1)), float(said.group(2))
+        margin = cb.SEND_MARGIN_S if margin_ms is None else margin_ms / 1000
+        assert abs(latency - 0.391) < 5e-4 and abs(delay - (latency + margin)) < 1e-5, (latency, delay, margin)
+        got = np.frombuffer(out.read_bytes(), dtype="<i2")
+        silence = int(round(delay * 16000))
+        np.testing.assert_array_equal(got[:silence], 0)
+        np.testing.assert_array_equal(got[silence:], np.frombuffer(clip, dtype="<i2"))
+    session = cb.StreamSession(cb.load_model(repo.DEMO_MODEL))
+    session.push(np.zeros(160, dtype=np.float32), 16000)
+    assert session.send_delay_s == session.latency_s + cb.SEND_MARGIN_S and cb.SEND_MARGIN_S > 0
+    proc = stream(["--margin-ms", "-1"], clip)
+    assert proc.returncode == 2 and "--margin-ms must be in [0, 1000]" in proc.stderr.decode()
+    proc = stream(["--audio-out", "-"], clip)  # would mix with the JSON lines
+    assert proc.returncode == 2 and "would mix" in proc.stderr.decode()
     proc = stream(["--audio-out", "-"], clip)  # would mix with the JSON lines
     assert proc.returncode == 2 and "would mix" in proc.stderr.decode()
 

@@ -70,7 +70,8 @@ class LiveRun:
         self.stream.start()
 
     def play_sound(self):
-        """Plays the strip's audible speech, delayed by the latency (Blender's aud; nothing where there is none)."""
+        """Plays the strip's audible speech, delayed by the latency and the core's margin for compute, as a paced
+        sender sends poses (Blender's aud; nothing where there is none)."""
         try:
             import aud
         except ImportError:
@@ -78,7 +79,7 @@ class LiveRun:
         try:
             rate = float(self.request.sample_rate)
             sound = aud.Sound.buffer(self.request.samples.reshape(-1, 1).astype("float32"), rate)
-            self._handle = aud.Device().play(sound.delay(self.stream.latency_s))
+            self._handle = aud.Device().play(sound.delay(self.stream.send_delay_s))
         except Exception as e:  # no sound device (a render node, a CI machine): the motion still runs
             self.warnings.append("the speech could not be played (%s); the character moves without it" % e)
 
@@ -206,7 +207,7 @@ class COVERBAL_OT_live_gestures(bpy.types.Operator):
         self._timer = wm.event_timer_add(1.0 / run.fps, window=context.window)
         wm.modal_handler_add(self)
         self.report({'INFO'}, "Coverbal: live from '%s' (%.2f s behind the speech; Esc stops)"
-                    % (run.request.strip_name, run.stream.latency_s))
+                    % (run.request.strip_name, run.stream.send_delay_s))
         return {'RUNNING_MODAL'}
 
     def modal(self, context, event):

@@ -40,6 +40,7 @@ class LiveStream:
         self._error = None
         self._thread = None
         self.latency_s = self._session.latency_s
+        self.send_delay_s = self._session.send_delay_s  # the latency and the core's margin for compute
         self.fps = float(fps)
         self.dimension = self._session.dimension
 
