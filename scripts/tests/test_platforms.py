@@ -5,7 +5,9 @@
 - coverbal.exe generate on assets/speech/jfk.flac with the demo model, under Wine: the same labels as the Linux
   build and the same poses within 1e-4 rad;
 - coverbal.exe stream under Wine, speech piped in, VMC sent over UDP to liblo's oscdump here: the same frames, bones
-  and values as the Linux build's; and from a sound device (PortAudio's MME through Wine's ALSA driver);
+  and values as the Linux build's; and from a sound device (PortAudio's MME through Wine's ALSA driver), and from
+  one that hears jfk.flac (Wine's PulseAudio driver, a private PulseAudio server): the speech recorded, the same
+  poses as the Linux build makes of those samples;
 - every Windows and macOS binary against what it may import (scripts/platforms/check_binaries.py);
 - each Windows _coverbal .pyd loaded under Wine beside a stub pythonXY.dll of exactly the API its headers declare,
   Wine's "No implementation" log treated as a failure;
@@ -16,6 +18,7 @@ The cross builds come from scripts/build_platforms.sh; COVERBAL_PLATFORMS_BUILD 
 platforms/<platform>/build (scripts/test.sh sets it). Without it these tests are skipped, saying so.
 """
 import glob
+import json
 import math
 import os
 import re
@@ -26,6 +29,7 @@ import tempfile
 import tomllib
 import zipfile
 
+import numpy as np
 import pytest
 
 import repo
@@ -272,6 +276,131 @@ def test_windows_stream_opens_a_sound_device_under_wine(tmp_path):
     proc = subprocess.run([wine_run(), exe, "stream", model, "--input", "device:no_such_device"], env=env,
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, errors="replace", timeout=300)
     assert proc.returncode == 1 and "no such input device" in proc.stderr and "In: default" in proc.stderr
+
+
+class PrivatePulse:
+    """A PulseAudio server of the test's own (its runtime folder and HOME in tmp_path, so the machine's sound setup
+    is not touched): a null sink whose monitor is the default source, and the speech played into the sink over and
+    over until stop(), so that a capture from the monitor hears it whenever it starts."""
+
+    SINK = "coverbal_speech"
+    DESCRIPTION = "Coverbal_speech"
+
+    def __init__(self, tmp_path, speech):
+        for tool in ("pulseaudio", "pactl", "pacat"):
+            if not shutil.which(tool):
+                pytest.skip("%s is not installed (scripts/apt-packages-test.txt has pulseaudio and pulseaudio-utils)"
+                            % tool)
+        run = tmp_path / "pulse_run"
+        run.mkdir(mode=0o700)
+        home = tmp_path / "pulse_home"
+        home.mkdir()
+        self.env = dict(os.environ, XDG_RUNTIME_DIR=str(run), HOME=str(home),
+                        PULSE_SERVER="unix:%s" % (run / "pulse" / "native"))
+        self.log = open(tmp_path / "pulse.log", "wb")
+        self.server = subprocess.Popen(
+            ["pulseaudio", "-n", "--daemonize=no", "--exit-idle-time=-1", "--disallow-exit", "--log-target=stderr",
+             "-L", "module-null-sink sink_name=%s sink_properties=device.description=%s" % (self.SINK, self.DESCRIPTION),
+             "-L", "module-native-protocol-unix"], env=self.env, stdout=self.log, stderr=subprocess.STDOUT)
+        self.player = None
+        self.feeding = False
+        # Ready once it answers (pactl fails until the socket is up); a server that exits is a failure to start.
+        while subprocess.run(["pactl", "info"], env=self.env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                             timeout=60).returncode != 0:
+            if self.server.poll() is not None:
+                self.log.close()
+                pytest.skip("PulseAudio would not start here: %s"
+                            % (tmp_path / "pulse.log").read_text(errors="replace")[-500:])
+        subprocess.run(["pactl", "set-default-source", self.SINK + ".monitor"], env=self.env, check=True, timeout=60)
+        self.player = subprocess.Popen(["pacat", "--playback", "-d", self.SINK, "--format=s16le", "--rate=16000",
+                                        "--channels=1", "--raw"], env=self.env, stdin=subprocess.PIPE,
+                                       stderr=subprocess.DEVNULL)
+        self.feeding = True
+        import threading
+
+        def feed():
+            try:
+                while self.feeding:  # pacat takes it at the pace it plays, so this blocks in step with the sound
+                    self.player.stdin.write(speech)
+                    self.player.stdin.flush()
+            except (BrokenPipeError, ValueError, OSError):
+                pass
+        self.feeder = threading.Thread(target=feed, daemon=True)
+        self.feeder.start()
+
+    def stop(self):
+        self.feeding = False
+        for p in (self.player, self.server):
+            if p and p.poll() is None:
+                p.kill()
+                p.wait()
+        self.feeder.join(timeout=60)
+        self.log.close()
+
+
+def best_match(played, captured):
+    """The largest normalized cross-correlation of captured against the loop of `played` (int16 arrays) over every
+    lag in one period: near 1 where the capture holds the speech, near 0 for silence or noise."""
+    ref = np.concatenate([played, played[:len(captured)]]).astype(float)
+    x = captured.astype(float)
+    n = len(ref) + len(x)
+    corr = np.fft.irfft(np.fft.rfft(ref, n) * np.fft.rfft(x[::-1], n), n)[len(x) - 1:len(ref)]
+    energy = np.sqrt(np.convolve(ref ** 2, np.ones(len(x)), "valid"))
+    return float(np.max(corr[:len(energy)] / (energy * np.sqrt(np.sum(x ** 2)) + 1e-9)))
+
+
+def test_windows_stream_records_the_speech_a_sound_device_hears_under_wine(tmp_path):
+    """coverbal.exe stream --input device under Wine, from a capture device that hears real speech: PortAudio's MME
+    through Wine's PulseAudio driver, recording the monitor of a private PulseAudio null sink that jfk.flac plays
+    into. What --audio-out wrote after its delay is the speech (normalized cross-correlation with it above 0.9), and
+    the Linux build given those same samples on standard input makes the same frames, labels and values."""
+    require_wine()
+    exe = os.path.join(platform_build("windows-x64"), "native", "coverbal.exe")
+    model = os.path.join(ROOT, "addon", "coverbal", "models", "demo.cvb")
+    speech = subprocess.run(["ffmpeg", "-v", "error", "-i", os.path.join(repo.ASSETS, "speech", "jfk.flac"), "-f",
+                             "s16le", "-ac", "1", "-ar", "16000", "-"], check=True, stdout=subprocess.PIPE,
+                            timeout=120).stdout
+    pulse = PrivatePulse(tmp_path, speech)
+    try:
+        listed = subprocess.run([wine_run(), exe, "stream", model, "--list-devices"], env=pulse.env,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, errors="replace", timeout=300)
+        assert listed.returncode == 0, listed.stderr[-2000:]
+        device = "Monitor of " + PrivatePulse.DESCRIPTION
+        if not any(line.split("\t")[0] == device for line in listed.stdout.splitlines()):
+            pytest.skip("Wine made no capture device of the PulseAudio monitor here (PortAudio lists: %s)"
+                        % (listed.stdout.strip() or "nothing"))
+        heard, poses = tmp_path / "heard.raw", tmp_path / "poses.jsonl"
+        proc = subprocess.run([wine_run(), exe, "stream", model, "--input", "device:" + device, "--rate", "16000",
+                               "--seconds", "3", "--audio-out", "Z:" + str(heard).replace("/", "\\"),
+                               "--out", "Z:" + str(poses).replace("/", "\\")],
+                              env=pulse.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              errors="replace", timeout=300)
+    finally:
+        pulse.stop()
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    delay = float(re.search(r"paced poses leave ([0-9.]+) s after", proc.stderr).group(1))
+    samples = np.frombuffer(heard.read_bytes(), dtype="<i2")
+    silence = int(round(delay * 16000))
+    np.testing.assert_array_equal(samples[:silence], 0)
+    captured = samples[silence:]
+    assert len(captured) == 3 * 16000
+    assert np.abs(captured).max() > 1000, "the device delivered silence"
+    match = best_match(np.frombuffer(speech, dtype="<i2"), captured)
+    assert match > 0.9, match
+    windows = [json.loads(line) for line in poses.read_text().splitlines()]
+    linux = subprocess.run([host_coverbal(), "stream", model], input=captured.tobytes(), stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, timeout=300)
+    assert linux.returncode == 0, linux.stderr.decode(errors="replace")[-2000:]
+    linux = [json.loads(line) for line in linux.stdout.decode().splitlines()]
+    assert len(windows) == len(linux) > 80
+    worst = 0.0
+    for a, b in zip(linux, windows):
+        assert a["frame"] == b["frame"] and a["label"] == b["label"] and set(a["bones"]) == set(b["bones"])
+        for name in a["bones"]:
+            worst = max(worst, float(np.max(np.abs(np.subtract(a["bones"][name], b["bones"][name])))))
+    print("device capture: cross-correlation with the speech %.4f; largest difference from Linux's poses %.3g"
+          % (match, worst))
+    assert worst <= 1e-4, worst
 
 
 def stub_python_dll(version, folder):
