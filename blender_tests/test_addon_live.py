@@ -49,6 +49,11 @@ class LiveGestures(unittest.TestCase):
         link = self.scene.coverbal.links[self.scene.coverbal.link_index]
         run = ops_live.LiveRun(bpy.context, link, pace=False)
         self.assertLessEqual(run.stream.latency_s, 0.4 + 0.5 / 15 + 1e-9)
+        from coverbal.core import live, native
+        # The sound waits the core's send delay (the latency and its margin for compute) and the chunk the thread
+        # pushes once it has been spoken.
+        self.assertAlmostEqual(run.stream.send_delay_s, run.stream.latency_s + native.load().SEND_MARGIN_S, places=12)
+        self.assertAlmostEqual(run.stream.sound_delay_s, run.stream.send_delay_s + live.CHUNK_S, places=12)
         hand = self.obj.pose.bones["RightForeArm"]
         rest = tuple(hand.rotation_quaternion)
         seen = []

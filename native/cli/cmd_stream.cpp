@@ -312,7 +312,8 @@ const CommandRegistration reg({
     "  tts ... | coverbal stream MODEL --out vmc://HOST:39539 --audio-out - | aplay -f S16_LE -r 16000   (TTS in sync)\n"
     "Ends at the end of the input, or on Ctrl-C after the poses of what was read. The latency (how far a pose\n"
     "leaves after its time) and the delay paced poses are sent at (the latency and --margin-ms for compute) are\n"
-    "printed once the first samples arrived: a TTS player delays its sound by the second to line sound and motion up. A read holding bad samples (NaN, out of range) is taken as silence, with a warning.",
+    "printed once the first samples arrived: a TTS player delays its sound by the second to line sound and motion\n"
+    "up. A read holding bad samples (NaN, out of range) is taken as silence, with a warning.",
     {
         {"input", 'i', true, false,
          "raw samples on standard input (-, the default), a sound device (device: the default input, device:NAME one "
@@ -336,7 +337,7 @@ const CommandRegistration reg({
          "joint names sent: vmc (Unity humanoid names, the default for vmc://), skeleton (the training skeleton's, "
          "the default otherwise) or a file of 'JOINT NAME' lines", "MAP"},
         {"metres-per-unit", 0, true, false, "skeleton units to metres for positions (default 0.01: centimetres)", "S"},
-        {"audio-out", 0, true, false, "also write the input, delayed by the latency, as raw s16le at its rate and "
+        {"audio-out", 0, true, false, "also write the input, delayed as paced poses are (the latency and --margin-ms), as raw s16le at its rate and "
                                       "channels (a file, a FIFO, or - when the poses go elsewhere): played as it "
                                       "comes (e.g. | aplay -f S16_LE -r RATE), sound and motion line up", "PATH|-"},
         {"realtime", 0, false, false, "read a sound file at the pace it would be spoken (standard input is read as "

@@ -48,8 +48,9 @@ struct OutputTarget {
 
 // Sends each frame at its own time plus a delay after the clock's start (the wall-clock time the first sample
 // arrived): a steady frame rate for receivers that draw what they get, where the stream releases frames in bursts (two
-// 30 fps frames per 15 fps model frame, decided together). With the session's latency as the delay every frame is
-// decided before it is due; one that is not goes at once. A worker thread does the sending, at raised priority
+// 30 fps frames per 15 fps model frame, decided together). With the session's send delay (its latency and a margin
+// for compute) as the delay every frame is decided before it is due unless a push outlasts the margin; one that is
+// not goes at once. A worker thread does the sending, at raised priority
 // (cli/thread_priority.h).
 //
 // How late each frame went out (sent - due, measured before the send) is kept in a histogram of kPacingBin bins, so

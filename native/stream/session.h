@@ -34,11 +34,13 @@
 namespace coverbal::stream {
 
 // What a paced sender (or a TTS player) waits beyond latency_seconds(): room for the compute of the push that makes a
-// pose final, which otherwise makes every pose decided at the last moment late by that much. A third of a stream's
-// poses are decided exactly at their latency (an output frame between two model frames leaves with the later one),
-// so without a margin each plan's compute shows as jitter. The budget for a push's 99th percentile; a 10 ms push of
-// the demo model took at most 3.8 ms (scripts/bench.py, docs/streaming.md), one that rejects every candidate with a
-// one-take model up to 8.4 ms, a pose then late by the rest. `coverbal stream --margin-ms` overrides it.
+// pose final. A third of a stream's poses (the output frames between two model frames, which leave with the later
+// one) are decided within one push of their latency: with 10 ms pushes, on the clock `coverbal stream` keeps (started
+// when the first push's samples have all arrived), that leaves them 4.3 ms at the least, and a push that plans a
+// transition can take longer (up to 24-41 ms with a one-take model before the forward predictions were shared,
+// 4.8-8.4 ms since; the demo model's up to 3.8 ms: scripts/bench.py, docs/streaming.md), each such push making a pose
+// late by the rest. 5 ms (the compute budget a push's 99th percentile is held to) covers the demo model's slowest.
+// `coverbal stream --margin-ms` overrides it.
 constexpr double kSendMarginSeconds = 0.005;
 
 struct SessionOptions {
@@ -79,7 +81,7 @@ class Session {
   void flush(SessionPoses& out);
   // How far the output lags the input, seconds: the most by which a pose leaves after its own time on the session
   // clock (the labels' latency, the rate converter's hold once a rate other than the analysis rate was pushed, and
-  // the output spline's wait). What a TTS player delays the sound by so that sound and motion line up.
+  // the output spline's wait), at sample granularity: a push of n samples may decide a pose up to n samples later.
   double latency_seconds() const;
   // When a paced sender sends a pose, seconds after its own time, and what a TTS player delays the sound by: the
   // latency and a margin for compute (>= 0).

@@ -159,7 +159,7 @@ void SynthesisStream::plan_into() {
   const MotionSegment& seg = table_.segments[static_cast<std::size_t>(ranked_.front().second)];
   const long L = piece_length(seg);
   run_.start(x_[0], x_[1]);  // the candidates' forward trajectory, as far as they ran it
-  plan_x_.topRows(L) = run_.rows(L).topRows(L);
+  plan_x_.topRows(L) = run_.rows(L);
   plan_source_.head(L).setConstant(kGenerated);
   plan_size_ = L;
   plan_kind_ = PlanKind::kFallback;

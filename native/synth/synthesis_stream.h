@@ -40,9 +40,10 @@
 //     2.8x to 1.8x; the demo model's joins were all accepted before, so nothing changed there). When none of them
 //     takes a transition, the piece of the cheapest is dropped: f runs alone from x_{b-2}, x_{b-1} over the frames it
 //     would have played, then the next piece of the label transitions from that path. A planning step that tries
-//     every candidate costs that many transition searches: with that model the longest 10 ms push took 13-15 ms
-//     with one candidate, 15 ms (`default`) / 22 ms (`low`) with two and 23-24 ms with three (scripts/bench.py, one
-//     run; the demo model's about 3 ms either way), hence two.
+//     every candidate costs that many backward runs per length (the forward run from x_{b-2}, x_{b-1} is one for
+//     all of them and the fallback: ForwardRun, synth/transition.h). Measured before the forward run was shared,
+//     with that model the longest 10 ms push took 13-15 ms with one candidate, 15 ms (`default`) / 22 ms (`low`)
+//     with two and 23-24 ms with three (scripts/bench.py, one run), hence two.
 //  5. Poses. `capture` decoding (synth/pose_decoding.h): a played frame is its captured pose; generated frames are
 //     the GP mean plus join_generated_runs' correction, anchored on the two emitted frames before (their residuals
 //     y - mean(x), whatever they were) and the two captured frames after, so pose and velocity continue on both

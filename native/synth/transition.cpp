@@ -25,7 +25,7 @@ void check_ends(const TransitionEnds& ends, int length) {
 }
 
 // The path of length m whose forward rows 2 .. m-3 are forward_rows' rows 0 .. m-5.
-TransitionPath blend_transition(const TransitionEnds& ends, int m, const Eigen::MatrixXd& forward_rows,
+TransitionPath blend_transition(const TransitionEnds& ends, int m, const Eigen::Ref<const Eigen::MatrixXd>& forward_rows,
                                 const LatentPredictor& backward) {
   const Eigen::Index q = ends.first.size();
   TransitionPath out;
@@ -69,13 +69,14 @@ void ForwardRun::start(const Eigen::VectorXd& first, const Eigen::VectorXd& seco
   second_ = second;
   computed_ = 0;
   started_ = true;
+  if (rows_.cols() != first.size()) rows_.resize(0, first.size());
 }
 
-const Eigen::MatrixXd& ForwardRun::rows(Eigen::Index count) {
+Eigen::Ref<const Eigen::MatrixXd> ForwardRun::rows(Eigen::Index count) {
   if (!started_) throw std::logic_error("forward run: rows() before start()");
   if (count < 0) throw std::invalid_argument("forward run: negative count");
-  if (count <= computed_) return rows_;
-  if (rows_.rows() < count || rows_.cols() != first_.size()) {
+  if (count <= computed_) return rows_.topRows(count);
+  if (rows_.rows() < count) {
     Eigen::MatrixXd grown(std::max<Eigen::Index>(count, 2 * rows_.rows()), first_.size());
     if (computed_ > 0) grown.topRows(computed_) = rows_.topRows(computed_);
     rows_ = std::move(grown);
@@ -87,7 +88,7 @@ const Eigen::MatrixXd& ForwardRun::rows(Eigen::Index count) {
     ++predictions_;
   }
   computed_ = count;
-  return rows_;
+  return rows_.topRows(count);
 }
 
 TransitionPath interpolate_transition(const TransitionEnds& ends, int length, const LatentPredictor& forward,
@@ -149,7 +150,7 @@ Eigen::MatrixXd roll_forward(const Eigen::VectorXd& before_last, const Eigen::Ve
   if (before_last.size() != last.size()) throw std::invalid_argument("roll_forward: points differ in dimension");
   ForwardRun run(forward);
   run.start(before_last, last);
-  return run.rows(count).topRows(count);
+  return run.rows(count);
 }
 
 }  // namespace coverbal::synth

@@ -80,9 +80,9 @@ class ForwardRun {
   explicit ForwardRun(const LatentPredictor& forward) : forward_(forward) {}
   // Starts over from (first, second) unless they equal the points the kept rows come from (exactly).
   void start(const Eigen::VectorXd& first, const Eigen::VectorXd& second);
-  // Rows [0, count) of the trajectory after `second`: row r = forward[r + 2] = f(row r-2, row r-1). Computes what is
-  // missing; the reference stays valid until the next start() or a longer rows() (which may reallocate).
-  const Eigen::MatrixXd& rows(Eigen::Index count);
+  // Rows [0, count) of the trajectory after `second`, [count][Q]: row r = forward[r + 2] = f(row r-2, row r-1).
+  // Computes what is missing; the view stays valid until the next start() or a longer rows() (which may reallocate).
+  Eigen::Ref<const Eigen::MatrixXd> rows(Eigen::Index count);
   Eigen::Index computed() const { return computed_; }
   long predictions() const { return predictions_; }  // made since construction (a diagnostic for tests)
 

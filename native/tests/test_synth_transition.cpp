@@ -226,8 +226,10 @@ TEST(SynthTransition, ForwardRunPredictsEachRowOnce) {
   ForwardRun run(f);
   EXPECT_THROW(run.rows(1), std::logic_error);
   run.start(p0, p1);
-  EXPECT_EQ(run.rows(5).topRows(5), by_hand.topRows(5));
-  EXPECT_EQ(run.rows(3).topRows(3), by_hand.topRows(3));
+  EXPECT_EQ(run.rows(0).rows(), 0);
+  EXPECT_EQ(run.rows(0).cols(), 3);
+  EXPECT_EQ(run.rows(5), by_hand.topRows(5));
+  EXPECT_EQ(run.rows(3), by_hand.topRows(3));
   EXPECT_EQ(run.rows(12), by_hand);  // grown past its first capacity
   EXPECT_EQ(f.calls, 12);
   run.start(Eigen::VectorXd(p0), Eigen::VectorXd(p1));  // equal points: the rows are kept
@@ -240,6 +242,7 @@ TEST(SynthTransition, ForwardRunPredictsEachRowOnce) {
   EXPECT_EQ(run.predictions(), 13);
   EXPECT_THROW(run.start(vec({1}), vec({1, 2})), std::invalid_argument);
   EXPECT_EQ(roll_forward(p0, p1, 12, mixing), by_hand);
+  EXPECT_EQ(roll_forward(p0, p1, 0, mixing).cols(), 3);  // [0][Q]
 }
 
 // A search whose left ends stay put (the stream's) runs f once for its longest length; every length's path is still
@@ -269,12 +272,17 @@ TEST(SynthTransition, SearchWithFixedLeftEndsPredictsForwardOnce) {
   const EndsForLength moving_left = [&](int m) -> std::optional<TransitionEnds> {
     return ends_of(vec({-0.01 * m, 0.1}), l1, right(m), right(m + 1));
   };
-  p.threshold = 0.05;
+  // Accepted at a middle length: the threshold is that length's own MSD (the shorter ones' are above it here).
+  p.threshold = interpolate_transition(*moving_left(14), 14, mixing_f, mixing_g).mean_square_step;
+  ASSERT_GT(interpolate_transition(*moving_left(6), 6, mixing_f, mixing_g).mean_square_step, p.threshold);
   ForwardRun shared(mixing_f);
   shared.start(l0, l1);
   shared.rows(30);
   const TransitionSearchResult own = search_transition(moving_left, mixing_f, mixing_g, p),
                                through_shared = search_transition(moving_left, shared, mixing_g, p);
+  EXPECT_TRUE(own.accepted);
+  EXPECT_GT(own.tries, 1);
+  EXPECT_LE(own.length, 14);
   EXPECT_EQ(own.tries, through_shared.tries);
   EXPECT_EQ(own.accepted, through_shared.accepted);
   EXPECT_EQ(own.path.path, through_shared.path.path);

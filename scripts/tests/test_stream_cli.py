@@ -94,8 +94,6 @@ def test_audio_out_is_the_input_delayed_as_paced_poses_are(speech_s16, tmp_path)
     assert proc.returncode == 2 and "--margin-ms must be in [0, 1000]" in proc.stderr.decode()
     proc = stream(["--audio-out", "-"], clip)  # would mix with the JSON lines
     assert proc.returncode == 2 and "would mix" in proc.stderr.decode()
-    proc = stream(["--audio-out", "-"], clip)  # would mix with the JSON lines
-    assert proc.returncode == 2 and "would mix" in proc.stderr.decode()
 
 
 def test_raw_input_that_ends_inside_a_sample_frame_is_said(speech_s16):

@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Live Gestures: the selected link's sound strip spoken into the core's live session (core/live.py) and the
 armature posed in the viewport as the poses come (a timer on the main thread applies the newest one), the sound
-played delayed by the session's latency so that speech and motion line up. Esc stops. With Record, what was seen
+played delayed by the session's send delay (its latency and a margin for compute) and one 10 ms chunk, so that speech
+and motion line up. Esc stops. With Record, what was seen
 is written as an action the way a bake writes one (the same retargeting, the same action, stash and undo rules).
 
 From scripts and in --background (execute) the strip is fed as fast as the session computes and every pose is
@@ -70,8 +71,8 @@ class LiveRun:
         self.stream.start()
 
     def play_sound(self):
-        """Plays the strip's audible speech, delayed by the latency and the core's margin for compute, as a paced
-        sender sends poses (Blender's aud; nothing where there is none)."""
+        """Plays the strip's audible speech, delayed by LiveStream.sound_delay_s (the latency, the core's margin for
+        compute and one chunk; Blender's aud; nothing where there is none)."""
         try:
             import aud
         except ImportError:
@@ -79,7 +80,7 @@ class LiveRun:
         try:
             rate = float(self.request.sample_rate)
             sound = aud.Sound.buffer(self.request.samples.reshape(-1, 1).astype("float32"), rate)
-            self._handle = aud.Device().play(sound.delay(self.stream.send_delay_s))
+            self._handle = aud.Device().play(sound.delay(self.stream.sound_delay_s))
         except Exception as e:  # no sound device (a render node, a CI machine): the motion still runs
             self.warnings.append("the speech could not be played (%s); the character moves without it" % e)
 
@@ -207,7 +208,7 @@ class COVERBAL_OT_live_gestures(bpy.types.Operator):
         self._timer = wm.event_timer_add(1.0 / run.fps, window=context.window)
         wm.modal_handler_add(self)
         self.report({'INFO'}, "Coverbal: live from '%s' (%.2f s behind the speech; Esc stops)"
-                    % (run.request.strip_name, run.stream.send_delay_s))
+                    % (run.request.strip_name, run.stream.sound_delay_s))
         return {'RUNNING_MODAL'}
 
     def modal(self, context, event):

@@ -41,6 +41,9 @@ class LiveStream:
         self._thread = None
         self.latency_s = self._session.latency_s
         self.send_delay_s = self._session.send_delay_s  # the latency and the core's margin for compute
+        # What the sound is delayed by: the send delay, and one chunk, since the clock here starts with the first
+        # chunk's first sample and a chunk is pushed once its last has been spoken (a pose decided at a push's end).
+        self.sound_delay_s = self.send_delay_s + CHUNK_S
         self.fps = float(fps)
         self.dimension = self._session.dimension
 
