@@ -258,7 +258,10 @@ def test_windows_stream_opens_a_sound_device_under_wine(tmp_path):
     home.mkdir()
     (home / ".asoundrc").write_text('pcm.!default {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n'
                                     '  infile "%s"\n  format "raw"\n}\n' % raw)
-    env = dict(os.environ, HOME=str(home))
+    # Wine tries PulseAudio before ALSA: a server it cannot reach (and none autospawned) leaves it the ALSA device.
+    env = dict(os.environ, HOME=str(home), PULSE_SERVER="unix:%s" % (tmp_path / "no_pulse"))
+    (home / ".config" / "pulse").mkdir(parents=True)
+    (home / ".config" / "pulse" / "client.conf").write_text("autospawn = no\n")
     listed = subprocess.run([wine_run(), exe, "stream", model, "--list-devices"], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, errors="replace", timeout=300)
     assert listed.returncode == 0, listed.stderr[-2000:]
