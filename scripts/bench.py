@@ -17,7 +17,8 @@ so only same-run ratios are comparable between runs):
    Blender's own BVH importer would be the natural baseline but fails in Debian's Blender 3.4 with Python 3.11
    (io_anim_bvh opens the file with mode 'rU').
 
-5. live output pacing: `coverbal stream --realtime` on jfk.flac, idle and under 2x load (twice as many busy processes
+5. live output pacing: `coverbal stream --realtime` on jfk.flac with the demo model (and --model's where it is
+   another), idle and under 2x load (twice as many busy processes
    as CPUs): how late its 30 fps poses were sent and how far their intervals were off (the sender's own figures, at
    the priority it was granted; run as root, also as an ordinary user, without real-time scheduling), and the
    intervals as a reader at normal priority receives them.
@@ -263,7 +264,8 @@ def bench_pacing(module_dir, model_path, speech):
     processes as CPUs (2x load): the intervals between poses as the sender sent them (its own figures, on stderr)
     and as a reader at normal priority receives them (the reader's own waking up included)."""
     exe = os.path.join(module_dir, "coverbal")
-    print("\n== 5. live output pacing (coverbal stream --realtime, %s, 30 fps: 33.3 ms apart)" % os.path.basename(speech))
+    print("\n== 5. live output pacing (coverbal stream --realtime, %s, %s, 30 fps: 33.3 ms apart)"
+          % (os.path.basename(model_path), os.path.basename(speech)))
     cmd = [exe, "stream", model_path, "--input", speech, "--realtime"]
     busy_count = 2 * (os.cpu_count() or 1)
     cases = [("idle", 0, []), ("2x load", busy_count, [])]
@@ -350,7 +352,12 @@ def main():
     if "blender" not in skip:
         results["blender"] = bench_blender(cb, model, wav_test, args.out, args.bake_seconds, args.build)
     if "pacing" not in skip:
-        results["pacing"] = bench_pacing(module_dir, repo.DEMO_MODEL, os.path.join(repo.ASSETS, "speech", "jfk.flac"))
+        # The demo model, and the benchmark's model where it is another (a model of one take plans slower: more of its
+        # joins are rejected, and a push that rejects them all is the slowest there is).
+        speech = os.path.join(repo.ASSETS, "speech", "jfk.flac")
+        models = [repo.DEMO_MODEL] + ([args.model] if os.path.exists(args.model) and
+                                      os.path.realpath(args.model) != os.path.realpath(repo.DEMO_MODEL) else [])
+        results["pacing"] = {os.path.basename(m): bench_pacing(module_dir, m, speech) for m in models}
     print("\nload average at end: %.2f %.2f %.2f" % os.getloadavg())
     with open(os.path.join(args.out, "bench.json"), "w") as f:
         json.dump(results, f, indent=1)

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <ostream>
 #include <thread>
 #include <vector>
@@ -29,6 +30,7 @@
 #include "cli/device_input.h"
 #include "cli/progress_display.h"
 #include "cli/stream_output.h"
+#include "cli/thread_priority.h"
 #include "common/error.h"
 #include "crf/model.h"
 #include "model/coverbal_model.h"
@@ -182,6 +184,13 @@ int run(const Args& args, Io& io) {
   if (device) mic = std::make_unique<DeviceInput>(input == "device" ? "" : input.substr(7), rate, static_cast<int>(channels));
   io.err << "coverbal stream: " << (mic ? "device '" + mic->name() + "'" : raw ? "raw samples on standard input" : input)
          << " -> " << args.get("out", "-") << "\n";
+  // Live input sent paced: this thread, which reads the input and computes the poses, runs ahead of ordinary work
+  // too (one step below the sender), or under load a pose is not computed when it is due (cli/thread_priority.h).
+  std::optional<ThreadPriority> compute_priority;
+  if (paced && (mic || raw || realtime)) {
+    compute_priority.emplace(ThreadRole::kCompute);
+    io.err << "coverbal stream: reading and computing at " << compute_priority->description() << "\n";
+  }
 
 #ifdef _WIN32
   if (raw) _setmode(_fileno(stdin), _O_BINARY);

@@ -25,11 +25,14 @@ namespace coverbal::cli {
 
 #ifdef _WIN32
 
-ThreadPriority::ThreadPriority() {
-  timer_period_ = timeBeginPeriod(1) == TIMERR_NOERROR;
-  const bool raised = SetThreadPriority(GetCurrentThread(), THREAD_PRIORITY_TIME_CRITICAL) != 0;
-  description_ = std::string(raised ? "time-critical priority" : "normal priority (SetThreadPriority failed)") +
-                 (timer_period_ ? ", 1 ms timer" : ", default timer (timeBeginPeriod failed)");
+ThreadPriority::ThreadPriority(ThreadRole role) {
+  const bool sender = role == ThreadRole::kSender;
+  if (sender) timer_period_ = timeBeginPeriod(1) == TIMERR_NOERROR;
+  const bool raised =
+      SetThreadPriority(GetCurrentThread(), sender ? THREAD_PRIORITY_TIME_CRITICAL : THREAD_PRIORITY_HIGHEST) != 0;
+  description_ = std::string(raised ? (sender ? "time-critical priority" : "highest priority")
+                                    : "normal priority (SetThreadPriority failed)");
+  if (sender) description_ += timer_period_ ? ", 1 ms timer" : ", default timer (timeBeginPeriod failed)";
 }
 
 ThreadPriority::~ThreadPriority() {
@@ -41,10 +44,12 @@ ThreadPriority::~ThreadPriority() {
 // Darwin's SCHED_FIFO priorities are Mach base priorities, where ordinary threads sit at 31: SCHED_FIFO 10 would run
 // the thread below them. The quality-of-service class for work the user is waiting on is what macOS schedules first
 // (and time-critical timers coalesce least); any user may ask for it.
-ThreadPriority::ThreadPriority() {
-  const int rc = pthread_set_qos_class_self_np(QOS_CLASS_USER_INTERACTIVE, 0);
-  description_ = rc == 0 ? "user-interactive quality of service"
-                           : std::string("normal priority (no user-interactive QoS: ") + std::strerror(rc) + ")";
+ThreadPriority::ThreadPriority(ThreadRole role) {
+  const bool sender = role == ThreadRole::kSender;
+  const int rc = pthread_set_qos_class_self_np(sender ? QOS_CLASS_USER_INTERACTIVE : QOS_CLASS_USER_INITIATED, 0);
+  const std::string qos = sender ? "user-interactive" : "user-initiated";
+  description_ = rc == 0 ? qos + " quality of service"
+                         : "normal priority (no " + qos + " QoS: " + std::strerror(rc) + ")";
 }
 
 ThreadPriority::~ThreadPriority() = default;
@@ -53,10 +58,10 @@ ThreadPriority::~ThreadPriority() = default;
 
 constexpr int kNiceFloor = 10;  // never asks for a nice value below -10 (where the desktop's own threads sit)
 
-ThreadPriority::ThreadPriority() {
+ThreadPriority::ThreadPriority(ThreadRole role) {
   sched_param param{};
-  param.sched_priority = std::clamp(kRealtimePriority, sched_get_priority_min(SCHED_FIFO),
-                                    sched_get_priority_max(SCHED_FIFO));
+  param.sched_priority = std::clamp(kRealtimePriority - (role == ThreadRole::kCompute ? 1 : 0),
+                                    sched_get_priority_min(SCHED_FIFO), sched_get_priority_max(SCHED_FIFO));
   const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
   if (rc == 0) {
     description_ = "real-time priority (SCHED_FIFO " + std::to_string(param.sched_priority) + ")";

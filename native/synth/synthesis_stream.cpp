@@ -32,7 +32,7 @@ const SynthesisConfig& checked(const SynthesisConfig& config, const SegmentTable
 SynthesisStream::SynthesisStream(const SegmentTable& table, const LatentPredictor& forward,
                                  const LatentPredictor& backward, const PoseDecoder& decoder,
                                  const CaptureData* capture, const SynthesisConfig& config)
-    : table_(table), forward_(forward), backward_(backward), decoder_(decoder), capture_(capture), run_(forward),
+    : table_(table), backward_(backward), decoder_(decoder), capture_(capture), run_(forward),
       config_(checked(config, table)), rng_(config.seed) {
   Q_ = table.dimension();
   if (capture_) {

@@ -119,7 +119,6 @@ class SynthesisStream {
   void check_label(int label) const;
 
   const SegmentTable& table_;
-  const LatentPredictor& forward_;
   const LatentPredictor& backward_;
   const PoseDecoder& decoder_;
   const CaptureData* capture_;
