@@ -187,7 +187,8 @@ int run(const Args& args, Io& io) {
   // Live input sent paced: this thread, which reads the input and computes the poses, runs ahead of ordinary work
   // too (one step below the sender), or under load a pose is not computed when it is due (cli/thread_priority.h).
   std::optional<ThreadPriority> compute_priority;
-  if (paced && (mic || raw || realtime)) {
+  const bool live = mic || raw || realtime;  // input arrives as it is spoken (a file without --realtime runs ahead)
+  if (paced && live) {
     compute_priority.emplace(ThreadRole::kCompute);
     io.err << "coverbal stream: reading and computing at " << compute_priority->description() << "\n";
   }
@@ -223,6 +224,7 @@ int run(const Args& args, Io& io) {
     out.clear();
   };
   long overflows = 0, bad_pushes = 0;
+  double slowest_push_s = 0;  // the longest a push took: what the margin must cover
   bool latency_said = false;
   while (!ProgressDisplay::interrupted() && !(seconds > 0 && read_s >= seconds - 1e-9)) {
     std::size_t n = 0;
@@ -254,6 +256,7 @@ int run(const Args& args, Io& io) {
     if (realtime) std::this_thread::sleep_until(start + std::chrono::duration<double>(read_s));
     read_s += static_cast<double>(n) / push_rate;
     const std::string source = mic ? "device:" + mic->name() : raw ? "standard input" : input;
+    const auto push_start = std::chrono::steady_clock::now();
     try {
       session.push(samples.data(), n, push_channels, push_rate, out, source.c_str());
     } catch (const InputError& e) {
@@ -262,6 +265,8 @@ int run(const Args& args, Io& io) {
       std::fill(samples.begin(), samples.begin() + static_cast<long>(n) * push_channels, 0.0f);
       session.push(samples.data(), n, push_channels, push_rate, out, source.c_str());
     }
+    slowest_push_s = std::max(slowest_push_s,
+                              std::chrono::duration<double>(std::chrono::steady_clock::now() - push_start).count());
     if (!latency_said) {  // known once the first samples set the rate (the converter's hold counts)
       io.err << "coverbal stream: latency " << session.latency_seconds() << " s; paced poses leave "
              << session.send_delay_seconds(margin_s) << " s after their time (" << margin_s * 1000
@@ -293,6 +298,12 @@ int run(const Args& args, Io& io) {
                   p.frames, p.priority.c_str(), p.late_p50_s * 1e3, p.late_p99_s * 1e3, p.late_max_s * 1e3,
                   p.interval_p99_s * 1e3, p.interval_max_s * 1e3);
     io.err << line;
+    std::snprintf(line, sizeof line, "coverbal stream: the slowest push took %.2f ms (margin %.2f ms)\n",
+                  slowest_push_s * 1e3, margin_s * 1e3);
+    io.err << line;
+    if (live && slowest_push_s > margin_s)  // the poses it decided may have left late by the rest, less their slack
+      io.err << "coverbal stream: warning: a push took longer than the margin for compute, so poses may have gone "
+                "out late (raise --margin-ms)\n";
   }
   const auto& c = session.counts();
   io.err << "coverbal stream: " << read_s << " s of speech, " << c.frames << " model frames, " << c.transitions

@@ -96,6 +96,20 @@ def test_audio_out_is_the_input_delayed_as_paced_poses_are(speech_s16, tmp_path)
     assert proc.returncode == 2 and "would mix" in proc.stderr.decode()
 
 
+def test_paced_output_says_its_slowest_push_against_the_margin(speech_s16):
+    """--pace on live input reports the longest a push took next to the margin for compute, and warns when a push
+    outlasted it (with no margin at all, any push does)."""
+    clip = speech_s16[:2 * 16000 * 1]
+    for margin_ms, warned in (("0", True), ("1000", False)):
+        proc = stream(["--pace", "--margin-ms", margin_ms], clip)
+        assert proc.returncode == 0, proc.stderr.decode()
+        err = proc.stderr.decode()
+        took = re.search(r"the slowest push took ([0-9.]+) ms \(margin ([0-9.]+) ms\)", err)
+        assert took and float(took.group(2)) == float(margin_ms), err
+        assert float(took.group(1)) > 0
+        assert ("a push took longer than the margin" in err) == warned, err
+
+
 def test_raw_input_that_ends_inside_a_sample_frame_is_said(speech_s16):
     proc = stream(["--format", "s16le", "--channels", "2"], speech_s16[:16001 * 4 + 3])
     assert proc.returncode == 0, proc.stderr.decode()
