@@ -47,10 +47,11 @@ from eval import training  # noqa: E402
 # (pitch lag, activity lag: 10 ms analysis frames; pause hold: s; CRF lag, observation rows waited for (-1: the
 # window's whole reach): motion frames; switch penalty: nats per change of label in the decoder) of the chain
 # measured. The "low" preset is the first row, "default" the fifth.
-CHAIN = [(2, 5, 0.3, 1, 0, 0.0), (2, 5, 0.3, 1, 0, 1.0), (2, 5, 0.3, 1, 1, 0.0), (2, 5, 0.3, 1, -1, 0.0),
+CHAIN = [(1, 7, 0.325, 1, 0, 0.25), (1, 7, 0.325, 1, 0, 1.0), (1, 7, 0.325, 1, 1, 0.25), (1, 7, 0.325, 1, -1, 0.25),
          (5, 12, 0.3, 2, 0, 1.0), (5, 12, 0.3, 2, 0, 0.0), (5, 15, 0.3, 2, 0, 1.0), (5, 15, 0.3, 2, -1, 1.0),
          (5, 25, 0.3, 2, -1, 1.0), (5, 40, 0.3, 4, -1, 1.0),
          (5, 12, 0.0, 2, 0, 1.0),  # the default preset with no pause held
+         (2, 5, 0.3, 1, 0, 0.0),  # the low preset before its lags, hold and penalty were chosen on a grid
          (5, 70, 0.0, 2, 0, 1.0)]  # the last: an activity lag of the gap fill's 0.7 s, so every pause's end is known
 
 
@@ -242,8 +243,8 @@ def main(argv=None):
     if chain:
         write_table(args.out, "streaming_chain", chain, [
             ("speech", "%s", "speech"), ("pitch / activity lag (10 ms)", "%d / %d", ("pitch_lag", "activity_lag")),
-            ("pause hold (s)", "%.2f", "gap_hold_s"), ("CRF lag (frames)", "%d", "crf_lag"),
-            ("observation rows waited for", "%s", "observation_shown"), ("switch penalty", "%.1f", "switch_penalty"),
+            ("pause hold (s)", "%.3f", "gap_hold_s"), ("CRF lag (frames)", "%d", "crf_lag"),
+            ("observation rows waited for", "%s", "observation_shown"), ("switch penalty", "%.2f", "switch_penalty"),
             ("latency (s)", "%.3f", "latency_s")] + COMMON_COLUMNS
             + [("speaking agreement", "%.4f", "speaking_agreement")])
     held_out = held_out_motion(cb, args.out) if args.held_out else []

@@ -159,14 +159,15 @@ void LabelStream::finish(std::vector<StreamedLabel>& out) {
 const std::vector<StreamPreset>& stream_presets() {
   static const std::vector<StreamPreset> presets = [] {
     StreamLabelOptions low;
-    low.features.pitch_lag = 2;
-    low.features.activity_lag = 5;
+    low.features.pitch_lag = 1;
+    low.features.activity_lag = 7;
+    low.features.gap_hold_s = 0.325;
     low.crf_lag = 1;
-    low.switch_penalty = 0;
+    low.switch_penalty = 0.25;
     low.observation_ahead = 0;
     return std::vector<StreamPreset>{
         {"default", "a live character: labels 0.36 s behind the speech, poses at 30 fps 0.39 s (demo model)", StreamLabelOptions{}},
-        {"low", "the lowest latency: labels 0.19 s behind the speech, poses at 30 fps 0.23 s; a few more label changes", low}};
+        {"low", "the lowest latency: labels 0.20 s behind the speech, poses at 30 fps 0.23 s; a few more label changes", low}};
   }();
   return presets;
 }

@@ -65,8 +65,9 @@ struct StreamLabelOptions {
 //   default  pitch lag 50 ms, activity lag 120 ms, CRF lag 2 frames, no observation rows waited for, switch penalty
 //            1: 0.358 s, and 0.391 s for poses at 30 fps (the 400 ms budget of a live character); labels agree with
 //            offline on 0.975 / 0.979 of the ZEGGS takes' frames, 0.933 of jfk.flac's
-//   low      pitch lag 20 ms, activity lag 50 ms, CRF lag 1 frame, none waited for, no switch penalty (1 lowers
-//            the agreement there): 0.191 s, 0.225 s for poses at 30 fps (250 ms budget); 0.969 / 0.973, 0.885
+//   low      pitch lag 10 ms, activity lag 70 ms, pauses held 0.325 s, CRF lag 1 frame, none waited for, switch
+//            penalty 0.25 (chosen on a grid on the training takes: docs/streaming.md "Label runs"): 0.201 s, 0.234 s
+//            for poses at 30 fps (250 ms budget, 0.240 s at most at any input rate); 0.9715 / 0.9764, 0.897
 struct StreamPreset {
   const char* name;
   const char* description;

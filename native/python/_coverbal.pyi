@@ -1651,7 +1651,7 @@ def speech_labels(model: Model, path: str, lag: int | None = None, progress: typ
 def stream_speech_labels(model: Model, path: str, preset: str = 'default', pitch_lag: int | None = None, activity_lag: int | None = None, gap_hold_s: float | None = None, crf_lag: int | None = None, observation_ahead: int | None = None, switch_penalty: float | None = None, progress: typing.Any = None) -> dict:
     """
     Speech file -> the labels a live stream gives it, with a preset of STREAM_PRESETS ('default': 0.36 s
-    behind the speech with the demo model, 'low': 0.19 s) and any of its settings overridden: the audio
+    behind the speech with the demo model, 'low': 0.20 s) and any of its settings overridden: the audio
     pushed 10 ms at a time through causal
     features (pitch_lag and activity_lag in 10 ms analysis frames, gap_hold_s of a pause held as speech),
     causal CRF inputs and the CRF decoded with a fixed lag (crf_lag frames at the model's rate), each frame

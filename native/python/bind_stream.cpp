@@ -159,7 +159,7 @@ void bind_stream(py::module_& m) {
         py::arg("crf_lag") = py::none(), py::arg("observation_ahead") = py::none(),
         py::arg("switch_penalty") = py::none(), py::arg("progress") = py::none(),
         "Speech file -> the labels a live stream gives it, with a preset of STREAM_PRESETS ('default': 0.36 s\n"
-        "behind the speech with the demo model, 'low': 0.19 s) and any of its settings overridden: the audio\n"
+        "behind the speech with the demo model, 'low': 0.20 s) and any of its settings overridden: the audio\n"
         "pushed 10 ms at a time through causal\n"
         "features (pitch_lag and activity_lag in 10 ms analysis frames, gap_hold_s of a pause held as speech),\n"
         "causal CRF inputs and the CRF decoded with a fixed lag (crf_lag frames at the model's rate), each frame\n"

@@ -155,6 +155,19 @@ TEST(StreamSession, PresetsKeepTheirBudgetsAt30Fps) {
   EXPECT_LE(Session(demo(), o).latency_seconds(), 0.250);
   // The wait of the output spline is in it: half a model frame at 30 fps.
   EXPECT_NEAR(Session(demo(), o).latency_seconds() - Session(demo(), o).label_latency_seconds(), 0.5 / demo().fps, 1e-9);
+  // At other input rates the converter holds a few samples more (6 ms at 8 kHz): still inside the budgets.
+  for (const double rate : {8000.0, 11025.0, 22050.0, 44100.0, 48000.0, 96000.0}) {
+    for (const char* preset : {"default", "low"}) {
+      o.labels = coverbal::model::stream_preset(preset);
+      Session s(demo(), o);
+      const double at_analysis_rate = s.latency_seconds();
+      const std::vector<float> x = room_noise(static_cast<std::size_t>(rate), 2);
+      SessionPoses out;
+      for (std::size_t i = 0; i < x.size(); i += 256) s.push(x.data() + i, std::min<std::size_t>(256, x.size() - i), rate, out);
+      EXPECT_GT(s.latency_seconds(), at_analysis_rate) << preset << " at " << rate;
+      EXPECT_LE(s.latency_seconds(), std::string(preset) == "low" ? 0.250 : 0.400) << preset << " at " << rate;
+    }
+  }
 }
 
 TEST(StreamSession, OtherRatesFlushAndBadInput) {

@@ -50,6 +50,22 @@ def test_the_streamed_chain_table(tmp_path, monkeypatch):
     assert chain[0]["speaking_agreement"] < chain[1]["speaking_agreement"]
 
 
+def test_the_chain_table_measures_the_presets():
+    # The docs read the chain table's first row as the low preset and its fifth as the default one: the settings
+    # written there must be the core's presets (the labels and latency of each, on the bundled clip).
+    cb = repo.load_native()
+    model = cb.load_model(repo.DEMO_MODEL)
+    clip = os.path.join(repo.ASSETS, "speech", "jfk.flac")
+    for preset, row in (("low", evaluate_streaming.CHAIN[0]), ("default", evaluate_streaming.CHAIN[4])):
+        pitch_lag, activity_lag, hold, crf_lag, ahead, penalty = row
+        other = "default" if preset == "low" else "low"
+        written = cb.stream_speech_labels(model, clip, preset=other, pitch_lag=pitch_lag, activity_lag=activity_lag,
+                                          gap_hold_s=hold, crf_lag=crf_lag, observation_ahead=ahead,
+                                          switch_penalty=penalty)
+        core = cb.stream_speech_labels(model, clip, preset=preset)
+        assert written["labels"] == core["labels"] and written["latency_s"] == core["latency_s"], preset
+
+
 def test_the_live_motion_table(tmp_path, monkeypatch):
     clip = os.path.join(repo.ASSETS, "speech", "jfk.flac")
     monkeypatch.setattr(evaluate_streaming, "speech_files", lambda: [clip])

@@ -110,7 +110,7 @@ class CoverbalSceneSettings(bpy.types.PropertyGroup):
                                          "where they are; the spine carries the lean")
     live_preset: EnumProperty(name="Latency", items=_live_preset_items,
                               description="Live Gestures: how far the motion may lag the speech (default: 0.40 s at 30 "
-                                          "fps, low: 0.23 s with a few more label changes)")
+                                          "fps, low: 0.24 s with a few more label changes)")
     live_record: BoolProperty(name="Record", default=False,
                               description="Live Gestures: write what was seen as an action, as a bake would")
     fit_scene_range: BoolProperty(name="Fit Scene Range", default=True,
