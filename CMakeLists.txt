@@ -68,7 +68,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_library(coverbal_dep_sndfile INTERFACE)
 add_library(coverbal_dep_samplerate INTERFACE)
 add_library(coverbal_dep_lapack INTERFACE)
-# OSC output and sound-device input of `coverbal stream` (cli/stream_output.h, cli/device_input.h): liblo and PortAudio
+# OSC output of `coverbal stream` (cli/stream_output.h) and sound-device input (device/sound_input.h): liblo and PortAudio
 # where the build has them (Debian: liblo-dev, portaudio19-dev). The cross builds link both built static from Debian's
 # sources (scripts/platforms/deps.sh); macOS goes without PortAudio, and says so.
 add_library(coverbal_dep_osc INTERFACE)
@@ -126,10 +126,14 @@ else()
   else()
     message(STATUS "liblo not found: coverbal stream will have no OSC/VMC output (Debian: liblo-dev)")
   endif()
-  pkg_check_modules(PORTAUDIO IMPORTED_TARGET portaudio-2.0)
+  # Only PortAudio's header: the library is loaded when a device is first asked for (device/portaudio_api.h), so the
+  # module and the CLI load where it is not installed (an artist's machine) and say what to install when it is needed.
+  pkg_check_modules(PORTAUDIO portaudio-2.0)
   if(PORTAUDIO_FOUND)
-    target_link_libraries(coverbal_dep_audio_device INTERFACE PkgConfig::PORTAUDIO)
-    target_compile_definitions(coverbal_dep_audio_device INTERFACE COVERBAL_HAVE_PORTAUDIO=1)
+    target_include_directories(coverbal_dep_audio_device INTERFACE ${PORTAUDIO_INCLUDE_DIRS})
+    target_link_libraries(coverbal_dep_audio_device INTERFACE ${CMAKE_DL_LIBS})
+    target_compile_definitions(coverbal_dep_audio_device INTERFACE COVERBAL_HAVE_PORTAUDIO=1
+                               COVERBAL_PORTAUDIO_DYNAMIC="libportaudio.so.2")
   else()
     message(STATUS "PortAudio not found: coverbal stream will have no sound-device input (Debian: portaudio19-dev)")
   endif()

@@ -39,9 +39,10 @@ find_package(nlohmann_json 3 REQUIRED)
 coverbal_concern(model model coverbal_synth coverbal_crf coverbal_audio coverbal_motion
                  nlohmann_json::nlohmann_json)
 coverbal_concern(stream stream coverbal_model)
+coverbal_concern(device device coverbal_common coverbal_dep_audio_device)
 
 add_library(coverbal_core INTERFACE)
-target_link_libraries(coverbal_core INTERFACE coverbal_stream coverbal_model coverbal_synth coverbal_gp coverbal_crf
+target_link_libraries(coverbal_core INTERFACE coverbal_device coverbal_stream coverbal_model coverbal_synth coverbal_gp coverbal_crf
                       coverbal_audio coverbal_motion coverbal_optim coverbal_common)
 
 # The coverbal tool: a library of commands (objects, so every command's static registration is linked) and a
@@ -55,7 +56,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${plots_dir}/feat
 configure_file(cli/embedded_plots.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/embedded_plots.h @ONLY)
 add_library(coverbal_cli OBJECT ${cli_srcs})
 target_include_directories(coverbal_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(coverbal_cli PUBLIC coverbal_core coverbal_dep_osc coverbal_dep_audio_device)
+target_link_libraries(coverbal_cli PUBLIC coverbal_core coverbal_dep_osc)
 if(WIN32)
   target_link_libraries(coverbal_cli PUBLIC winmm)  # timeBeginPeriod: paced output (cli/thread_priority.h)
 endif()

@@ -62,7 +62,17 @@ BUNDLED = [
     ("eigen3", "eigen3", "Eigen", "MPL-2.0", "header-only, compiled in"),
     ("nlohmann_json", "nlohmann-json3", "nlohmann/json", "MIT", "header-only, compiled in"),
     ("pybind11", "pybind11", "pybind11", "BSD-3-Clause", "header-only, compiled in"),
-]  # the Blender whose extension builder makes the zips (an LTS of blender_pythons.txt)
+]
+# Only in some platforms' modules: PortAudio (sound-device input, native/device/) is linked statically into the Windows
+# one; macOS' would need Apple's CoreAudio SDK.
+BUNDLED_ON = {
+    "windows-x64": [("portaudio", "portaudio19", "PortAudio", "MIT", "static")],
+}
+
+
+def bundled(platform):
+    """What the platform's module holds besides Coverbal: BUNDLED and its own."""
+    return BUNDLED + BUNDLED_ON.get(platform, [])  # the Blender whose extension builder makes the zips (an LTS of blender_pythons.txt)
 
 
 def log(msg):
@@ -154,7 +164,7 @@ def license_folders(build, platform, scratch):
     pybind11 one is made in scratch)."""
     licenses = os.path.join(build, "platforms", platform, "deps", "share", "licenses")
     folders = []
-    for name, _source, _what, _licence, _how in BUNDLED:
+    for name, _source, _what, _licence, _how in bundled(platform):
         path = pybind11_dir(build) if name == "pybind11" else os.path.join(licenses, name)
         if not os.path.isdir(path) or not os.listdir(path):
             raise SystemExit("build_extensions: no licence files for %s in %s" % (name, path))
@@ -173,7 +183,7 @@ def notice_file(build, platform, out_dir):
     sources = open(versions).read().splitlines() if os.path.exists(versions) else []
     lines = ["Coverbal's compiled core for %s (GPL-3.0-or-later, the add-on's LICENSE) bundles:" % platform, ""]
     pybind11 = os.path.basename(pybind11_dir(build)).replace(".dist-info", "").replace("-", " ")
-    for name, package, what, licence, how in BUNDLED:
+    for name, package, what, licence, how in bundled(platform):
         source = [l for l in sources if re.search(r"(source %s |PyPI %s-)" % (re.escape(package), re.escape(package)), l)]
         if name == "pybind11":
             source = ["PyPI %s" % pybind11]

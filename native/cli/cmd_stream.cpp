@@ -27,12 +27,12 @@
 #include "audio/decode.h"
 #include "cli/args.h"
 #include "cli/command.h"
-#include "cli/device_input.h"
 #include "cli/progress_display.h"
 #include "cli/stream_output.h"
 #include "cli/thread_priority.h"
 #include "common/error.h"
 #include "crf/model.h"
+#include "device/sound_input.h"
 #include "model/coverbal_model.h"
 #include "model/stream_labels.h"
 #include "stream/bone_frames.h"
@@ -104,7 +104,7 @@ void write_s16(std::ostream& out, const float* x, std::size_t n, const std::stri
 }
 
 int list_devices(Io& io) {
-  for (const InputDevice& d : input_devices())
+  for (const device::InputDevice& d : device::input_devices())
     io.out << d.name << "\t" << d.host_api << "\t" << d.max_channels << " channel(s)\t" << d.default_rate << " Hz\n";
   return kOk;
 }
@@ -180,8 +180,12 @@ int run(const Args& args, Io& io) {
     paced = wrapper.get();
     sink = std::move(wrapper);
   }
-  std::unique_ptr<DeviceInput> mic;
-  if (device) mic = std::make_unique<DeviceInput>(input == "device" ? "" : input.substr(7), rate, static_cast<int>(channels));
+  if (device && !device::sound_input_built())
+    throw UsageError("this build of coverbal has no sound-device input (built without PortAudio): pipe raw samples "
+                     "into --input -");
+  std::unique_ptr<device::SoundInput> mic;
+  if (device)
+    mic = std::make_unique<device::SoundInput>(input == "device" ? "" : input.substr(7), rate, static_cast<int>(channels));
   io.err << "coverbal stream: " << (mic ? "device '" + mic->name() + "'" : raw ? "raw samples on standard input" : input)
          << " -> " << args.get("out", "-") << "\n";
   // Live input sent paced: this thread, which reads the input and computes the poses, runs ahead of ordinary work
@@ -337,7 +341,7 @@ const CommandRegistration reg({
     {
         {"input", 'i', true, false,
          "raw samples on standard input (-, the default), a sound device (device: the default input, device:NAME one "
-         "of --list-devices; at --rate with --channels" + std::string(device_input_available() ? ")" : "; not in this build: no PortAudio)") +
+         "of --list-devices; at --rate with --channels" + std::string(device::sound_input_built() ? ")" : "; not in this build: no PortAudio)") +
              ", or a sound file", "-|device[:NAME]|SPEECH"},
         {"list-devices", 0, false, false, "list the sound input devices and exit", ""},
         {"seconds", 0, true, false, "stop after this much input (default 0: at its end, or on Ctrl-C)", "S"},

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy
 import pybind11_stubgen.typing_ext
 import typing
-__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DECODINGS', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PoseConfig', 'PredictorConfig', 'SEND_MARGIN_S', 'STREAM_PRESETS', 'StreamSession', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'decode_synthesis', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'join_generated_runs', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'motion_from_poses', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'speech_labels', 'stream_speech_labels', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
+__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DECODINGS', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PoseConfig', 'PredictorConfig', 'SEND_MARGIN_S', 'SOUND_INPUT_BUILT', 'STREAM_PRESETS', 'SoundInput', 'StreamSession', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'decode_synthesis', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'input_devices', 'join_generated_runs', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'motion_from_poses', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'speech_labels', 'stream_speech_labels', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
 class InputError(ValueError):
     pass
 class Cancelled(KeyboardInterrupt):
@@ -1472,6 +1472,44 @@ class StreamSession:
     @property
     def warnings(self) -> list[str]:
         ...
+class SoundInput:
+    """
+    A sound device opened for reading (a microphone): 16-bit samples as floats in [-1, 1).
+    """
+    def __enter__(self) -> typing.Any:
+        ...
+    def __exit__(self, *args) -> None:
+        ...
+    def __init__(self, name: str = '', rate: float = 16000.0, channels: int = 1) -> None:
+        """
+        name: '' for the default input device, else a device of input_devices() whose name equals it (or
+        contains it). InputError naming the device and listing those there are if there is no such device or
+        it cannot be opened at rate Hz with channels channels.
+        """
+    def close(self) -> None:
+        """
+        Stops reading and lets the device go; a read after it raises ValueError.
+        """
+    def read(self, frames: int) -> typing.Annotated[numpy.ndarray, numpy.float32]:
+        """
+        Blocks (without the GIL) until frames sample frames arrived: [frames][channels] float32.
+        """
+    @property
+    def channels(self) -> int:
+        ...
+    @property
+    def name(self) -> str:
+        """
+        The device's full name.
+        """
+    @property
+    def overflows(self) -> int:
+        """
+        Reads so far in which the device dropped samples that were not read in time.
+        """
+    @property
+    def rate(self) -> float:
+        ...
 def active_speech_power(samples: typing.Any, sample_rate: float) -> float:
     """
     Mean power of the 20-ms frames within 40 dB of the loudest (the level noise SNRs are set against).
@@ -1568,6 +1606,12 @@ def generate_samples(model: Model, samples: typing.Any, sample_rate: float, fps:
     decoding: the one used). options: GenerateOptions; fps, seed and beat_timing
     override its fields where given (beat_timing: re-time segments to the speech's loudness); so does gesture_amount
     where the speech model labels the frames (GESTURE_AMOUNT_MIN..MAX, 0: the model's own decision).
+    """
+def input_devices() -> list:
+    """
+    The sound devices with input channels: [dict(name, host_api, max_channels, default_rate)]. RuntimeError
+    where PortAudio cannot be loaded (saying what to install) or started; ValueError in a build without it
+    (SOUND_INPUT_BUILT False).
     """
 def join_generated_runs(mean: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], known_poses: typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n'), numpy.ndarray.flags.c_contiguous], known: list[bool], fps: float) -> typing.Annotated[numpy.ndarray, numpy.float64, pybind11_stubgen.typing_ext.DynamicSize('m', 'n')]:
     """
@@ -1716,5 +1760,6 @@ GESTURE_AMOUNT_MAX: float = 1.0
 GESTURE_AMOUNT_MIN: float = -1.0
 MAX_SAMPLE_MAGNITUDE: float = 10000.0
 SEND_MARGIN_S: float = 0.005
+SOUND_INPUT_BUILT: bool = True
 STREAM_PRESETS: list = ['default', 'low']
 __version__: str = '0.1.0'

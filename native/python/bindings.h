@@ -16,5 +16,6 @@ void bind_gp(pybind11::module_& m);      // GPDM and latent predictors
 void bind_synth(pybind11::module_& m);   // segment selection, GP interpolation, resampling
 void bind_model(pybind11::module_& m);   // model files, training, generation
 void bind_stream(pybind11::module_& m);  // live speech: causal features, labels as a stream gives them
+void bind_device(pybind11::module_& m);  // sound devices as live input
 
 }  // namespace coverbal::python

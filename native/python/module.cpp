@@ -16,4 +16,5 @@ PYBIND11_MODULE(_coverbal, m) {
   bind_synth(m);
   bind_model(m);
   bind_stream(m);
+  bind_device(m);
 }

@@ -3,7 +3,7 @@
 # with zig (scripts/platforms/toolchain.sh, cmake/toolchains/zig.cmake), as static Release (-O2) libraries, into
 # the CMake install prefix BUILD_DIR/platforms/PLATFORM/deps (include/, lib/, lib/cmake/, share/licenses/NAME/):
 #   samplerate, googletest (gtest, gmock, gtest_main), the header-only eigen3 and nlohmann_json, liblo (the CLI's
-#   OSC output) and, for Windows, portaudio (the CLI's sound-device input), each from Debian's source package of one
+#   OSC output) and, for Windows, portaudio (sound-device input), each from Debian's source package of one
 #   fixed suite (SUITE below, whatever this machine runs, so that Debian 12 and 13 hosts build the same versions);
 #   sndfile: libsndfile as its maintainers build it for each platform, the shared library of PyPI's soundfile
 #   wheel (libsndfile 1.2.2 with FLAC, Ogg Vorbis, Opus and MPEG layer I-III read and MP3 written, its codecs

@@ -569,6 +569,9 @@ def test_each_platform_zip_holds_only_its_own_wheels(zips):
                     assert sum(e.endswith(want) for e in compiled) == 1, compiled
                     assert any("licenses/" in e and "sndfile" in e for e in inner), inner[:40]
                     assert any("licenses/" in e and "openblas" in e.lower() for e in inner), inner[:40]
+                    # PortAudio (microphone input) is linked into the Windows module only: its notice goes with it.
+                    has_portaudio = any("licenses/" in e and "portaudio" in e for e in inner)
+                    assert has_portaudio == platform.startswith("windows"), inner[:60]
             # Blender's builder appends the zip's own platform and wheels to its manifest ([build.generated]).
             manifest = tomllib.loads(f.read("blender_manifest.toml").decode())
             generated = manifest["build"]["generated"]

@@ -1,0 +1,68 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "device/portaudio_api.h"
+
+#ifdef COVERBAL_HAVE_PORTAUDIO
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+
+#ifdef COVERBAL_PORTAUDIO_DYNAMIC
+#include <dlfcn.h>
+
+#include <cstdlib>
+#endif
+
+namespace coverbal::device {
+
+namespace {
+
+#ifdef COVERBAL_PORTAUDIO_DYNAMIC
+PortAudioApi load() {
+  // COVERBAL_PORTAUDIO_LIBRARY may name another build of it (a path, or a name the loader looks up).
+  const char* given = std::getenv("COVERBAL_PORTAUDIO_LIBRARY");
+  const std::string path = given && *given ? given : COVERBAL_PORTAUDIO_DYNAMIC;
+  void* lib = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!lib) {
+    const char* why = dlerror();
+    throw std::runtime_error("sound-device input needs PortAudio, which could not be loaded (" +
+                             std::string(why ? why : path) +
+                             "); install it: Debian/Ubuntu libportaudio2, Fedora portaudio, Arch portaudio");
+  }
+  // Never closed: the table outlives every caller.
+  PortAudioApi api{};
+  const auto get = [&](auto& slot, const char* name) {
+    void* f = dlsym(lib, name);
+    if (!f) throw std::runtime_error(path + " has no " + name + ": not PortAudio v19");
+    slot = reinterpret_cast<std::remove_reference_t<decltype(slot)>>(f);
+  };
+  get(api.initialize, "Pa_Initialize");
+  get(api.terminate, "Pa_Terminate");
+  get(api.error_text, "Pa_GetErrorText");
+  get(api.device_count, "Pa_GetDeviceCount");
+  get(api.device_info, "Pa_GetDeviceInfo");
+  get(api.host_api_info, "Pa_GetHostApiInfo");
+  get(api.default_input_device, "Pa_GetDefaultInputDevice");
+  get(api.open_stream, "Pa_OpenStream");
+  get(api.start_stream, "Pa_StartStream");
+  get(api.stop_stream, "Pa_StopStream");
+  get(api.close_stream, "Pa_CloseStream");
+  get(api.read_stream, "Pa_ReadStream");
+  return api;
+}
+#else
+PortAudioApi load() {
+  return {&Pa_Initialize,     &Pa_Terminate,     &Pa_GetErrorText,           &Pa_GetDeviceCount,
+          &Pa_GetDeviceInfo,  &Pa_GetHostApiInfo, &Pa_GetDefaultInputDevice, &Pa_OpenStream,
+          &Pa_StartStream,    &Pa_StopStream,    &Pa_CloseStream,            &Pa_ReadStream};
+}
+#endif
+
+}  // namespace
+
+const PortAudioApi& portaudio() {
+  static const PortAudioApi api = load();  // a failed load throws and is tried again on the next call
+  return api;
+}
+
+}  // namespace coverbal::device
+#endif

@@ -1,0 +1,89 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Sound devices from Python (device/sound_input.h): input_devices() and SoundInput read an ALSA capture device made
+for the test (the `file` plugin on a `null` slave, in a temporary HOME's .asoundrc, so the machine's own sound setup
+is not touched), sample for sample what the device plays; closing, unknown devices and a PortAudio that cannot be
+loaded give clear errors. Each case runs in its own Python, whose ALSA reads that HOME's configuration."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import _coverbal
+
+MODULE_DIR = os.path.dirname(os.path.abspath(_coverbal.__file__))
+
+READER = r"""
+import json, sys
+import numpy as np
+import _coverbal as cb
+out = {"devices": [d["name"] for d in cb.input_devices()]}
+with cb.SoundInput(sys.argv[1], 16000, 1) as mic:
+    out["name"] = mic.name
+    parts = [mic.read(160) for _ in range(int(sys.argv[2]))]
+    out["shape"] = list(parts[0].shape)
+    out["dtype"] = str(parts[0].dtype)
+    out["overflows"] = mic.overflows
+    np.save(sys.argv[3], np.concatenate(parts)[:, 0])
+    mic.close()
+    try:
+        mic.read(160)
+    except ValueError as e:
+        out["after_close"] = str(e)
+try:
+    cb.SoundInput("no_such_device", 16000, 1)
+except ValueError as e:  # InputError
+    out["unknown"] = str(e)
+print(json.dumps(out))
+"""
+
+
+def run(code, env, *args):
+    return subprocess.run([sys.executable, "-c", code] + [str(a) for a in args], env=env, stdout=subprocess.PIPE,
+                          stderr=subprocess.PIPE, universal_newlines=True, timeout=300)
+
+
+def test_a_device_reads_what_it_plays(tmp_path):
+    if not _coverbal.SOUND_INPUT_BUILT:
+        pytest.skip("this module was built without PortAudio (no sound-device input)")
+    rng = np.random.default_rng(7)
+    played = np.round(rng.uniform(-20000, 20000, 16000)).astype("<i2")  # 1 s of samples, then silence
+    raw = tmp_path / "played.raw"
+    raw.write_bytes(played.tobytes() + bytes(2 * 16000))
+    home = tmp_path / "home"
+    home.mkdir()
+    (home / ".asoundrc").write_text('pcm.coverbal_test_mic {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n'
+                                    '  infile "%s"\n  format "raw"\n}\n' % raw)
+    env = dict(os.environ, HOME=str(home), PYTHONPATH=MODULE_DIR + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = run(READER, env, "coverbal_test_mic", 120, tmp_path / "read.npy")
+    if proc.returncode != 0 and "coverbal_test_mic" not in proc.stdout + proc.stderr:
+        pytest.skip("no ALSA capture device could be made here: %s" % proc.stderr.strip().splitlines()[-1:])
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert "coverbal_test_mic" in out["devices"] and out["name"] == "coverbal_test_mic"
+    assert out["shape"] == [160, 1] and out["dtype"] == "float32"
+    assert isinstance(out["overflows"], int)
+    got = np.load(tmp_path / "read.npy")
+    assert len(got) == 120 * 160
+    np.testing.assert_array_equal(got[:16000], played.astype(np.float32) / 32768)  # exactly the 16-bit samples
+    assert not np.any(got[16000:])
+    assert "after close" in out["after_close"]
+    assert "no such input device" in out["unknown"] and "coverbal_test_mic" in out["unknown"]
+
+
+def test_a_portaudio_that_cannot_be_loaded_says_what_to_install(tmp_path):
+    if not _coverbal.SOUND_INPUT_BUILT or sys.platform != "linux":
+        pytest.skip("PortAudio is loaded at run time only in the Linux build")
+    env = dict(os.environ, COVERBAL_PORTAUDIO_LIBRARY=str(tmp_path / "libportaudio.so.2"),
+               PYTHONPATH=MODULE_DIR + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    code = ("import _coverbal as cb\n"
+            "for call in (cb.input_devices, lambda: cb.SoundInput()):\n"
+            "    try:\n        call()\n    except RuntimeError as e:\n        print(e)\n")
+    proc = run(code, env)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == 2
+    for line in lines:  # both calls, and the module itself imported fine
+        assert "needs PortAudio" in line and "libportaudio2" in line and str(tmp_path) in line
