@@ -3,13 +3,17 @@
 core's live session and the armature posed as the poses come; from a script the strip is the live source, fed as
 fast as the session computes. The poses shown move the rig; Record writes
 what was seen as an action with one key per scene frame of the strip; the artist's action and pose come back; undo
-removes the recording; a missing strip is refused by name.
+removes the recording; a missing strip is refused by name. A microphone as the live source: an ALSA capture device
+made for the test in this Blender's own (hermetic) HOME plays jfk.flac's samples; the poses it gives are those of the
+same samples fed as a recording, Record writes them from the current frame, and a missing device or a script without
+seconds is refused, the artist's action untouched.
 
 The scene: a training-skeleton armature with an action of the artist's, the committed jfk.flac at frame 20, 24 fps;
 the bundled demo model.
 """
 import os
 import sys
+import tempfile
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -110,5 +114,107 @@ class LiveGestures(unittest.TestCase):
         self.assertIn("Speech", str(ctx.exception))
 
 
+MIC = "coverbal_test_mic"
+
+
+class LiveFromAMicrophone(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        from coverbal.core import native
+        cb = native.load()
+        if not cb.SOUND_INPUT_BUILT:
+            raise unittest.SkipTest("this module was built without PortAudio (no sound-device input)")
+        # jfk.flac as 16-bit samples at the model's analysis rate, then silence: what the device plays.
+        samples, _ = cb.read_audio(CLIP, 16000.0)
+        cls.played = np.clip(np.round(samples * 32768), -32768, 32767).astype("<i2")
+        raw = os.path.join(tempfile.mkdtemp(), "mic.raw")
+        with open(raw, "wb") as f:
+            f.write(cls.played.tobytes() + bytes(2 * 16000 * 10))
+        home, root = os.environ.get("HOME", ""), os.environ.get(support.HERMETIC_ROOT_VAR, "")
+        if not root or not os.path.realpath(home).startswith(os.path.realpath(root) + os.sep):
+            raise unittest.SkipTest("not run by blender_tests/run.py in a HOME of its own: the device is made in "
+                                    "HOME's .asoundrc, which must not be the user's")
+        with open(os.path.join(home, ".asoundrc"), "w") as f:  # this Blender's hermetic HOME
+            f.write('pcm.%s {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n  infile "%s"\n'
+                    '  format "raw"\n}\n' % (MIC, raw))
+        try:
+            names = [d["name"] for d in cb.input_devices()]
+        except RuntimeError as e:  # PortAudio not installed or unable to start
+            raise unittest.SkipTest("no sound devices here: %s" % e)
+        if MIC not in names:
+            raise unittest.SkipTest("no ALSA capture device could be made here (PortAudio lists %s)" % names)
+
+    def setUp(self):
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        self.scene = bpy.context.scene
+        self.scene.render.fps, self.scene.render.fps_base = 24, 1.0
+        self.scene.frame_current = 37
+        self.obj = fixtures.training_armature()
+        self.user = fixtures.user_action(self.obj)
+        bpy.context.view_layer.objects.active = self.obj
+        link = self.scene.coverbal.links.add()  # a link without a strip: the microphone needs none
+        link.armature = self.obj
+        self.scene.coverbal.link_index = len(self.scene.coverbal.links) - 1
+        self.scene.coverbal.live_source = 'MICROPHONE'
+        self.scene.coverbal.live_device = MIC
+
+    def test_the_microphone_gives_the_poses_of_the_same_samples_recorded(self):
+        from coverbal.blender import ops_live
+        from coverbal.core import live, models
+        link = self.scene.coverbal.links[self.scene.coverbal.link_index]
+        run = ops_live.LiveRun(bpy.context, link, pace=False, seconds=4.0)
+        self.assertEqual(run.stream.source.name, MIC)
+        self.assertEqual(run.stream.source.rate, 16000.0)
+        self.assertEqual(run.stream.duration_s, 4.0)
+        run.start()
+        run.run_to_end()
+        got = np.concatenate(run.recorded)
+        # The same 4 s fed as a recording, through the same session settings.
+        model = models.load_model(models.resolve_model_path(""))
+        same = live.LiveStream(model, live.SampleSource(self.played[:4 * 16000].astype(np.float32) / 32768, 16000.0,
+                                                        pace=False),
+                               preset=self.scene.coverbal.live_preset, fps=24.0, seed=int(link.seed))
+        same.start()
+        parts = []
+        while not same.finished:
+            same.wait()
+            parts.append(same.drain()[1])
+        same.stop()
+        want = np.concatenate(parts)
+        self.assertEqual(got.shape, want.shape)
+        self.assertTrue(np.array_equal(got, want))
+        self.assertLessEqual(abs(len(got) - 4 * 24), 2)
+        self.assertGreater(np.ptp(got, axis=0).max(), 0.05)  # it moved
+        action = run.finish(record=True)
+        self.assertEqual(action.name, "%s: Microphone (live)" % self.obj.name)
+        fc = [c for c in coverbal.blender.compat.action_fcurves(action)
+              if c.data_path.endswith('"RightForeArm"].rotation_quaternion')]
+        keys = [k.co[0] for k in fc[0].keyframe_points]
+        self.assertEqual(keys[0], 37)  # from the frame that was current
+        self.assertEqual(len(keys), len(got))
+
+    def test_the_operator_records_from_the_microphone_and_undo_removes_it(self):
+        name = self.obj.name
+        bpy.ops.ed.undo_push(message="before live")
+        self.assertEqual(bpy.ops.coverbal.live_gestures('EXEC_DEFAULT', True, record=True, seconds=2.0), {'FINISHED'})
+        self.assertEqual([a.name for a in bpy.data.actions if a.name.endswith(" (live)")],
+                         ["%s: Microphone (live)" % name])
+        bpy.ops.ed.undo()
+        self.assertEqual([a.name for a in bpy.data.actions if a.name.endswith(" (live)")], [])
+        self.assertEqual(bpy.data.objects[name].animation_data.action.name, "UserAnim")
+
+    def test_a_script_must_give_seconds_and_a_missing_device_is_named(self):
+        with self.assertRaises(RuntimeError) as ctx:
+            bpy.ops.coverbal.live_gestures(record=True)
+        self.assertIn("needs seconds", str(ctx.exception))
+        self.scene.coverbal.live_device = "no_such_microphone"
+        with self.assertRaises(RuntimeError) as ctx:
+            bpy.ops.coverbal.live_gestures(record=True, seconds=1.0)
+        self.assertIn("no_such_microphone", str(ctx.exception))
+        self.assertIn(MIC, str(ctx.exception))  # the devices there are
+        self.assertEqual(self.obj.animation_data.action, self.user)
+        self.assertEqual([a.name for a in bpy.data.actions if a.name.endswith(" (live)")], [])
+
+
 if __name__ == "__main__":
-    support.run([LiveGestures])
+    support.run([LiveGestures, LiveFromAMicrophone])

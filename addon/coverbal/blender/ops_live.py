@@ -1,14 +1,16 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Live Gestures: the selected link's sound strip spoken into the core's live session (core/live.py) and the
-armature posed in the viewport as the poses come (a timer on the main thread applies the newest one), the sound
-played delayed by the session's send delay (its latency and a margin for compute) and one 10 ms chunk, so that speech
-and motion line up. Esc stops. With Record, what was seen
-is written as an action the way a bake writes one (the same retargeting, the same action, stash and undo rules).
+"""Live Gestures: speech spoken into the core's live session (core/live.py) and the selected link's armature posed in
+the viewport as the poses come (a timer on the main thread applies the newest one). The speech is the link's sound
+strip, played delayed by the session's send delay (its latency and a margin for compute) and one 10 ms chunk so that
+speech and motion line up, or a microphone (Live Source; any sound input device), which runs until Esc. Esc stops.
+With Record, what was seen is written as an action the way a bake writes one (the same retargeting, the same action,
+stash and undo rules), from the strip's first frame, or for a microphone from the frame that was current.
 
 From scripts and in --background (execute) the strip is fed as fast as the session computes and every pose is
-applied in turn: the same steps as the modal run, without waiting for real time."""
+applied in turn: the same steps as the modal run, without waiting for real time; a microphone is read for the given
+seconds."""
 import bpy
-from bpy.props import BoolProperty, IntProperty
+from bpy.props import BoolProperty, FloatProperty, IntProperty
 
 from ..core import live, models, native, pipeline, timing
 from . import bake, compat, linkbake, links
@@ -35,25 +37,41 @@ def _set_rotation(pose_bone, q):
 class LiveRun:
     """One live run of a link: set up on the main thread, stepped by the caller, finished once."""
 
-    def __init__(self, context, link, pace=True):
+    def __init__(self, context, link, pace=True, seconds=0.0):
         scene = context.scene
         native.load()
-        request = linkbake.strip_request(scene, link)
-        linkbake.decode_request_audio(request)
-        if request.samples is None or len(request.samples) == 0:
-            raise pipeline.SourceError("strip '%s': no audio samples in its audible range" % request.strip_name)
-        self.request = request
+        self.microphone = scene.coverbal.live_source == 'MICROPHONE'
+        if self.microphone:
+            if link.armature is None or link.armature.type != 'ARMATURE':
+                raise bake.BakeError("link has no armature")
+            model_path = models.resolve_model_path(bpy.path.abspath(link.model_path) if link.model_path else "")
+            self.request = None
+            self.first_frame = int(scene.frame_current)
+        else:
+            request = linkbake.strip_request(scene, link)
+            linkbake.decode_request_audio(request)
+            if request.samples is None or len(request.samples) == 0:
+                raise pipeline.SourceError("strip '%s': no audio samples in its audible range" % request.strip_name)
+            model_path = request.model_path
+            self.request = request
+            self.first_frame = request.timing.frame_final_start
         self.obj = link.armature
-        self.uid = link.uid
+        self.uid = links.ensure_uid(link)
         self.fps = timing.scene_fps(scene.render.fps, scene.render.fps_base)
-        model = models.load_model(request.model_path)
+        model = models.load_model(model_path)
         if not model.has_speech_model:
-            raise models.ModelError("model %s has no speech model (trained from motion only)" % request.model_path)
+            raise models.ModelError("model %s has no speech model (trained from motion only)" % model_path)
         self.poser = live.LivePoser(model, bake.target_skeleton(self.obj), bake.ensure_bone_map(self.obj),
                                     linkbake.scene_retarget_options(scene))
-        self.stream = live.LiveStream(model, request.samples, request.sample_rate, preset=scene.coverbal.live_preset,
-                                      fps=self.fps, seed=int(link.seed), gesture_amount=float(link.gesture_amount),
-                                      pace=pace)
+        if self.microphone:  # opened here: a missing device is refused before anything changes
+            source = live.DeviceSource(scene.coverbal.live_device,
+                                       rates=(model.features.analysis_rate, 48000.0, 44100.0), seconds=seconds)
+            self.source_name = "microphone '%s'" % source.name
+        else:
+            source = live.SampleSource(self.request.samples, self.request.sample_rate, pace=pace)
+            self.source_name = "'%s'" % self.request.strip_name
+        self.stream = live.LiveStream(model, source, preset=scene.coverbal.live_preset, fps=self.fps,
+                                      seed=int(link.seed), gesture_amount=float(link.gesture_amount))
         self.recorded = []
         self.applied = 0
         self.warnings = []
@@ -73,6 +91,8 @@ class LiveRun:
     def play_sound(self):
         """Plays the strip's audible speech, delayed by LiveStream.sound_delay_s (the latency, the core's margin for
         compute and one chunk; Blender's aud; nothing where there is none)."""
+        if self.request is None:  # a microphone: the speaker is heard as they speak
+            return
         try:
             import aud
         except ImportError:
@@ -131,21 +151,22 @@ class LiveRun:
         if self._action is not None:
             compat.assign_action(self.obj, self._action, self._slot)
             self._action = None
+        self.warnings += self.stream.source.warnings
         if not record or not self.recorded:
             return None
         import numpy as np
         motion = self.poser.motion(np.concatenate(self.recorded), self.fps)
-        first = self.request.timing.frame_final_start
-        strip = self.request.strip_name
-        action, result = bake.bake_motion(self.obj, motion, first, links.action_name(self.obj, strip) + " (live)",
-                                          "live:" + self.uid, bpy.context.scene.coverbal.bake_mode, self.poser.options)
-        self.warnings = list(result.warnings) + list(result.notes)
+        source = "Microphone" if self.request is None else self.request.strip_name
+        action, result = bake.bake_motion(self.obj, motion, self.first_frame,
+                                          links.action_name(self.obj, source) + " (live)", "live:" + self.uid,
+                                          bpy.context.scene.coverbal.bake_mode, self.poser.options)
+        self.warnings = list(result.warnings) + list(result.notes) + self.stream.source.warnings
         return action
 
 
 class COVERBAL_OT_live_gestures(bpy.types.Operator):
-    """Speak the linked sound strip into the gesture model live: the armature moves in the viewport as the speech
-    plays (Esc stops); with Record, what was seen becomes an action"""
+    """Speak the linked sound strip, or into a microphone (Live Source), to the gesture model live: the armature
+    moves in the viewport as the speech goes (Esc stops); with Record, what was seen becomes an action"""
     bl_idname = "coverbal.live_gestures"
     bl_label = "Live Gestures"
     bl_options = {'REGISTER', 'UNDO'}
@@ -154,6 +175,9 @@ class COVERBAL_OT_live_gestures(bpy.types.Operator):
                             description="Link to run (-1: the selected one)")
     record: BoolProperty(name="Record", default=False, options={'SKIP_SAVE'},
                          description="Write what was seen as an action, as a bake would (undo removes it)")
+    seconds: FloatProperty(name="Seconds", default=0.0, min=0.0, options={'SKIP_SAVE'},
+                           description="With a microphone as the live source: stop after so many seconds of speech "
+                                       "(0: run until Esc; a script must give it)")
 
     _run = None
     _timer = None
@@ -169,8 +193,12 @@ class COVERBAL_OT_live_gestures(bpy.types.Operator):
         if link is None:
             self.report({'ERROR'}, "Coverbal: select a speech link")
             return None
+        if not pace and context.scene.coverbal.live_source == 'MICROPHONE' and self.seconds <= 0:
+            self.report({'ERROR'}, "Coverbal: Live Gestures from a microphone in a script needs seconds > 0 (it would "
+                                   "run until Esc)")
+            return None
         try:
-            return LiveRun(context, link, pace=pace)
+            return LiveRun(context, link, pace=pace, seconds=self.seconds)
         except LIVE_ERRORS as e:
             self.report({'ERROR'}, "Coverbal: %s" % e)
             return None
@@ -207,8 +235,8 @@ class COVERBAL_OT_live_gestures(bpy.types.Operator):
         wm = context.window_manager
         self._timer = wm.event_timer_add(1.0 / run.fps, window=context.window)
         wm.modal_handler_add(self)
-        self.report({'INFO'}, "Coverbal: live from '%s' (%.2f s behind the speech; Esc stops)"
-                    % (run.request.strip_name, run.stream.sound_delay_s))
+        self.report({'INFO'}, "Coverbal: live from %s (%.2f s behind the speech; Esc stops)"
+                    % (run.source_name, run.stream.sound_delay_s))
         return {'RUNNING_MODAL'}
 
     def modal(self, context, event):

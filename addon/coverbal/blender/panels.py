@@ -153,6 +153,10 @@ def draw_links(layout, context):
     row = layout.row(align=True)
     row.operator("coverbal.live_gestures", text="Live", icon='PLAY')
     row.prop(scene.coverbal, "live_record", text="Record", toggle=True, icon='REC')
+    row = layout.row(align=True)
+    row.prop(scene.coverbal, "live_source", text="")
+    if scene.coverbal.live_source == 'MICROPHONE':
+        row.prop(scene.coverbal, "live_device", text="", icon='SOUND')
 
 
 def draw_scene_options(layout, context):

@@ -94,6 +94,22 @@ def _live_preset_items(self, context):
     return _LIVE_PRESETS
 
 
+LIVE_SOURCES = [
+    ('STRIP', "Sound Strip", "The selected link's sound strip, spoken as it plays"),
+    ('MICROPHONE', "Microphone", "A sound input device: speak and the character gestures (runs until Esc)"),
+]
+
+
+def _input_device_names(self, context, edit_text):
+    """The sound input devices there are (the search list of Live Device); none where they cannot be listed."""
+    try:
+        devices = native.load().input_devices()
+    except (native.NativeModuleError, RuntimeError, ValueError):  # no module, no PortAudio, a build without it
+        return []
+    text = edit_text.lower()
+    return [(d["name"], d["host_api"]) for d in devices if text in d["name"].lower()]
+
+
 class CoverbalSceneSettings(bpy.types.PropertyGroup):
     links: CollectionProperty(type=CoverbalStripLink)
     link_index: IntProperty(name="Active Link", options={'HIDDEN'})
@@ -113,6 +129,11 @@ class CoverbalSceneSettings(bpy.types.PropertyGroup):
                                           "fps, low: 0.24 s with a few more label changes)")
     live_record: BoolProperty(name="Record", default=False,
                               description="Live Gestures: write what was seen as an action, as a bake would")
+    live_source: EnumProperty(name="Live Source", items=LIVE_SOURCES, default='STRIP',
+                              description="Live Gestures: where the speech comes from")
+    live_device: StringProperty(name="Device", default="", search=_input_device_names,
+                                description="Live Gestures from a microphone: the sound input device (empty: the "
+                                            "system's default input)")
     fit_scene_range: BoolProperty(name="Fit Scene Range", default=True,
                                   description="Extend the scene's frame range on bake so playback covers "
                                               "the whole strip")
