@@ -17,6 +17,27 @@ namespace coverbal::device {
 namespace {
 
 #ifdef COVERBAL_PORTAUDIO_DYNAMIC
+// ALSA and JACK print to stderr about every card and server they probe while PortAudio lists devices (dozens of lines
+// on a machine without a sound card or a JACK server: Blender's console, the CLI's stderr). Their handlers are set
+// to these, unless COVERBAL_SOUND_MESSAGES is set; what goes wrong for the device asked for is still reported, by
+// PortAudio's error codes.
+void silent_alsa(const char*, int, const char*, int, const char*, ...) {}
+void silent_jack(const char*) {}
+
+void quiet_sound_libraries() {
+  const char* wanted = std::getenv("COVERBAL_SOUND_MESSAGES");
+  if (wanted && *wanted) return;
+  // Both are loaded with PortAudio (as its dependencies, where it was built with them): found, not loaded, here.
+  if (void* alsa = dlopen("libasound.so.2", RTLD_NOW | RTLD_NOLOAD)) {
+    using Handler = void (*)(const char*, int, const char*, int, const char*, ...);
+    if (void* f = dlsym(alsa, "snd_lib_error_set_handler")) reinterpret_cast<int (*)(Handler)>(f)(&silent_alsa);
+  }
+  if (void* jack = dlopen("libjack.so.0", RTLD_NOW | RTLD_NOLOAD)) {
+    for (const char* name : {"jack_set_error_function", "jack_set_info_function"})
+      if (void* f = dlsym(jack, name)) reinterpret_cast<void (*)(void (*)(const char*))>(f)(&silent_jack);
+  }
+}
+
 PortAudioApi load() {
   // COVERBAL_PORTAUDIO_LIBRARY may name another build of it (a path, or a name the loader looks up).
   const char* given = std::getenv("COVERBAL_PORTAUDIO_LIBRARY");
@@ -47,6 +68,7 @@ PortAudioApi load() {
   get(api.stop_stream, "Pa_StopStream");
   get(api.close_stream, "Pa_CloseStream");
   get(api.read_stream, "Pa_ReadStream");
+  quiet_sound_libraries();
   return api;
 }
 #else

@@ -4,7 +4,8 @@
 // COVERBAL_PORTAUDIO_DYNAMIC names the shared library, e.g. "libportaudio.so.2") the library is loaded on first use
 // with dlopen (COVERBAL_PORTAUDIO_LIBRARY in the environment names another), so neither the module nor the CLI needs
 // PortAudio to load, and a machine without it gets an error saying what to install when it asks for a device, not a
-// module that fails to import.
+// module that fails to import. There ALSA's and JACK's own messages about the cards and servers they probe are kept
+// off stderr (COVERBAL_SOUND_MESSAGES=1 lets them through).
 #pragma once
 
 #ifdef COVERBAL_HAVE_PORTAUDIO

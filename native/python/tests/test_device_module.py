@@ -87,3 +87,21 @@ def test_a_portaudio_that_cannot_be_loaded_says_what_to_install(tmp_path):
     assert len(lines) == 2
     for line in lines:  # both calls, and the module itself imported fine
         assert "needs PortAudio" in line and "libportaudio2" in line and str(tmp_path) in line
+
+
+def test_the_sound_libraries_probing_cards_keep_off_stderr():
+    """Listing devices makes ALSA and JACK probe every card and server; on a machine without them each prints a few
+    lines per probe. The Linux build silences their handlers unless COVERBAL_SOUND_MESSAGES is set."""
+    if not _coverbal.SOUND_INPUT_BUILT or sys.platform != "linux":
+        pytest.skip("PortAudio is loaded at run time only in the Linux build")
+    env = dict(os.environ, PYTHONPATH=MODULE_DIR + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env.pop("COVERBAL_SOUND_MESSAGES", None)
+    code = "import _coverbal as cb\ncb.input_devices()\ncb.input_devices()\n"
+    quiet = run(code, env)
+    loud = run(code, dict(env, COVERBAL_SOUND_MESSAGES="1"))
+    assert quiet.returncode == 0 and loud.returncode == 0, quiet.stderr + loud.stderr
+    for marker in ("ALSA lib", "jack server", "Cannot connect to server"):
+        assert marker not in quiet.stderr, quiet.stderr[:2000]
+    # Where the libraries have something to say (this machine's cards or servers missing), it is still theirs to say.
+    if loud.stderr.strip():
+        assert any(m in loud.stderr for m in ("ALSA lib", "jack", "Jack")), loud.stderr[:2000]
