@@ -48,11 +48,12 @@ from eval import training  # noqa: E402
 # window's whole reach): motion frames; switch penalty: nats per change of label in the decoder) of the chain
 # measured. The "low" preset is the first row, "default" the fifth.
 CHAIN = [(1, 7, 0.325, 1, 0, 0.25), (1, 7, 0.325, 1, 0, 1.0), (1, 7, 0.325, 1, 1, 0.25), (1, 7, 0.325, 1, -1, 0.25),
-         (5, 12, 0.3, 2, 0, 1.0), (5, 12, 0.3, 2, 0, 0.0), (5, 15, 0.3, 2, 0, 1.0), (5, 15, 0.3, 2, -1, 1.0),
+         (5, 12, 0.3, 2, 0, 1.2), (5, 12, 0.3, 2, 0, 0.0), (5, 15, 0.3, 2, 0, 1.0), (5, 15, 0.3, 2, -1, 1.0),
          (5, 25, 0.3, 2, -1, 1.0), (5, 40, 0.3, 4, -1, 1.0),
-         (5, 12, 0.0, 2, 0, 1.0),  # the default preset with no pause held
+         (5, 12, 0.3, 2, 0, 1.0),  # the default preset before its penalty was chosen on a finer grid
+         (5, 12, 0.0, 2, 0, 1.2),  # the default preset with no pause held
          (2, 5, 0.3, 1, 0, 0.0),  # the low preset before its lags, hold and penalty were chosen on a grid
-         (5, 70, 0.0, 2, 0, 1.0)]  # the last: an activity lag of the gap fill's 0.7 s, so every pause's end is known
+         (5, 70, 0.0, 2, 0, 1.2)]  # the last: an activity lag of the gap fill's 0.7 s, so every pause's end is known
 
 
 # The columns both tables end with: (heading, format, key or keys of a row).

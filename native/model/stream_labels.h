@@ -51,8 +51,8 @@ struct StreamLabelOptions {
   // different labels, less this). The causal features move more from frame to frame than the whole recording's, and
   // without the frames after a change to outweigh them the decoder follows them into label runs offline Viterbi does
   // not have (25 runs where offline has 19 on ZEGGS take 001, at 0). Chosen on the training takes' label runs
-  // (docs/streaming.md); 0: the model's own chain.
-  double switch_penalty = 1.0;
+  // (docs/streaming.md, "Label runs": 19 / 15, offline's, at 1.2); 0: the model's own chain.
+  double switch_penalty = 1.2;
   // Gesture Amount as a running bias (crf/model.h): the bias that moves the expected gesture share of the speech so
   // far (the last gesture_window_s of it) by the amount, solved again every second of frames and applied to the
   // frames after (the first frame's from itself). 0: none. Not with a gesture_bias.
@@ -63,8 +63,8 @@ struct StreamLabelOptions {
 // Named settings, each with the latency it gives the demo model (15 fps, observation window 2 frames ahead) and
 // what it was measured to cost (docs/features.md "Streaming"; scripts/evaluate_streaming.py):
 //   default  pitch lag 50 ms, activity lag 120 ms, CRF lag 2 frames, no observation rows waited for, switch penalty
-//            1: 0.358 s, and 0.391 s for poses at 30 fps (the 400 ms budget of a live character); labels agree with
-//            offline on 0.975 / 0.979 of the ZEGGS takes' frames, 0.933 of jfk.flac's
+//            1.2: 0.358 s, and 0.391 s for poses at 30 fps (the 400 ms budget of a live character); labels agree with
+//            offline on 0.974 / 0.978 of the ZEGGS takes' frames, 0.933 of jfk.flac's
 //   low      pitch lag 10 ms, activity lag 70 ms, pauses held 0.325 s, CRF lag 1 frame, none waited for, switch
 //            penalty 0.25 (chosen on a grid on the training takes: docs/streaming.md "Label runs"): 0.201 s, 0.234 s
 //            for poses at 30 fps (250 ms budget, 0.240 s at most at any input rate); 0.9715 / 0.9764, 0.897
