@@ -133,6 +133,28 @@ def gui_main():
         print("measured %s: sidebar %d px wide, %d cut text line(s) %s" % (name, region.width, len(cuts), cuts),
               flush=True)
 
+    def microphone_playing(speech):
+        """The name of an ALSA capture device playing `speech` (16-bit, then silence), defined in HOME's .asoundrc,
+        or None where none can be made."""
+        import numpy as np
+        from coverbal.core import native
+        cb = native.load()
+        home, root = os.environ.get("HOME", ""), os.environ.get(support.HERMETIC_ROOT_VAR, "")
+        if not cb.SOUND_INPUT_BUILT or not root or not os.path.realpath(home).startswith(os.path.realpath(root)):
+            return None  # never the user's own .asoundrc
+        samples, _ = cb.read_audio(speech, 16000.0)
+        raw = os.path.join(tmp, "mic.raw")
+        with open(raw, "wb") as f:
+            f.write(np.clip(np.round(samples * 32768), -32768, 32767).astype("<i2").tobytes() + bytes(2 * 16000 * 10))
+        with open(os.path.join(home, ".asoundrc"), "w") as f:
+            f.write('pcm.coverbal_gui_mic {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n  infile "%s"\n'
+                    '  format "raw"\n}\n' % raw)
+        try:
+            names = [d["name"] for d in cb.input_devices()]
+        except RuntimeError:
+            return None
+        return "coverbal_gui_mic" if "coverbal_gui_mic" in names else None
+
     def script():
         for o in list(bpy.data.objects):
             bpy.data.objects.remove(o)
@@ -199,10 +221,30 @@ def gui_main():
         still = tuple(forearm.rotation_quaternion)
         yield from wait_until(lambda: tuple(forearm.rotation_quaternion) != still, 300, "the live pose to move the rig")
         yield from wait_until(lambda: "Speaker: Speech (live)" in bpy.data.actions, 600, "the live run's recording")
-        scene.coverbal.live_record = False
         print("live recording: %d keys on the forearm" % len(next(
             fc for fc in compat.action_fcurves(bpy.data.actions["Speaker: Speech (live)"])
             if fc.data_path.endswith('"RightForeArm"].rotation_quaternion')).keyframe_points), flush=True)
+
+        # The same from a microphone: an ALSA capture device that plays jfk.flac, made in this Blender's own HOME
+        # (the hermetic one of blender_tests/run.py), read for 3 s by the modal run, its recording from the current
+        # frame.
+        mic = microphone_playing(speech)
+        if mic is None:
+            print("live microphone: skipped, no ALSA capture device could be made here", flush=True)
+        else:
+            scene.coverbal.live_source, scene.coverbal.live_device = 'MICROPHONE', mic
+            scene.frame_current = 12
+            with bpy.context.temp_override(window=win, area=view):
+                result = bpy.ops.coverbal.live_gestures('INVOKE_DEFAULT', seconds=3.0)
+            if result != {'RUNNING_MODAL'}:
+                raise RuntimeError("modal Live Gestures from the microphone did not start: %s" % result)
+            yield from wait_until(lambda: "Speaker: Microphone (live)" in bpy.data.actions, 600,
+                                  "the microphone run's recording")
+            keys = next(fc for fc in compat.action_fcurves(bpy.data.actions["Speaker: Microphone (live)"])
+                        if fc.data_path.endswith('"RightForeArm"].rotation_quaternion')).keyframe_points
+            print("live microphone recording: %d keys from frame %d" % (len(keys), keys[0].co[0]), flush=True)
+            scene.coverbal.live_source = 'STRIP'
+        scene.coverbal.live_record = False
 
         # The artist renames the sound strip: the link's Speech field follows at once.
         compat.find_strip(scene, "Speech").name = "Interview"
@@ -277,6 +319,12 @@ class WindowedBlender(unittest.TestCase):
         keys = re.search(r"live recording: (\d+) keys on the forearm", out)
         self.assertIsNotNone(keys, out[-3000:])
         self.assertLessEqual(abs(int(keys.group(1)) - 11.0 * 30), 10)
+        # And from a microphone, ended by its 3 s: 90 frames at 30 fps, from the frame that was current.
+        if "live microphone: skipped" not in out:
+            mic = re.search(r"live microphone recording: (\d+) keys from frame (\d+)", out)
+            self.assertIsNotNone(mic, out[-3000:])
+            self.assertLessEqual(abs(int(mic.group(1)) - 3 * 30), 3)
+            self.assertEqual(int(mic.group(2)), 12)
         # A traceback in the child (e.g. a panel's draw failing) must fail this test.
         self.assertNotIn("Traceback", out, out[-3000:])
         results = {r["name"]: r for r in json.loads(out.split(RESULT_MARK)[1].splitlines()[0])}

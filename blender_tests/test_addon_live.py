@@ -203,6 +203,20 @@ class LiveFromAMicrophone(unittest.TestCase):
         self.assertEqual([a.name for a in bpy.data.actions if a.name.endswith(" (live)")], [])
         self.assertEqual(bpy.data.objects[name].animation_data.action.name, "UserAnim")
 
+    def test_the_strip_and_the_microphone_record_two_actions_and_a_new_take_replaces_its_own(self):
+        support.require_audaspace()
+        strip = support.new_sound_strip(self.scene, "Speech", CLIP, 1, 20)
+        link = self.scene.coverbal.links[self.scene.coverbal.link_index]
+        link.strip = strip.name
+        self.scene.coverbal.live_source = 'STRIP'
+        self.assertEqual(bpy.ops.coverbal.live_gestures(record=True), {'FINISHED'})
+        self.scene.coverbal.live_source = 'MICROPHONE'
+        for _ in range(2):
+            self.assertEqual(bpy.ops.coverbal.live_gestures(record=True, seconds=1.0), {'FINISHED'})
+        name = self.obj.name
+        self.assertEqual(sorted(a.name for a in bpy.data.actions if a.name.endswith(" (live)")),
+                         ["%s: Microphone (live)" % name, "%s: Speech (live)" % name])
+
     def test_a_script_must_give_seconds_and_a_missing_device_is_named(self):
         with self.assertRaises(RuntimeError) as ctx:
             bpy.ops.coverbal.live_gestures(record=True)

@@ -156,9 +156,11 @@ class LiveRun:
             return None
         import numpy as np
         motion = self.poser.motion(np.concatenate(self.recorded), self.fps)
-        source = "Microphone" if self.request is None else self.request.strip_name
+        # A new recording of the same source on the same link replaces the last (as a bake does; undo brings it
+        # back); the strip's and the microphone's are two sources.
+        source, key = ("Microphone", "live:microphone:") if self.request is None else (self.request.strip_name, "live:")
         action, result = bake.bake_motion(self.obj, motion, self.first_frame,
-                                          links.action_name(self.obj, source) + " (live)", "live:" + self.uid,
+                                          links.action_name(self.obj, source) + " (live)", key + self.uid,
                                           bpy.context.scene.coverbal.bake_mode, self.poser.options)
         self.warnings = list(result.warnings) + list(result.notes) + self.stream.source.warnings
         return action
