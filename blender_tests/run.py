@@ -5,7 +5,9 @@ time (--jobs).
 
 A file fails if Blender exits non-zero (--python-exit-code 1 turns an uncaught exception into exit 1; the
 tests themselves exit 1 when a unittest fails) or if "Traceback" appears anywhere in its output (errors
-printed from handlers or timers do not change the exit code).
+printed from handlers or timers do not change the exit code), or if it runs longer than --timeout seconds
+(default 900; files take 1-60 s here): its Blender and everything it started are then killed and the output so far
+is shown, so a test stuck waiting fails by name instead of holding the run.
 
 Hermetic: each Blender gets its own temporary user folders and HOME (blender_test_support.hermetic_env), so
 it never reads or writes the machine user's Blender settings, add-ons or extensions. To prove it, the run
@@ -21,7 +23,7 @@ Blender's command line, so every file (and every Blender a test starts) runs the
 
 Environment: COVERBAL_MODULE_DIR (the folder holding _coverbal*.so), COVERBAL_SHARED_DATA (../shared/data),
 BLENDER (the blender executable, default `blender`; --blender overrides it).
-Usage: run.py [--blender PATH | --bpy VENV] [--jobs N] [--no-decoys] [--keep-temp] [FILE...]
+Usage: run.py [--blender PATH | --bpy VENV] [--jobs N] [--timeout S] [--no-decoys] [--keep-temp] [FILE...]
 """
 import argparse
 import concurrent.futures
@@ -30,6 +32,7 @@ import os
 import re
 import shlex
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -113,6 +116,8 @@ def main(argv):
     parser.add_argument("--keep-temp", action="store_true", help="keep the temporary folders (printed)")
     parser.add_argument("--jobs", type=int, default=int(os.environ.get("COVERBAL_BLENDER_JOBS", min(2, os.cpu_count() or 1))),
                         help="files run at a time (default: COVERBAL_BLENDER_JOBS, else 2 or the CPU count if fewer)")
+    parser.add_argument("--timeout", type=float, default=900.0,
+                        help="seconds a file may run before its Blender is killed and the file fails (default 900)")
     parser.add_argument("files", nargs="*")
     args = parser.parse_args(argv[1:])
     blender = shutil.which(args.blender) or args.blender
@@ -144,9 +149,18 @@ def main(argv):
         cmd = [blender, "--background", "--factory-startup", "--python-exit-code", "1", "--python",
                os.path.abspath(path)]
         start = time.time()
-        proc = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                              errors="replace")
-        return proc, time.time() - start, env[support.HERMETIC_ROOT_VAR]
+        # A session of its own, so that a timeout kills what the Blender started too (a windowed Blender, xvfb).
+        proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                errors="replace", start_new_session=True)
+        timed_out = False
+        try:
+            out, _ = proc.communicate(timeout=args.timeout)
+        except subprocess.TimeoutExpired:
+            timed_out = True
+            os.killpg(proc.pid, signal.SIGKILL)
+            out, _ = proc.communicate()
+        return (subprocess.CompletedProcess(cmd, proc.returncode, out), time.time() - start,
+                env[support.HERMETIC_ROOT_VAR], timed_out)
 
     passed, failed = 0, []
     jobs = max(1, min(args.jobs, len(files)))
@@ -157,10 +171,12 @@ def main(argv):
             running = {pool.submit(run_file, n, path): path for n, path in enumerate(files)}
             for future in concurrent.futures.as_completed(running):
                 name = os.path.basename(running[future])
-                proc, seconds, run_root = future.result()
+                proc, seconds, run_root, timed_out = future.result()
                 out = proc.stdout
                 problems = []
-                if proc.returncode != 0:
+                if timed_out:
+                    problems.append("still running after %g s: killed (--timeout)" % args.timeout)
+                elif proc.returncode != 0:
                     problems.append(f"exit code {proc.returncode}")
                 if "Traceback" in out:
                     problems.append("a Python traceback in Blender's output")
