@@ -124,3 +124,33 @@ def run(test_case_classes):
     sys.stdout.flush()
     if not result.wasSuccessful():
         sys.exit(1)
+
+
+def microphone_playing(name, speech, folder):
+    """(samples played [N] int16, None) once an ALSA capture device `name` plays `speech` (16-bit at 16 kHz, then
+    10 s of silence), defined in HOME's .asoundrc; (None, why) where none can be made. Only in a HOME of this run's
+    own (blender_tests/run.py): never the user's .asoundrc."""
+    import numpy as np
+    from coverbal.core import native
+    cb = native.load()
+    if not cb.SOUND_INPUT_BUILT:
+        return None, "this module was built without PortAudio (no sound-device input)"
+    home, root = os.environ.get("HOME", ""), os.environ.get(HERMETIC_ROOT_VAR, "")
+    if not root or not os.path.realpath(home).startswith(os.path.realpath(root) + os.sep):
+        return None, ("not run by blender_tests/run.py in a HOME of its own: the device is made in HOME's .asoundrc, "
+                      "which must not be the user's")
+    samples, _ = cb.read_audio(speech, 16000.0)
+    played = np.clip(np.round(samples * 32768), -32768, 32767).astype("<i2")
+    raw = os.path.join(folder, name + ".raw")
+    with open(raw, "wb") as f:
+        f.write(played.tobytes() + bytes(2 * 16000 * 10))
+    with open(os.path.join(home, ".asoundrc"), "w") as f:
+        f.write('pcm.%s {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n  infile "%s"\n  format "raw"\n}\n'
+                % (name, raw))
+    try:
+        names = [d["name"] for d in cb.input_devices()]
+    except RuntimeError as e:  # PortAudio not installed or unable to start
+        return None, "no sound devices here: %s" % e
+    if name not in names:
+        return None, "no ALSA capture device could be made here (PortAudio lists %s)" % names
+    return played, None

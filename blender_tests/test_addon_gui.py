@@ -133,28 +133,6 @@ def gui_main():
         print("measured %s: sidebar %d px wide, %d cut text line(s) %s" % (name, region.width, len(cuts), cuts),
               flush=True)
 
-    def microphone_playing(speech):
-        """The name of an ALSA capture device playing `speech` (16-bit, then silence), defined in HOME's .asoundrc,
-        or None where none can be made."""
-        import numpy as np
-        from coverbal.core import native
-        cb = native.load()
-        home, root = os.environ.get("HOME", ""), os.environ.get(support.HERMETIC_ROOT_VAR, "")
-        if not cb.SOUND_INPUT_BUILT or not root or not os.path.realpath(home).startswith(os.path.realpath(root)):
-            return None  # never the user's own .asoundrc
-        samples, _ = cb.read_audio(speech, 16000.0)
-        raw = os.path.join(tmp, "mic.raw")
-        with open(raw, "wb") as f:
-            f.write(np.clip(np.round(samples * 32768), -32768, 32767).astype("<i2").tobytes() + bytes(2 * 16000 * 10))
-        with open(os.path.join(home, ".asoundrc"), "w") as f:
-            f.write('pcm.coverbal_gui_mic {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n  infile "%s"\n'
-                    '  format "raw"\n}\n' % raw)
-        try:
-            names = [d["name"] for d in cb.input_devices()]
-        except RuntimeError:
-            return None
-        return "coverbal_gui_mic" if "coverbal_gui_mic" in names else None
-
     def script():
         for o in list(bpy.data.objects):
             bpy.data.objects.remove(o)
@@ -228,9 +206,10 @@ def gui_main():
         # The same from a microphone: an ALSA capture device that plays jfk.flac, made in this Blender's own HOME
         # (the hermetic one of blender_tests/run.py), read for 3 s by the modal run, its recording from the current
         # frame.
-        mic = microphone_playing(speech)
-        if mic is None:
-            print("live microphone: skipped, no ALSA capture device could be made here", flush=True)
+        mic = "coverbal_gui_mic"
+        played, why = support.microphone_playing(mic, speech, tmp)
+        if played is None:
+            print("live microphone: skipped, %s" % why, flush=True)
         else:
             scene.coverbal.live_source, scene.coverbal.live_device = 'MICROPHONE', mic
             scene.frame_current = 12

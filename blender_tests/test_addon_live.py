@@ -120,29 +120,10 @@ MIC = "coverbal_test_mic"
 class LiveFromAMicrophone(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        from coverbal.core import native
-        cb = native.load()
-        if not cb.SOUND_INPUT_BUILT:
-            raise unittest.SkipTest("this module was built without PortAudio (no sound-device input)")
         # jfk.flac as 16-bit samples at the model's analysis rate, then silence: what the device plays.
-        samples, _ = cb.read_audio(CLIP, 16000.0)
-        cls.played = np.clip(np.round(samples * 32768), -32768, 32767).astype("<i2")
-        raw = os.path.join(tempfile.mkdtemp(), "mic.raw")
-        with open(raw, "wb") as f:
-            f.write(cls.played.tobytes() + bytes(2 * 16000 * 10))
-        home, root = os.environ.get("HOME", ""), os.environ.get(support.HERMETIC_ROOT_VAR, "")
-        if not root or not os.path.realpath(home).startswith(os.path.realpath(root) + os.sep):
-            raise unittest.SkipTest("not run by blender_tests/run.py in a HOME of its own: the device is made in "
-                                    "HOME's .asoundrc, which must not be the user's")
-        with open(os.path.join(home, ".asoundrc"), "w") as f:  # this Blender's hermetic HOME
-            f.write('pcm.%s {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n  infile "%s"\n'
-                    '  format "raw"\n}\n' % (MIC, raw))
-        try:
-            names = [d["name"] for d in cb.input_devices()]
-        except RuntimeError as e:  # PortAudio not installed or unable to start
-            raise unittest.SkipTest("no sound devices here: %s" % e)
-        if MIC not in names:
-            raise unittest.SkipTest("no ALSA capture device could be made here (PortAudio lists %s)" % names)
+        cls.played, why = support.microphone_playing(MIC, CLIP, tempfile.mkdtemp())
+        if cls.played is None:
+            raise unittest.SkipTest(why)
 
     def setUp(self):
         bpy.ops.wm.read_factory_settings(use_empty=True)

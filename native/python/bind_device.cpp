@@ -27,6 +27,13 @@ struct PySoundInput {
   std::mutex mutex;
 };
 
+// Lets the device go, after a read in progress on another thread.
+void close(PySoundInput& s) {
+  py::gil_scoped_release nogil;
+  std::lock_guard<std::mutex> lock(s.mutex);
+  s.input.reset();
+}
+
 }  // namespace
 
 void bind_device(py::module_& m) {
@@ -79,17 +86,9 @@ void bind_device(py::module_& m) {
              return out;
            }, py::arg("frames"),
            "Blocks (without the GIL) until frames sample frames arrived: [frames][channels] float32.")
-      .def("close", [](PySoundInput& s) {
-             py::gil_scoped_release nogil;
-             std::lock_guard<std::mutex> lock(s.mutex);  // after a read in progress on another thread
-             s.input.reset();
-           }, "Stops reading and lets the device go; a read after it raises ValueError.")
+      .def("close", &close, "Stops reading and lets the device go; a read after it raises ValueError.")
       .def("__enter__", [](py::object self) { return self; })
-      .def("__exit__", [](PySoundInput& s, py::args) {
-             py::gil_scoped_release nogil;
-             std::lock_guard<std::mutex> lock(s.mutex);
-             s.input.reset();
-           })
+      .def("__exit__", [](PySoundInput& s, py::args) { close(s); })
       .def_property_readonly("name", [](const PySoundInput& s) { return s.name; }, "The device's full name.")
       .def_property_readonly("rate", [](const PySoundInput& s) { return s.rate; })
       .def_property_readonly("channels", [](const PySoundInput& s) { return s.channels; })
