@@ -70,7 +70,7 @@ add_library(coverbal_dep_samplerate INTERFACE)
 add_library(coverbal_dep_lapack INTERFACE)
 # OSC output of `coverbal stream` (cli/stream_output.h) and sound-device input (device/sound_input.h): liblo and PortAudio
 # where the build has them (Debian: liblo-dev, portaudio19-dev). The cross builds link both built static from Debian's
-# sources (scripts/platforms/deps.sh); macOS goes without PortAudio, and says so.
+# sources (scripts/platforms/deps.sh), but for PortAudio on macOS, of which they have only the header.
 add_library(coverbal_dep_osc INTERFACE)
 add_library(coverbal_dep_audio_device INTERFACE)
 if(COVERBAL_PLATFORM)
@@ -92,13 +92,19 @@ if(COVERBAL_PLATFORM)
   else()
     message(STATUS "liblo not found in the dependencies: coverbal stream will have no OSC/VMC output")
   endif()
-  # PortAudio on Windows only (scripts/platforms/deps.sh: static, MME and WASAPI); macOS' CoreAudio SDK is not here.
+  # PortAudio (scripts/platforms/deps.sh): on Windows linked static (MME and WASAPI); on macOS only its header, the
+  # library an artist installed (Homebrew's, MacPorts') being loaded on first use as on Linux (device/portaudio_api.h:
+  # building it would need Apple's CoreAudio SDK, which is not here).
   find_library(COVERBAL_PORTAUDIO_STATIC NAMES portaudio_static)
   find_path(COVERBAL_PORTAUDIO_INCLUDE portaudio.h)
   if(WIN32 AND COVERBAL_PORTAUDIO_STATIC AND COVERBAL_PORTAUDIO_INCLUDE)
     target_link_libraries(coverbal_dep_audio_device INTERFACE "${COVERBAL_PORTAUDIO_STATIC}" winmm ole32 uuid)
     target_include_directories(coverbal_dep_audio_device INTERFACE "${COVERBAL_PORTAUDIO_INCLUDE}")
     target_compile_definitions(coverbal_dep_audio_device INTERFACE COVERBAL_HAVE_PORTAUDIO=1)
+  elseif(APPLE AND COVERBAL_PORTAUDIO_INCLUDE)
+    target_include_directories(coverbal_dep_audio_device INTERFACE "${COVERBAL_PORTAUDIO_INCLUDE}")
+    target_compile_definitions(coverbal_dep_audio_device INTERFACE COVERBAL_HAVE_PORTAUDIO=1
+                               COVERBAL_PORTAUDIO_DYNAMIC="libportaudio.2.dylib")
   else()
     message(STATUS "no PortAudio in the ${COVERBAL_PLATFORM} build: coverbal stream will have no sound-device input")
   endif()

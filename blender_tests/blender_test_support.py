@@ -126,10 +126,11 @@ def run(test_case_classes):
         sys.exit(1)
 
 
-def microphone_playing(name, speech, folder):
+def microphone_playing(name, speech, folder, silent=None):
     """(samples played [N] int16, None) once an ALSA capture device `name` plays `speech` (16-bit at 16 kHz, then
-    10 s of silence), defined in HOME's .asoundrc; (None, why) where none can be made. Only in a HOME of this run's
-    own (blender_tests/run.py): never the user's .asoundrc."""
+    10 s of silence), and one named `silent` (if given) plays 10 s of zeros (a muted microphone), defined in HOME's
+    .asoundrc; (None, why) where none can be made. Only in a HOME of this run's own (blender_tests/run.py): never the
+    user's .asoundrc."""
     import numpy as np
     from coverbal.core import native
     cb = native.load()
@@ -141,16 +142,20 @@ def microphone_playing(name, speech, folder):
                       "which must not be the user's")
     samples, _ = cb.read_audio(speech, 16000.0)
     played = np.clip(np.round(samples * 32768), -32768, 32767).astype("<i2")
-    raw = os.path.join(folder, name + ".raw")
-    with open(raw, "wb") as f:
-        f.write(played.tobytes() + bytes(2 * 16000 * 10))
+    devices = {name: played.tobytes() + bytes(2 * 16000 * 10)}
+    if silent:
+        devices[silent] = bytes(2 * 16000 * 10)
     with open(os.path.join(home, ".asoundrc"), "w") as f:
-        f.write('pcm.%s {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n  infile "%s"\n  format "raw"\n}\n'
-                % (name, raw))
+        for device, data in devices.items():
+            raw = os.path.join(folder, device + ".raw")
+            with open(raw, "wb") as r:
+                r.write(data)
+            f.write('pcm.%s {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n  infile "%s"\n  format "raw"\n'
+                    '}\n' % (device, raw))
     try:
         names = [d["name"] for d in cb.input_devices()]
     except RuntimeError as e:  # PortAudio not installed or unable to start
         return None, "no sound devices here: %s" % e
-    if name not in names:
+    if name not in names or (silent and silent not in names):
         return None, "no ALSA capture device could be made here (PortAudio lists %s)" % names
     return played, None

@@ -115,13 +115,14 @@ class LiveGestures(unittest.TestCase):
 
 
 MIC = "coverbal_test_mic"
+MUTED = "coverbal_test_muted_mic"  # plays only zeros
 
 
 class LiveFromAMicrophone(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         # jfk.flac as 16-bit samples at the model's analysis rate, then silence: what the device plays.
-        cls.played, why = support.microphone_playing(MIC, CLIP, tempfile.mkdtemp())
+        cls.played, why = support.microphone_playing(MIC, CLIP, tempfile.mkdtemp(), silent=MUTED)
         if cls.played is None:
             raise unittest.SkipTest(why)
 
@@ -173,6 +174,28 @@ class LiveFromAMicrophone(unittest.TestCase):
         keys = [k.co[0] for k in fc[0].keyframe_points]
         self.assertEqual(keys[0], 37)  # from the frame that was current
         self.assertEqual(len(keys), len(got))
+        self.assertFalse([w for w in run.warnings if "silence" in w], run.warnings)
+
+    def test_a_muted_microphone_is_said_while_it_runs_and_once(self):
+        """A device giving only zeros (muted, or macOS keeping the microphone from Blender) is reported as soon as
+        the core takes it for silent (SILENT_INPUT_S), while the run goes on, and not again when it ends; a script's
+        run, which nobody watches, gets it at the end."""
+        from coverbal.blender import ops_live
+        link = self.scene.coverbal.links[self.scene.coverbal.link_index]
+        self.scene.coverbal.live_device = MUTED
+        for watched in (True, False):
+            run = ops_live.LiveRun(bpy.context, link, pace=False, seconds=2.0)
+            run.start()
+            run.run_to_end()
+            said = run.new_source_warnings() if watched else []
+            run.finish(record=False)
+            silent = [w for w in said + run.warnings if "digital silence" in w]
+            self.assertEqual(len(silent), 1, (said, run.warnings))
+            self.assertIn("'%s'" % MUTED, silent[0])
+            self.assertEqual(bool(said), watched)
+            if watched:
+                self.assertEqual(run.new_source_warnings(), [])
+        self.assertEqual(self.obj.animation_data.action, self.user)
 
     def test_the_operator_records_from_the_microphone_and_undo_removes_it(self):
         name = self.obj.name

@@ -7,7 +7,8 @@
 #   2. per platform (windows-latest x64, macos-14 arm64, macos-15-intel x64): downloads official Blender 4.2 LTS and
 #      the newest 5.x, installs that platform's zip as an extension, runs the artist's whole path
 #      (blender_tests/test_addon_artist.py) headless with the zip's own native module (from its wheel), and runs
-#      the core's GoogleTest programs natively. (test_addon_install.py checks the Linux zip's own layout and
+#      the core's GoogleTest programs natively; on macOS also that sound-device input asks for PortAudio by name
+#      and then loads Homebrew's. (test_addon_install.py checks the Linux zip's own layout and
 #      tools, ldd and /proc, so it stays on Linux.)
 name: platforms
 
@@ -104,6 +105,21 @@ jobs:
           export COVERBAL_ADDON_ZIP="$(ls "$PWD"/zips/*"$ZIP_PLATFORM".zip)"
           py="$(ls "$PWD"/Blender.app/Contents/Resources/*/python/bin/python3*)"
           "$py" blender_tests/run.py --blender "$BLENDER" blender_tests/test_addon_artist.py
+      - name: Sound-device input loads the PortAudio an artist installs (Homebrew's)
+        run: |
+          py="$(ls "$PWD"/Blender.app/Contents/Resources/*/python/bin/python3.* | grep -E 'python3\.[0-9]+$' | head -1)"
+          tag="$("$py" -c 'import sys; print("cp%d%d" % sys.version_info[:2])')"
+          unzip -o -q "$(ls "$PWD"/zips/*"$ZIP_PLATFORM".zip)" "wheels/*-$tag-*" -d wheel
+          unzip -o -q wheel/wheels/*.whl -d wheel/module
+          export PYTHONPATH="$PWD/wheel/module/coverbal_native"
+          list='import _coverbal as cb; assert cb.SOUND_INPUT_BUILT; print("devices:", cb.input_devices())'
+          if ! brew list portaudio >/dev/null 2>&1; then
+            # Without it: the module loads, and asking for a device says what to install.
+            if "$py" -c "$list" > missing.txt 2>&1; then echo "a device list without PortAudio installed"; exit 1; fi
+            grep -q "brew install portaudio" missing.txt || { cat missing.txt; exit 1; }
+            brew install portaudio
+          fi
+          "$py" -c "$list"
       - name: Native tests
         env:
           COVERBAL_SOURCE_DIR: ${{ github.workspace }}

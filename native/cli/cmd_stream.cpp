@@ -229,7 +229,7 @@ int run(const Args& args, Io& io) {
   };
   long overflows = 0, bad_pushes = 0;
   double slowest_push_s = 0;  // the longest a push took: what the margin must cover
-  bool latency_said = false;
+  bool latency_said = false, silence_said = false;
   while (!ProgressDisplay::interrupted() && !(seconds > 0 && read_s >= seconds - 1e-9)) {
     std::size_t n = 0;
     if (mic) {
@@ -237,6 +237,10 @@ int run(const Args& args, Io& io) {
       if (seconds > 0) n = std::min<std::size_t>(n, static_cast<std::size_t>(std::llround((seconds - read_s) * push_rate)));
       if (n == 0) break;
       overflows = mic->read(samples.data(), n);
+      if (!silence_said && !mic->silence_warning().empty()) {
+        io.err << "coverbal stream: warning: " << mic->silence_warning() << "\n";
+        silence_said = true;
+      }
     } else if (raw) {
       if (seconds > 0)  // never read past the requested length
         bytes.resize(std::min(frames, static_cast<std::size_t>(std::llround((seconds - read_s) * push_rate))) *

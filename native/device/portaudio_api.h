@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The PortAudio calls sound_input.cpp makes, as one table of function pointers. Where the build links PortAudio (the
-// Windows build: static) the table holds its functions; where it only has its header (Linux:
-// COVERBAL_PORTAUDIO_DYNAMIC names the shared library, e.g. "libportaudio.so.2") the library is loaded on first use
-// with dlopen (COVERBAL_PORTAUDIO_LIBRARY in the environment names another), so neither the module nor the CLI needs
-// PortAudio to load, and a machine without it gets an error saying what to install when it asks for a device, not a
-// module that fails to import. There ALSA's and JACK's own messages about the cards and servers they probe are kept
-// off stderr (COVERBAL_SOUND_MESSAGES=1 lets them through).
+// Windows build: static) the table holds its functions; where it only has its header (Linux and macOS:
+// COVERBAL_PORTAUDIO_DYNAMIC names the shared library, "libportaudio.so.2" / "libportaudio.2.dylib") the library is
+// loaded on first use with dlopen (on macOS also from Homebrew's and MacPorts' lib folders; COVERBAL_PORTAUDIO_LIBRARY
+// in the environment names another), so neither the module nor the CLI needs PortAudio to load, and a machine
+// without it gets an error saying what to install when it asks for a device, not a module that fails to import. On
+// Linux ALSA's and JACK's own messages about the cards and servers they probe are kept off stderr
+// (COVERBAL_SOUND_MESSAGES=1 lets them through).
 #pragma once
 
 #ifdef COVERBAL_HAVE_PORTAUDIO

@@ -105,7 +105,11 @@ long SoundInput::read(float* out, std::size_t frames) {
   const PortAudioApi& pa = portaudio();
   buffer_.resize(frames * static_cast<std::size_t>(channels_));
   const PaError e = pa.read_stream(static_cast<PaStream*>(stream_), buffer_.data(), static_cast<unsigned long>(frames));
-  for (std::size_t i = 0; i < buffer_.size(); ++i) out[i] = static_cast<float>(buffer_[i]) / 32768.0f;
+  for (std::size_t i = 0; i < buffer_.size(); ++i) {
+    out[i] = static_cast<float>(buffer_[i]) / 32768.0f;
+    heard_ = heard_ || buffer_[i] != 0;
+  }
+  frames_read_ += frames;
   if (e == paInputOverflowed)
     ++overflows_;
   else if (e != paNoError)
@@ -130,5 +134,12 @@ SoundInput::~SoundInput() = default;
 long SoundInput::read(float*, std::size_t) { return 0; }
 
 #endif
+
+std::string SoundInput::silence_warning() const {
+  if (heard_ || !(static_cast<double>(frames_read_) >= kSilentInputSeconds * rate_)) return "";
+  return "the sound device '" + name_ + "' gives only digital silence (every sample 0): it is muted or disconnected, "
+         "or this program was not allowed the microphone (macOS gives a program it did not allow silence: start "
+         "Blender from Terminal, or allow it under System Settings > Privacy & Security > Microphone)";
+}
 
 }  // namespace coverbal::device

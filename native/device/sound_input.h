@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // A sound device as live input (`coverbal stream --input device`, cli/cmd_stream.cpp; Python's SoundInput, Live
 // Gestures' microphone in the add-on): PortAudio's blocking read of 16-bit samples from an input device (a
-// microphone; on Linux any ALSA PCM, e.g. one an ~/.asoundrc defines; on Windows the MME and WASAPI devices). On Linux
-// PortAudio is loaded when a device is first asked for (device/portaudio_api.h): a machine without it gets an error
-// saying what to install. Builds without PortAudio (COVERBAL_HAVE_PORTAUDIO unset: the macOS build) refuse devices
-// saying so.
+// microphone; on Linux any ALSA PCM, e.g. one an ~/.asoundrc defines; on Windows the MME and WASAPI devices; on macOS
+// CoreAudio's). On Linux and macOS PortAudio is loaded when a device is first asked for (device/portaudio_api.h): a
+// machine without it gets an error saying what to install. Builds without PortAudio (COVERBAL_HAVE_PORTAUDIO unset: a
+// Linux build without its header) refuse devices saying so.
 #pragma once
 
 #include <cstddef>
@@ -21,6 +21,11 @@ struct InputDevice {
   int max_channels = 0;
   double default_rate = 0;
 };
+
+// A device that gave nothing but exact zeros for this long is taken for silent: a real microphone always hears some
+// noise, while a muted or disconnected one, or one the system keeps from a program that was not allowed it (macOS
+// gives such a program zeros), gives digital silence.
+constexpr double kSilentInputSeconds = 1.0;
 
 // Whether this build can read sound devices at all (PortAudio may still be missing at run time on Linux).
 bool sound_input_built();
@@ -40,6 +45,9 @@ class SoundInput {
   // many input overflows (samples the device dropped because they were not read in time) happened so far. The buffer
   // it converts from is kept: no allocation once a read of that size was made.
   long read(float* out, std::size_t frames);
+  // "" until the device gave only exact zeros for kSilentInputSeconds, then what that means and what to do (naming
+  // the device); "" again never once a sample was not zero.
+  std::string silence_warning() const;
   const std::string& name() const { return name_; }
   int channels() const { return channels_; }
   double rate() const { return rate_; }
@@ -49,6 +57,8 @@ class SoundInput {
   int channels_ = 1;
   double rate_ = 0;
   long overflows_ = 0;
+  std::size_t frames_read_ = 0;
+  bool heard_ = false;  // a sample that was not zero arrived
   void* stream_ = nullptr;  // PaStream (a build without PortAudio refuses devices in the constructor)
   std::vector<short> buffer_;
 };

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy
 import pybind11_stubgen.typing_ext
 import typing
-__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DECODINGS', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PoseConfig', 'PredictorConfig', 'SEND_MARGIN_S', 'SOUND_INPUT_BUILT', 'STREAM_PRESETS', 'SoundInput', 'StreamSession', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'decode_synthesis', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'input_devices', 'join_generated_runs', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'motion_from_poses', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'speech_labels', 'stream_speech_labels', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
+__all__: list[str] = ['ActivityConfig', 'AnnotationConfig', 'AugmentConfig', 'BeatWarpConfig', 'Cancelled', 'CrfModel', 'CrfTrainConfig', 'DECODINGS', 'DEFAULT_EARLY_STOPPING_POSES', 'EarlyStoppingRule', 'FeatureConfig', 'GESTURE_AMOUNT_MAX', 'GESTURE_AMOUNT_MIN', 'GenerateOptions', 'GlottalConfig', 'GpKernel', 'GpdmConfig', 'GpdmModel', 'GpdmValidation', 'InputError', 'LatentPredictor', 'LbfgsParams', 'MAX_SAMPLE_MAGNITUDE', 'Model', 'Motion', 'ObservationConfig', 'PitchConfig', 'PoseConfig', 'PredictorConfig', 'SEND_MARGIN_S', 'SILENT_INPUT_S', 'SOUND_INPUT_BUILT', 'STREAM_PRESETS', 'SoundInput', 'StreamSession', 'SynthesisConfig', 'TensenessCalibration', 'TrainOptions', 'active_speech_power', 'annotate', 'annotate_bvh', 'annotation_schemes', 'audio_file_info', 'build_segment_table', 'compute_features', 'compute_features_samples', 'crf_train', 'decode_synthesis', 'degrade_samples', 'format_bvh', 'generate', 'generate_from_labels', 'generate_samples', 'input_devices', 'join_generated_runs', 'latent_path_statistics', 'latent_step_statistics', 'load_model', 'local_rotations', 'motion_from_pose_vectors', 'motion_from_poses', 'parse_bvh', 'pose_vectors', 'principal_axes', 'read_audio', 'read_bvh', 'resample', 'resample_latent', 'reverberation_time', 'room_impulse_response', 'speech_labels', 'stream_speech_labels', 'synth_transition', 'synthesize', 'train_gpdm', 'train_latent_predictor', 'train_model', 'world_positions', 'world_rotations', 'write_bvh']
 class InputError(ValueError):
     pass
 class Cancelled(KeyboardInterrupt):
@@ -1510,6 +1510,13 @@ class SoundInput:
     @property
     def rate(self) -> float:
         ...
+    @property
+    def silence_warning(self) -> str:
+        """
+        '' until the device gave only exact zeros for SILENT_INPUT_S (muted, disconnected, or
+        not allowed to this program), then what that means and what to do; '' for good once a
+        sample was not zero.
+        """
 def active_speech_power(samples: typing.Any, sample_rate: float) -> float:
     """
     Mean power of the 20-ms frames within 40 dB of the loudest (the level noise SNRs are set against).
@@ -1760,6 +1767,7 @@ GESTURE_AMOUNT_MAX: float = 1.0
 GESTURE_AMOUNT_MIN: float = -1.0
 MAX_SAMPLE_MAGNITUDE: float = 10000.0
 SEND_MARGIN_S: float = 0.005
+SILENT_INPUT_S: float = 1.0
 SOUND_INPUT_BUILT: bool = True
 STREAM_PRESETS: list = ['default', 'low']
 __version__: str = '0.1.0'

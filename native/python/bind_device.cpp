@@ -24,6 +24,7 @@ struct PySoundInput {
   double rate = 0;
   int channels = 1;
   long overflows = 0;
+  std::string silence_warning;  // device::SoundInput::silence_warning() after the last read
   std::mutex mutex;
 };
 
@@ -38,6 +39,7 @@ void close(PySoundInput& s) {
 
 void bind_device(py::module_& m) {
   m.attr("SOUND_INPUT_BUILT") = device::sound_input_built();
+  m.attr("SILENT_INPUT_S") = device::kSilentInputSeconds;
   m.def("input_devices", [] {
     std::vector<device::InputDevice> devices;
     {
@@ -82,6 +84,7 @@ void bind_device(py::module_& m) {
                std::lock_guard<std::mutex> lock(s.mutex);
                if (!s.input) throw std::invalid_argument("SoundInput: read after close()");
                s.overflows = s.input->read(data, frames);
+               s.silence_warning = s.input->silence_warning();
              }
              return out;
            }, py::arg("frames"),
@@ -93,7 +96,11 @@ void bind_device(py::module_& m) {
       .def_property_readonly("rate", [](const PySoundInput& s) { return s.rate; })
       .def_property_readonly("channels", [](const PySoundInput& s) { return s.channels; })
       .def_property_readonly("overflows", [](const PySoundInput& s) { return s.overflows; },
-                             "Reads so far in which the device dropped samples that were not read in time.");
+                             "Reads so far in which the device dropped samples that were not read in time.")
+      .def_property_readonly("silence_warning", [](const PySoundInput& s) { return s.silence_warning; },
+                             "'' until the device gave only exact zeros for SILENT_INPUT_S (muted, disconnected, or\n"
+                             "not allowed to this program), then what that means and what to do; '' for good once a\n"
+                             "sample was not zero.");
 }
 
 }  // namespace coverbal::python

@@ -230,8 +230,8 @@ if ! done_already liblo; then
   licenses liblo "$src"
   echo "Debian $SUITE source liblo $(cat "$src/.debian-version")" > "$stamps/liblo"
 fi
-# PortAudio (sound-device input of `coverbal stream`) for Windows, with the MME and WASAPI host APIs (macOS' would need
-# Apple's CoreAudio SDK, which zig does not have). Debian's portaudio19 (19.6) installs only its shared library; one
+# PortAudio (sound-device input of `coverbal stream`) for Windows, with the MME and WASAPI host APIs (built for macOS it
+# would need Apple's CoreAudio SDK, which zig does not have). Debian's portaudio19 (19.6) installs only its shared library; one
 # line added to its CMakeLists.txt installs the static one it builds too, which the CLI links.
 if [[ "$platform" == windows-* ]] && ! done_already portaudio; then
   source_dir portaudio19
@@ -242,6 +242,14 @@ if [[ "$platform" == windows-* ]] && ! done_already portaudio; then
     -DPA_USE_WDMKS_DEVICE_INFO=OFF -DPA_USE_ASIO=OFF -DPA_BUILD_TESTS=OFF -DPA_BUILD_EXAMPLES=OFF
   licenses portaudio "$src"
   echo "Debian $SUITE source portaudio19 $(cat "$src/.debian-version")" > "$stamps/portaudio"
+fi
+# macOS: only PortAudio's header (it is the same on every platform). The module and the CLI load the library an artist
+# installed (Homebrew's or MacPorts' portaudio) when a device is first asked for (native/device/portaudio_api.h).
+if [[ "$platform" == macos-* ]] && ! done_already portaudio-header; then
+  source_dir portaudio19
+  mkdir -p "$prefix/include"
+  cp "$src/include/portaudio.h" "$prefix/include/portaudio.h"  # declarations only: nothing of it ships, no notice
+  echo "Debian $SUITE source portaudio19 $(cat "$src/.debian-version") (header only)" > "$stamps/portaudio-header"
 fi
 
 # --- shared libraries from PyPI wheels ----------------------------------------------------------------------

@@ -519,6 +519,22 @@ def test_binaries_import_only_the_system_python_and_what_is_bundled(platform):
     assert check_binaries.main(args + files) == 0
 
 
+@pytest.mark.parametrize("platform", ("macos-arm64", "macos-x64"))
+def test_macos_sound_input_loads_the_portaudio_an_artist_installs(platform):
+    """The macOS module and CLI have sound-device input without linking PortAudio (the import check above: only
+    macOS's own libraries and what is bundled): they load it by name, then from Homebrew's and MacPorts' lib folders,
+    and say how to install it. (Run on a Mac only by .github/workflows/platforms.yml.)"""
+    require_platform(platform)
+    users = [f for f in binaries(platform) if os.path.basename(f) == "coverbal" or "_coverbal." in os.path.basename(f)]
+    assert len(users) == 1 + len(PYTHONS), users
+    for f in users:
+        with open(f, "rb") as b:
+            data = b.read()
+        for wanted in (b"libportaudio.2.dylib", b"/opt/homebrew/lib/", b"/opt/local/lib/", b"brew install portaudio",
+                       b"Pa_ReadStream"):
+            assert wanted in data, (f, wanted)
+
+
 def test_the_import_check_refuses_a_foreign_dll():
     """check_binaries fails on what it must: a Windows program linking a MinGW runtime DLL."""
     with tempfile.TemporaryDirectory(prefix="coverbal_imports_", dir=BUILD) as tmp:

@@ -181,8 +181,11 @@ def test_a_sound_device_as_input(speech_s16, tmp_path):
     raw.write_bytes(clip + bytes(2 * 16000 * 2))  # the device goes on after the file: 2 s of silence to spare
     home = tmp_path / "home"
     home.mkdir()
-    (home / ".asoundrc").write_text('pcm.coverbal_speech {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n'
-                                    '  infile "%s"\n  format "raw"\n}\n' % raw)
+    muted = tmp_path / "muted.raw"
+    muted.write_bytes(bytes(2 * 16000 * 3))  # a muted microphone: only zeros
+    (home / ".asoundrc").write_text("".join(
+        'pcm.%s {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n  infile "%s"\n  format "raw"\n}\n'
+        % (name, path) for name, path in (("coverbal_speech", raw), ("coverbal_muted", muted))))
     env = dict(os.environ, HOME=str(home))
     listed = subprocess.run([coverbal(), "stream", repo.DEMO_MODEL, "--list-devices"], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True, timeout=120)
@@ -194,6 +197,7 @@ def test_a_sound_device_as_input(speech_s16, tmp_path):
                           timeout=300)
     assert proc.returncode == 0, proc.stderr.decode()[-2000:]
     assert "device 'coverbal_speech'" in proc.stderr.decode()
+    assert "digital silence" not in proc.stderr.decode()
     piped = stream(["--seconds", "4"], clip)
     assert piped.returncode == 0, piped.stderr.decode()
     got = [json.loads(line) for line in proc.stdout.decode().splitlines()]
@@ -204,3 +208,11 @@ def test_a_sound_device_as_input(speech_s16, tmp_path):
     proc = subprocess.run([coverbal(), "stream", repo.DEMO_MODEL, "--input", "device:no_such_device"], env=env,
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True, timeout=120)
     assert proc.returncode == 1 and "no such input device" in proc.stderr and "coverbal_speech" in proc.stderr
+    # A device giving only zeros is said to be silent, once, naming it (and the stream goes on).
+    proc = subprocess.run([coverbal(), "stream", repo.DEMO_MODEL, "--input", "device:coverbal_muted", "--rate",
+                           "16000", "--seconds", "2"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                          universal_newlines=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    warned = [l for l in proc.stderr.splitlines() if "digital silence" in l]
+    assert len(warned) == 1 and "'coverbal_muted'" in warned[0], proc.stderr
+    assert len(proc.stdout.splitlines()) > 40  # still posed (at rest)

@@ -75,6 +75,7 @@ class LiveRun:
         self.recorded = []
         self.applied = 0
         self.warnings = []
+        self._source_said = 0  # the source's warnings already reported while it ran (new_source_warnings)
         # What the run changes and gives back: the rotations of the bones it poses, and the active action (cleared so
         # that the live pose shows; an action would override it on the next evaluation).
         ad = self.obj.animation_data
@@ -124,6 +125,13 @@ class LiveRun:
         if not self.warnings:
             self.warnings = list(result.warnings)
 
+    def new_source_warnings(self):
+        """The source's warnings that came since the last call (a silent microphone is said while the run goes on);
+        finish() reports only the others."""
+        new = self.stream.source.warnings[self._source_said:]
+        self._source_said += len(new)
+        return new
+
     def run_to_end(self):
         """Feeds the strip as fast as the session computes, applying every pose in turn (execute)."""
         while True:
@@ -151,7 +159,8 @@ class LiveRun:
         if self._action is not None:
             compat.assign_action(self.obj, self._action, self._slot)
             self._action = None
-        self.warnings += self.stream.source.warnings
+        unsaid = self.stream.source.warnings[self._source_said:]
+        self.warnings += unsaid
         if not record or not self.recorded:
             return None
         import numpy as np
@@ -162,7 +171,7 @@ class LiveRun:
         action, result = bake.bake_motion(self.obj, motion, self.first_frame,
                                           links.action_name(self.obj, source) + " (live)", key + self.uid,
                                           bpy.context.scene.coverbal.bake_mode, self.poser.options)
-        self.warnings = list(result.warnings) + list(result.notes) + self.stream.source.warnings
+        self.warnings = list(result.warnings) + list(result.notes) + unsaid
         return action
 
 
@@ -253,6 +262,8 @@ class COVERBAL_OT_live_gestures(bpy.types.Operator):
             context.window_manager.event_timer_remove(self._timer)
             self._run = None
             return self._abort(run, e)
+        for w in run.new_source_warnings():
+            self.report({'WARNING'}, "Coverbal: %s" % w)
         for area in context.screen.areas if context.screen else ():
             if area.type == 'VIEW_3D':
                 area.tag_redraw()

@@ -87,9 +87,14 @@ class DeviceSource:
         chunk = max(1, int(round(CHUNK_S * self.rate)))
         total = int(round(self.duration_s * self.rate)) if self.duration_s else None
         read = 0
+        silent_said = False
         while not stop.is_set() and (total is None or read < total):
             n = chunk if total is None else min(chunk, total - read)
-            yield self._input.read(n)[:, 0]
+            samples = self._input.read(n)[:, 0]
+            if not silent_said and self._input.silence_warning:  # said while it runs (LiveRun.new_warnings)
+                self.warnings.append(self._input.silence_warning)
+                silent_said = True
+            yield samples
             read += n
         if self._input.overflows:
             self.warnings.append("the sound device '%s' dropped samples %d times (the computer was too busy to read "

@@ -22,7 +22,12 @@ import _coverbal as cb
 out = {"devices": [d["name"] for d in cb.input_devices()]}
 with cb.SoundInput(sys.argv[1], 16000, 1) as mic:
     out["name"] = mic.name
-    parts = [mic.read(160) for _ in range(int(sys.argv[2]))]
+    parts, said = [], []
+    for _ in range(int(sys.argv[2])):
+        parts.append(mic.read(160))
+        said.append(mic.silence_warning)
+    out["first_silence"] = next((i for i, w in enumerate(said) if w), -1)
+    out["silence"] = said[-1]
     out["shape"] = list(parts[0].shape)
     out["dtype"] = str(parts[0].dtype)
     out["overflows"] = mic.overflows
@@ -45,23 +50,28 @@ def run(code, env, *args):
                           stderr=subprocess.PIPE, universal_newlines=True, timeout=300)
 
 
-def test_a_device_reads_what_it_plays(tmp_path):
+def read_device(tmp_path, played, reads):
+    """READER's output on a capture device playing the 16-bit samples `played` (then silence), `reads` reads of 160."""
     if not _coverbal.SOUND_INPUT_BUILT:
         pytest.skip("this module was built without PortAudio (no sound-device input)")
-    rng = np.random.default_rng(7)
-    played = np.round(rng.uniform(-20000, 20000, 16000)).astype("<i2")  # 1 s of samples, then silence
     raw = tmp_path / "played.raw"
-    raw.write_bytes(played.tobytes() + bytes(2 * 16000))
+    raw.write_bytes(played.astype("<i2").tobytes())
     home = tmp_path / "home"
     home.mkdir()
     (home / ".asoundrc").write_text('pcm.coverbal_test_mic {\n  type file\n  slave.pcm "null"\n  file "/dev/null"\n'
                                     '  infile "%s"\n  format "raw"\n}\n' % raw)
     env = dict(os.environ, HOME=str(home), PYTHONPATH=MODULE_DIR + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    proc = run(READER, env, "coverbal_test_mic", 120, tmp_path / "read.npy")
+    proc = run(READER, env, "coverbal_test_mic", reads, tmp_path / "read.npy")
     if proc.returncode != 0 and "coverbal_test_mic" not in proc.stdout + proc.stderr:
         pytest.skip("no ALSA capture device could be made here: %s" % proc.stderr.strip().splitlines()[-1:])
     assert proc.returncode == 0, proc.stderr[-3000:]
-    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def test_a_device_reads_what_it_plays(tmp_path):
+    rng = np.random.default_rng(7)
+    played = np.round(rng.uniform(-20000, 20000, 16000))  # 1 s of samples, then silence
+    out = read_device(tmp_path, np.concatenate([played, np.zeros(16000)]), 120)
     assert "coverbal_test_mic" in out["devices"] and out["name"] == "coverbal_test_mic"
     assert out["shape"] == [160, 1] and out["dtype"] == "float32"
     assert isinstance(out["overflows"], int)
@@ -71,6 +81,22 @@ def test_a_device_reads_what_it_plays(tmp_path):
     assert not np.any(got[16000:])
     assert "after close" in out["after_close"]
     assert "no such input device" in out["unknown"] and "coverbal_test_mic" in out["unknown"]
+    assert out["first_silence"] == -1  # a device that was heard is never taken for silent
+
+
+def test_a_device_giving_only_zeros_is_said_to_be_silent(tmp_path):
+    """A muted microphone, or one macOS keeps from a program it did not allow, gives exact zeros: after
+    SILENT_INPUT_S of them (and not before) SoundInput says so, naming the device and what to do."""
+    out = read_device(tmp_path, np.zeros(32000), 150)
+    assert _coverbal.SILENT_INPUT_S == 1.0
+    assert out["first_silence"] == 99, out  # the read that completes the 16000th sample (1 s at 16 kHz)
+    assert "'coverbal_test_mic'" in out["silence"] and "digital silence" in out["silence"]
+    assert "Privacy & Security > Microphone" in out["silence"]
+    # One sample that is not zero, after the silence, and the warning is gone for good.
+    again = tmp_path / "again"
+    again.mkdir()
+    out = read_device(again, np.concatenate([np.zeros(16000 + 800), [1], np.zeros(16000)]), 150)
+    assert out["first_silence"] == 99 and out["silence"] == "", out
 
 
 def test_a_portaudio_that_cannot_be_loaded_says_what_to_install(tmp_path):
