@@ -175,11 +175,9 @@ foreach(_v IN LISTS COVERBAL_PYTHONS_BUILT)
   target_link_libraries(${_target} PRIVATE coverbal_core pybind11::headers)
   if(COVERBAL_PLATFORM)
     target_link_libraries(${_target} PRIVATE ${_link_${_vn}})
-    if(CMAKE_SYSTEM_NAME STREQUAL "Windows")
-    endif()
-  else()
-    target_link_libraries(${_target} PRIVATE pybind11::lto)
   endif()
+  # No link-time optimisation (pybind11::lto): the bindings are glue around the core's static libraries, which are
+  # built without it, and its serial link took longer than compiling them (both modules: 129 -> 105 s here).
   set_target_properties(${_target} PROPERTIES PREFIX "" OUTPUT_NAME _coverbal SUFFIX "${_suffix_${_vn}}"
     CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
     LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
