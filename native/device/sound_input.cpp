@@ -138,8 +138,9 @@ long SoundInput::read(float*, std::size_t) { return 0; }
 std::string SoundInput::silence_warning() const {
   if (heard_ || !(static_cast<double>(frames_read_) >= kSilentInputSeconds * rate_)) return "";
   return "the sound device '" + name_ + "' gives only digital silence (every sample 0): it is muted or disconnected, "
-         "or this program was not allowed the microphone (macOS gives a program it did not allow silence: start "
-         "Blender from Terminal, or allow it under System Settings > Privacy & Security > Microphone)";
+         "or this program was not allowed the microphone (macOS gives such a program silence: allow the program, or "
+         "the Terminal it was started from, under System Settings > Privacy & Security > Microphone; Blender, which "
+         "does not ask, hears the microphone when started from an allowed Terminal)";
 }
 
 }  // namespace coverbal::device

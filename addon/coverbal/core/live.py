@@ -91,7 +91,7 @@ class DeviceSource:
         while not stop.is_set() and (total is None or read < total):
             n = chunk if total is None else min(chunk, total - read)
             samples = self._input.read(n)[:, 0]
-            if not silent_said and self._input.silence_warning:  # said while it runs (LiveRun.new_warnings)
+            if not silent_said and self._input.silence_warning:  # said while it runs (LiveRun.new_source_warnings)
                 self.warnings.append(self._input.silence_warning)
                 silent_said = True
             yield samples
