@@ -19,8 +19,11 @@ foreach(src ${test_srcs})
   endif()
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE coverbal_${concern} GTest::gtest GTest::gtest_main)
-  # The same test data on every compiler: no fused multiply-adds (native/tests/portable_random.h).
-  target_compile_options(${name} PRIVATE -ffp-contract=off)
+  # The same test data on every compiler: no fused multiply-adds (native/tests/portable_random.h). A test's own code
+  # (checks, oracles, fixtures) is built at -O1 in a Release build: the code under test is the core's libraries,
+  # built as released (IEEE results are the same at every level without -ffast-math). Here the tests then compiled
+  # in 93-103 s instead of 138 s and ran in 36-38 s instead of 29 s (the synthetic fixtures of test_model_pipeline).
+  target_compile_options(${name} PRIVATE -ffp-contract=off $<$<CONFIG:Release>:-O1>)
   set_target_properties(${name} PROPERTIES COVERBAL_NO_FUZZ_COVERAGE ON)
   target_compile_definitions(${name} PRIVATE COVERBAL_SHARED_DATA_DIR="${shared_data}"
                              COVERBAL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -17,8 +17,7 @@ TEST(CrfObservation, StandardisesAndBinsByTrainingQuantiles) {
   ObservationConfig config;
   config.context = 0;
   config.bins = 4;
-  Eigen::MatrixXd x(8, 1);
-  x << 1, 2, 3, 4, 5, 6, 7, 8;
+  const Eigen::MatrixXd x = Eigen::VectorXd::LinSpaced(8, 1, 8);  // 1, 2, ..., 8
   const ObservationMap map = ObservationMap::fit(config, {x});
   EXPECT_NEAR(map.mean()[0], 4.5, 1e-12);
   EXPECT_NEAR(map.scale()[0], std::sqrt(5.25), 1e-12);
