@@ -178,6 +178,12 @@ foreach(_v IN LISTS COVERBAL_PYTHONS_BUILT)
   endif()
   # No link-time optimisation (pybind11::lto): the bindings are glue around the core's static libraries, which are
   # built without it, and its serial link took longer than compiling them (both modules: 129 -> 105 s here).
+  # With Clang (the zig cross builds) pybind11's and Eigen's headers are compiled once per module: the bindings took
+  # 126 s of CPU per Windows module, 94 s with them precompiled. GCC gained nothing (both Linux modules 105 -> 111 s).
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    target_precompile_headers(${_target} PRIVATE <pybind11/eigen.h> <pybind11/functional.h> <pybind11/numpy.h>
+                              <pybind11/pybind11.h> <pybind11/stl.h> <Eigen/Dense>)
+  endif()
   set_target_properties(${_target} PROPERTIES PREFIX "" OUTPUT_NAME _coverbal SUFFIX "${_suffix_${_vn}}"
     CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
     LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
