@@ -237,7 +237,7 @@ int run(const Args& args, Io& io) {
       if (seconds > 0) n = std::min<std::size_t>(n, static_cast<std::size_t>(std::llround((seconds - read_s) * push_rate)));
       if (n == 0) break;
       overflows = mic->read(samples.data(), n);
-      if (!silence_said && !mic->silence_warning().empty()) {
+      if (!silence_said && mic->silent()) {
         io.err << "coverbal stream: warning: " << mic->silence_warning() << "\n";
         silence_said = true;
       }

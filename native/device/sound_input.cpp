@@ -135,8 +135,12 @@ long SoundInput::read(float*, std::size_t) { return 0; }
 
 #endif
 
+bool SoundInput::silent() const {
+  return !heard_ && static_cast<double>(frames_read_) >= kSilentInputSeconds * rate_;
+}
+
 std::string SoundInput::silence_warning() const {
-  if (heard_ || !(static_cast<double>(frames_read_) >= kSilentInputSeconds * rate_)) return "";
+  if (!silent()) return "";
   return "the sound device '" + name_ + "' gives only digital silence (every sample 0): it is muted or disconnected, "
          "or this program was not allowed the microphone (macOS gives such a program silence: allow the program, or "
          "the Terminal it was started from, under System Settings > Privacy & Security > Microphone; Blender, which "

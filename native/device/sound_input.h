@@ -45,8 +45,9 @@ class SoundInput {
   // many input overflows (samples the device dropped because they were not read in time) happened so far. The buffer
   // it converts from is kept: no allocation once a read of that size was made.
   long read(float* out, std::size_t frames);
-  // "" until the device gave only exact zeros for kSilentInputSeconds, then what that means and what to do (naming
-  // the device); "" again never once a sample was not zero.
+  // Whether the device gave only exact zeros for kSilentInputSeconds (false for good once a sample was not zero).
+  bool silent() const;
+  // What that means and what to do, naming the device, while silent(); "" otherwise.
   std::string silence_warning() const;
   const std::string& name() const { return name_; }
   int channels() const { return channels_; }

@@ -24,7 +24,7 @@ struct PySoundInput {
   double rate = 0;
   int channels = 1;
   long overflows = 0;
-  std::string silence_warning;  // device::SoundInput::silence_warning() after the last read
+  std::string silence_warning;  // device::SoundInput::silence_warning() as of the last read (made when silent() changes)
   std::mutex mutex;
 };
 
@@ -84,7 +84,7 @@ void bind_device(py::module_& m) {
                std::lock_guard<std::mutex> lock(s.mutex);
                if (!s.input) throw std::invalid_argument("SoundInput: read after close()");
                s.overflows = s.input->read(data, frames);
-               s.silence_warning = s.input->silence_warning();
+               if (s.input->silent() == s.silence_warning.empty()) s.silence_warning = s.input->silence_warning();
              }
              return out;
            }, py::arg("frames"),
